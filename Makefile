@@ -1,25 +1,37 @@
 # flexjoint_gen: the README's two commands are `make demo` and `make test`.
-PYTHON ?= python3.11
+# PYTHON: the first of python3.13 .. python3.11, python3 that is >= 3.11 (or pass PYTHON=/path/to/python).
+PYTHON ?= $(shell for p in python3.13 python3.12 python3.11 python3; do \
+	  command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null \
+	  && echo $$p && break; done)
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
 ROBOTS := $(wildcard robots/*.toml)
 
-.PHONY: demo test check lint generate bench clean
+.PHONY: demo test test-fast check lint generate bench clean
 
 $(STAMP): pyproject.toml
+	@test -n "$(PYTHON)" || { echo "no Python >= 3.11 found: install one or run make PYTHON=/path/to/python3.11"; exit 2; }
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e .
 	touch $(STAMP)
 
-demo: $(STAMP)
-	$(PY) -m flexjoint_gen.demo --out out
+$(TEST_STAMP): $(STAMP) pyproject.toml
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(TEST_STAMP)
 
-test: $(STAMP) check lint
+demo: $(STAMP)
+	$(PY) -m flexjoint_gen.cli.demo --out out
+
+test: $(TEST_STAMP) check lint
 	$(PY) -m pytest -q
 
-lint: $(STAMP)
+test-fast: $(TEST_STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check flexjoint_gen tests bench examples
 
 check: $(STAMP)
@@ -28,7 +40,7 @@ check: $(STAMP)
 generate: $(STAMP)
 	$(VENV)/bin/flexjoint-gen generate $(ROBOTS) -o generated
 
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	$(PY) bench/bench_derivation.py
 	$(PY) bench/bench_functions.py
 	$(PY) bench/bench_runtime.py

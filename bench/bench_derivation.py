@@ -29,7 +29,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 BUNDLED = ("planar_2r", "puma560", "panda")
-DERIVATION_STAGES = ("parsing", "kinematics", "dynamics", "regressor")
+DERIVATION_STAGES = ("description", "kinematics", "newton_euler", "regressor")
 
 # 7-joint modified-DH table like the Panda's (Craig: Rx(alpha) Tx(a) Rz(theta) Tz(d))
 MDH_A = (0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088)

@@ -58,8 +58,8 @@ def write_files(files: dict[str, str], target: Path) -> Path:
 def child_generate(target: str, with_c: bool) -> dict:
     """In a fresh process: `flexjoint-gen generate [--c] -o target` and, with C, compile lib<robot>.so -O1."""
     t = {"start": time.perf_counter()}
-    from flexjoint_gen.cexport import compile_shared_library
-    from flexjoint_gen.emit import write_package
+    from flexjoint_gen.codegen.c_export import compile_shared_library
+    from flexjoint_gen.codegen.writer import write_package
     from flexjoint_gen.pipeline import generate
 
     t["imports"] = time.perf_counter()
@@ -131,9 +131,10 @@ def harness_us(c_dir: Path, names: list[str], work: Path) -> dict[str, float]:
 def pinocchio_us(rng) -> dict[str, float]:
     import pinocchio
 
-    from flexjoint_gen.robot import load_robot
+    from flexjoint_gen.description import load_robot
+    from flexjoint_gen.description.export import to_urdf
 
-    model = pinocchio.buildModelFromXML(load_robot(TOML).to_urdf())
+    model = pinocchio.buildModelFromXML(to_urdf(load_robot(TOML)))
     data = model.createData()
     q, v, a = (rng.uniform(-1.0, 1.0, model.nv) for _ in range(3))
     return {"pinocchio.computeJointTorqueRegressor":
@@ -191,7 +192,7 @@ def compiled_rows(f, so_path: Path, pure_us: float, opt: str, target: float, rng
 
 def build_libraries(functions: dict, names: list[str], gen: dict, tmp: Path, o2: bool) -> tuple[dict, float | None]:
     """-O1: the fresh process's whole library; -O2: the benchmarked Functions only (faster to build)."""
-    from flexjoint_gen.cexport import c_export_files, compile_shared_library
+    from flexjoint_gen.codegen.c_export import c_export_files, compile_shared_library
 
     exported = c_export_files(functions, ROBOT)
     assert exported == {k: (Path(gen["package_dir"]) / k).read_text() for k in exported}, \
@@ -231,7 +232,7 @@ def generate_table(plain: dict, gen: dict, o2_seconds: float | None) -> list[str
     lines = ["| step (each line a fresh process, panda) | seconds | target |", "|---|---:|---|",
              f"| `generate -o DIR` (all stages + write, no C; imports {plain['seconds']['imports']:.2f} s excluded) "
              f"| {no_c:.2f} | {verdict(no_c, TARGET_GENERATE_S)} |",
-             f"| `generate --c -o DIR`: generate incl. C text (emit stage {gen['stages']['emit']:.2f} s) "
+             f"| `generate --c -o DIR`: generate incl. C text (codegen stage {gen['stages']['codegen']:.2f} s) "
              f"| {s['generate']:.2f} | - |",
              f"| write package + c/ | {s['write']:.2f} | - |",
              f"| compile lib{ROBOT}.so -O1 (`compile_shared_library`, all 11 Functions) | {s['compile']:.2f} | - |",
@@ -260,9 +261,8 @@ def main(argv: list[str] | None = None) -> None:
         return
     if shutil.which("cc") is None:
         raise SystemExit("bench_functions needs a C compiler (cc)")
-    from flexjoint_gen.emit import law_context
     from flexjoint_gen.laws import build_functions
-    from flexjoint_gen.pipeline import generate
+    from flexjoint_gen.pipeline import generate, law_context
 
     shown = " ".join(["python", "bench/bench_functions.py", *(argv if argv is not None else sys.argv[1:])])
     print(f"# flexjoint_gen function benchmark (7-joint Panda)\n\nCommand: `{shown}`\n")

@@ -17,12 +17,12 @@ import time
 
 import casadi as ca
 
-from flexjoint_gen.cases import reference
-from flexjoint_gen.pipeline import cached_package
+from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
-from flexjoint_gen.runtime import SimulationDiverged, simulate
+from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
+from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.config import controller_config
-from flexjoint_gen.runtime.simulate import chunk_function, default_substeps
+from flexjoint_gen.runtime.engine import chunk_function, default_substeps
 
 ROBOTS = (("single_link", 20.0), ("planar_2r", 20.0), ("panda", 5.0))
 TARGETS = {"single_link": 1000.0, "planar_2r": None, "panda": 100.0}
@@ -49,7 +49,7 @@ def main() -> None:
           "| wall s | real-time factor | target |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, t_end in ROBOTS:
-        pkg = cached_package(robots_dir() / f"{name}.toml")
+        pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
         ts = controller_config(pkg).Ts
         for substeps in sorted({default_substeps(pkg, ts), 10}, reverse=True):
             for controller in ("adaptive", "pd_gravity"):
@@ -71,7 +71,7 @@ def main() -> None:
 
 def paper_rate_row() -> None:
     """The Panda's PD baseline at the paper's 100 Hz with 10 substeps: the cost the targets assumed."""
-    pkg = cached_package(robots_dir() / "panda.toml")
+    pkg = load_package(cached_package_dir(robots_dir() / "panda.toml"))
     gains = {"pd_kp": 400.0, "pd_kd": list(5.0 * pkg.MOTOR_INERTIA / 0.2)}  # stable at 100 Hz (kd Ts / J_m = 0.25)
     start = time.perf_counter()
     chunk_function(pkg, "pd_gravity", "literal", 10, compiled=True)

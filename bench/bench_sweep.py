@@ -27,8 +27,9 @@ from pathlib import Path
 
 from distributed import Client, LocalCluster
 
-from flexjoint_gen import sweep as sw
-from flexjoint_gen.pipeline import cached_package
+from flexjoint_gen import study as sw
+from flexjoint_gen.pipeline import cached_package_dir
+from flexjoint_gen.runtime.package import load_package
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -48,7 +49,7 @@ def specs(args) -> dict[str, tuple[Path, dict]]:
 
 def warm(client: Client, robot: Path, spec: sw.SweepSpec) -> None:
     """Load (or compile) every chunk Function of the sweep on every worker, outside the timing."""
-    pkg = cached_package(robot)
+    pkg = load_package(cached_package_dir(robot))
     spec = spec.for_robot(pkg)
     samples = sw.sample_inputs(spec, pkg)
     for job in sw.batch_jobs(spec, str(Path(pkg.__file__).parent), samples):

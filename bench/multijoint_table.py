@@ -10,10 +10,10 @@ first half of the run) and on the sum of sines; Ts, eps and gains from each robo
 
 from __future__ import annotations
 
-from flexjoint_gen.cases import reference
-from flexjoint_gen.pipeline import cached_package
+from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
-from flexjoint_gen.runtime import SimulationDiverged, simulate
+from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
+from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.config import controller_config
 
 RUNS = {"planar_2r": (("point_to_point", 10.0), ("sines", 20.0)), "panda": (("point_to_point", 8.0), ("sines", 10.0))}
@@ -25,7 +25,7 @@ def main() -> None:
           "| max deflection [rad] | stage switches | diverged |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, runs in RUNS.items():
-        pkg = cached_package(robots_dir() / f"{name}.toml")
+        pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
         ts = controller_config(pkg).Ts
         for case, t_end in runs:
             for controller in CONTROLLERS:

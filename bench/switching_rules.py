@@ -10,10 +10,10 @@ formed above eps.  Same gains (each robot's [controller] table), same references
 
 from __future__ import annotations
 
-from flexjoint_gen.cases import reference
-from flexjoint_gen.pipeline import cached_package
+from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
-from flexjoint_gen.runtime import SimulationDiverged, simulate
+from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
+from flexjoint_gen.runtime.cases import reference
 
 RUNS = {"single_link": (("regulation", 20.0), ("tracking", 20.0), ("tracking", 60.0)),
         "planar_2r": (("point_to_point", 10.0), ("sines", 20.0)),
@@ -26,7 +26,7 @@ def main() -> None:
           "| stage switches | time in stage 1 / 2 [s] | diverged |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, runs in RUNS.items():
-        pkg = cached_package(robots_dir() / f"{name}.toml")
+        pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
         for case, t_end in runs:
             for rule in RULES:
                 target = 1.0 if name == "single_link" else 0.5

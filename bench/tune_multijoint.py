@@ -84,7 +84,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from tune_single_link import evaluate, log, round4, worst_perturbed  # noqa: E402
 
-from flexjoint_gen.cases import reference  # noqa: E402
+from flexjoint_gen.runtime.cases import reference  # noqa: E402
 from flexjoint_gen.runtime.package import load_package  # noqa: E402
 from flexjoint_gen.runtime.simulate import SimulationDiverged, simulate  # noqa: E402
 

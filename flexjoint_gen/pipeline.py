@@ -1,26 +1,43 @@
 """The whole generator, stage by stage: description file -> files of the generated package.
 
-`generate(path)` runs robot -> kinematics -> dynamics -> regressor -> laws -> emit
-and reports each stage's wall time to an optional callback (the CLI prints them).
+    description/  load_robot             -> Robot
+    symbolic/     kinematics, Newton-Euler, regressor, base parameters, SymPy -> SX
+    laws/         build_functions        -> every CasADi Function of the package
+    codegen/      render_package         -> {relative path: text}
+
+`generate(path)` runs them in that order and reports each stage's wall time to
+an optional callback (the CLI prints them).  `cached_package_dir(path)` keeps a
+description's package in the user cache, generated once per content.
 """
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .cexport import c_export_files
-from .dynamics import joint_torque_columns
-from .emit import law_context, render_package
-from .kinematics import Intermediates, JointSymbols, motion_recursion
-from .laws import build_functions
-from .regressor import RegressorModel, regressor_model
-from .robot import Robot, load_robot
+import casadi as ca
+import numpy as np
+
+from . import __version__
+from .codegen.c_export import c_export_files
+from .codegen.package_files import render_package
+from .codegen.writer import write_package
+from .description import Robot, description_digest, load_robot
+from .description.controller_table import ArmData, controller_config
+from .laws import LawContext, build_functions
+from .resources import templates_dir
+from .symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
+from .symbolic.newton_euler import joint_torque_columns
+from .symbolic.regressor import RegressorModel, regressor_model
+from .symbolic.to_casadi import regressor_function
+from .toolchain import cache_dir
 
 Report = Callable[[str, float], None]
+GENERATOR_FOLDERS = ("description", "symbolic", "laws", "codegen")  # their sources key the package cache
 
 
 @dataclass
@@ -52,49 +69,64 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
         if report is not None:
             report(name, timings[name])
 
-    with stage("parsing"):
+    with stage("description"):
         robot = load_robot(path)
     with stage("kinematics"):
         symbols = JointSymbols.make(robot.n_joints)
         names = Intermediates()
         motions = motion_recursion(robot, symbols, names)
-    with stage("dynamics"):
+    with stage("newton_euler"):
         torques = joint_torque_columns(motions, names)
     with stage("regressor"):
         model = regressor_model(robot, symbols, names, torques)
     with stage("laws"):
         functions = build_functions(law_context(model))
         check_controller_table(robot, model, functions)
-    with stage("emit"):
+    with stage("codegen"):
         extra = c_export_files(functions, robot.name) if c_export else {}
         files = render_package(model, functions, extra)
     return GeneratedPackage(robot, model, files, timings)
 
 
-def check_controller_table(robot: Robot, model: RegressorModel, functions: dict) -> None:
+def law_context(model: RegressorModel) -> LawContext:
+    """What the laws need from the symbolic stage: the SX regressor and the dimensions."""
+    robot = model.robot
+    return LawContext(robot.name, regressor_function(model), robot.n_joints, len(model.base.names),
+                      model.base.values, robot.flexibility("link_damping"))
+
+
+def check_controller_table(robot: Robot, model: RegressorModel, functions: dict[str, ca.Function]) -> None:
     """Validate the description's [controller] table now, against the derived dimensions (exit 2)."""
-    from types import SimpleNamespace
-
-    from .runtime.config import controller_config
-
-    package_like = SimpleNamespace(
-        NAME=robot.name, N_JOINTS=robot.n_joints, BASE_PARAMETER_NAMES=model.base.names,
-        BASE_PARAMETER_VALUES=model.base.values, STIFFNESS=robot.flexibility("stiffness"),
-        MOTOR_INERTIA=robot.flexibility("motor_inertia"), functions=lambda: functions)
-    controller_config(package_like, robot.controller, source=f"{robot.source}: controller")
+    inertia = np.array(functions[f"{robot.name}_inertia"](q=np.zeros(robot.n_joints))["D"])
+    arm = ArmData(robot.name, robot.n_joints, model.base.names, model.base.values, robot.flexibility("stiffness"),
+                  robot.flexibility("motor_inertia"), inertia)
+    controller_config(arm, robot.controller, source=f"{robot.source}: controller")
 
 
-def cached_package(path: str | Path, report: Report | None = None):
-    """Generate a description's package into the user cache (once per content) and import it."""
-    import hashlib
+def cached_package_dir(path: str | Path, report: Report | None = None) -> Path:
+    """A description's package in the user cache, generated only when the description or the generator changed.
 
-    from .emit import write_package
-    from .runtime.package import load_package
-    from .runtime.simulate import cache_dir
-
+    Keyed by the description's content (its TOML and the URDF it names), the generator
+    version and the generator's own sources, so `simulate` of a description derives once per change.
+    """
+    digest = hashlib.sha256(f"{description_digest(path)}|{__version__}|{_generator_digest()}".encode()).hexdigest()
+    folder = cache_dir() / "packages" / digest[:16]
+    found = [p.parent for p in folder.glob("*/MANIFEST.json")]
+    if found:
+        return found[0]
     package = generate(path, report)
-    digest = hashlib.sha256(package.files["MANIFEST.json"].encode()).hexdigest()[:16]
-    target = cache_dir() / "packages" / f"{package.name}-{digest}" / package.name
-    if not (target / "MANIFEST.json").exists():
-        write_package(package.files, target, package.robot.source, force=True)
-    return load_package(target)
+    return write_package(package.files, folder / package.name, package.robot.source, force=True)
+
+
+_GENERATOR_DIGEST: list[str] = []
+
+
+def _generator_digest() -> str:
+    if not _GENERATOR_DIGEST:
+        root = Path(__file__).resolve().parent
+        h = hashlib.sha256()
+        files = [p for folder in GENERATOR_FOLDERS for p in sorted((root / folder).rglob("*.py"))]
+        for p in [*files, *sorted(templates_dir().glob("*.j2"))]:
+            h.update(p.read_bytes())
+        _GENERATOR_DIGEST.append(h.hexdigest())
+    return _GENERATOR_DIGEST[0]

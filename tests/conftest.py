@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +16,18 @@ ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
 GENERATED = ROOT / "generated"
 BUNDLED = ("single_link", "planar_2r", "puma560", "panda")
+
+
+def pytest_configure(config):
+    """One temporary package and compiled-chunk cache for the whole session (subprocesses inherit it),
+    so a run never depends on, or fills, the user's real cache."""
+    if "FLEXJOINT_GEN_TEST_CACHE" not in os.environ:
+        os.environ["FLEXJOINT_GEN_TEST_CACHE"] = tempfile.mkdtemp(prefix="flexjoint_gen_test_cache_")
+    os.environ["FLEXJOINT_GEN_CACHE"] = os.environ["FLEXJOINT_GEN_TEST_CACHE"]
+
+
+def pytest_unconfigure(config):
+    shutil.rmtree(os.environ.pop("FLEXJOINT_GEN_TEST_CACHE", ""), ignore_errors=True)
 
 
 def assert_close(actual, expected, rtol: float, what: str, seed: int | None = None, atol_scale: float = 1.0):

@@ -20,10 +20,10 @@ import numpy as np
 import pytest
 from conftest import ROBOTS, ROOT, assert_close
 
-from flexjoint_gen.cexport import C_DIR, CCompilerNotFound, c_export_files, compile_shared_library
-from flexjoint_gen.emit import law_context
+from flexjoint_gen.codegen.c_export import C_DIR, c_export_files, compile_shared_library
 from flexjoint_gen.laws import build_functions
-from flexjoint_gen.pipeline import generate
+from flexjoint_gen.pipeline import generate, law_context
+from flexjoint_gen.toolchain import CCompilerNotFound
 
 RTOL = 1e-12
 N_INPUTS = 20
@@ -108,12 +108,13 @@ def test_export_is_deterministic(robot, tmp_path):
     assert not list(Path.cwd().glob(f"{robot}.[ch]")), "c_export_files wrote into the cwd"
 
 
+@pytest.mark.slow
 def test_export_is_identical_under_another_hash_seed():
     script = ("import hashlib, json\n"
               "from flexjoint_gen.pipeline import generate\n"
               "from flexjoint_gen.laws import build_functions\n"
-              "from flexjoint_gen.emit import law_context\n"
-              "from flexjoint_gen.cexport import c_export_files\n"
+              "from flexjoint_gen.pipeline import law_context\n"
+              "from flexjoint_gen.codegen.c_export import c_export_files\n"
               f"p = generate({str(ROBOTS / 'single_link.toml')!r})\n"
               "files = c_export_files(build_functions(law_context(p.model)), 'single_link')\n"
               "print(json.dumps({k: hashlib.sha256(v.encode()).hexdigest() for k, v in files.items()}))\n")
@@ -127,6 +128,7 @@ def test_export_is_identical_under_another_hash_seed():
 
 @needs_cc
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make on PATH")
+@pytest.mark.slow
 def test_makefile_builds_the_library(tmp_path):
     c_dir = write_files(c_export_files(package_functions("single_link"), "single_link"), tmp_path)
     subprocess.run(["make", "-s", "-C", str(c_dir)], check=True, capture_output=True)

@@ -13,7 +13,7 @@ from conftest import ROOT
 from flexjoint_gen import __version__
 from flexjoint_gen.cli import main
 
-STAGES = ("parsing", "kinematics", "dynamics", "regressor", "laws", "emit")
+STAGES = ("description", "kinematics", "newton_euler", "regressor", "laws", "codegen")
 PLANAR = "robots/planar_2r.toml"
 
 

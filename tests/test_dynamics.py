@@ -11,16 +11,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import BUNDLED, ROBOTS, assert_close, generated
+from support.symbolic import derive_regressor
 
-from flexjoint_gen.regressor import derive_regressor, numeric_regressor, random_states
-from flexjoint_gen.robot import load_robot
+from flexjoint_gen.description import load_robot
+from flexjoint_gen.description.export import to_urdf
+from flexjoint_gen.symbolic.base_parameters import random_states
 
 RTOL = 1e-9
 N_STATES = 20
 
 
 def pinocchio_model(robot):
-    model = pin.buildModelFromXML(robot.to_urdf())
+    model = pin.buildModelFromXML(to_urdf(robot))
     model.gravity.linear = np.asarray(robot.gravity)
     return model, model.createData()
 
@@ -59,8 +61,8 @@ def test_sympy_regressor_matches_pinocchio_regressor(case, seed):
     n = robot.n_joints
     rng = np.random.default_rng(seed)
     q, v, vr, a = random_states(n, N_STATES, rng)
-    raw = numeric_regressor(model_s, model_s.raw_columns)(q, v, v, a)
-    base = numeric_regressor(model_s, model_s.base_columns())(q, v, v, a)
+    raw = model_s.numeric(model_s.raw_columns)(q, v, v, a)
+    base = model_s.numeric(model_s.base_columns())(q, v, v, a)
     fl = robot.flexibility("link_damping")
     for k in range(N_STATES):
         tau = pin.rnea(model, data, q[k], v[k], a[k]) + fl * v[k]
@@ -79,7 +81,7 @@ def test_base_parameter_count_is_regressor_rank(case):
     n = robot.n_joints
     rng = np.random.default_rng(7)
     q, v, vr, a = random_states(n, 60, rng)
-    stacked = numeric_regressor(model_s, model_s.raw_columns)(q, v, v, a).reshape(-1, len(model_s.raw_names))
+    stacked = model_s.numeric(model_s.raw_columns)(q, v, v, a).reshape(-1, len(model_s.raw_names))
     r = len(model_s.base.names)
     assert np.linalg.matrix_rank(stacked, tol=1e-8 * np.linalg.norm(stacked, 2)) == r
     y_pin = np.vstack([pin.computeJointTorqueRegressor(model, data, q[k], v[k], a[k]) for k in range(60)])

@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 from conftest import BUNDLED, GENERATED, ROBOTS, ROOT, assert_close, generated
 
-from flexjoint_gen.emit import SOURCE_FILE, law_context, write_package
+from flexjoint_gen.codegen.writer import SOURCE_FILE, write_package
 from flexjoint_gen.laws import build_functions
-from flexjoint_gen.pipeline import generate
-from flexjoint_gen.regressor import numeric_regressor, random_states
+from flexjoint_gen.pipeline import generate, law_context
+from flexjoint_gen.symbolic.base_parameters import random_states
 
 RTOL = 1e-12
 N_INPUTS = 20
@@ -130,7 +130,7 @@ def test_committed_functions_equal_in_memory_functions(name, seed):
 @pytest.mark.parametrize("name", BUNDLED)
 def test_generated_regressor_equals_sympy_expression(name, seed):
     model = generated_in_memory(name).model
-    evaluate = numeric_regressor(model, model.base_columns())
+    evaluate = model.numeric(model.base_columns())
     f = generated(name).functions()[f"{name}_regressor"]
     rng = np.random.default_rng(seed)
     q, dq, dq_ref, ddq_ref = random_states(model.n_joints, N_INPUTS, rng)
@@ -152,6 +152,7 @@ DUMP = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_generation_is_deterministic_across_hash_seeds(tmp_path):
     runs = {}
     for hashseed in ("0", "1"):
@@ -313,7 +314,7 @@ def test_write_package_is_atomic(tmp_path):
 
 
 def test_write_package_interrupted_during_swap(tmp_path, monkeypatch):
-    import flexjoint_gen.emit as emit
+    import flexjoint_gen.toolchain as emit
 
     package = generated_in_memory("planar_2r")
     target = tmp_path / "planar_2r"

@@ -1,7 +1,7 @@
 """`flexjoint-gen inspect` (URDF tree, chains, a robot TOML) and `flexjoint-gen new` (a DH/MDH template).
 
 The subcommands are registered on a parser of the test's own through each module's
-`add_parser`, and dispatched as `cli.main` dispatches them (RobotDescriptionError -> 2).
+`add_parser`, and dispatched as `cli.main` dispatches them (FlexjointError -> 2).
 """
 
 from __future__ import annotations
@@ -14,9 +14,12 @@ import numpy as np
 import pytest
 from conftest import ROBOTS
 
-from flexjoint_gen import scaffold, urdf_inspect
+from flexjoint_gen.cli import inspect as urdf_inspect
+from flexjoint_gen.cli import new as scaffold
+from flexjoint_gen.description import LINK_FIELDS, load_robot
+from flexjoint_gen.description import urdf as urdf_reader
+from flexjoint_gen.errors import DescriptionError, FlexjointError
 from flexjoint_gen.pipeline import generate
-from flexjoint_gen.robot import LINK_FIELDS, RobotDescriptionError, load_robot
 
 # Two branches below `torso` (the arm and a pan mast), a fixed joint on the arm (to a massless
 # tool flange) and one off it (a camera), a continuous elbow, a massless base link, and a mesh
@@ -77,7 +80,7 @@ def run(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except RobotDescriptionError as exc:
+    except FlexjointError as exc:
         for line in str(exc).splitlines():
             print(f"error: {line}", file=sys.stderr)
         return 2
@@ -198,8 +201,8 @@ def test_inspect_bad_urdf_exits_2(tmp_path, capsys, xml, message):
 
 
 def test_inspect_read_urdf_raises():
-    with pytest.raises(RobotDescriptionError, match="cannot read file"):
-        urdf_inspect.read_urdf(ROBOTS / "no_such.urdf")
+    with pytest.raises(DescriptionError, match="cannot read file"):
+        urdf_reader.read_urdf(ROBOTS / "no_such.urdf")
 
 
 @pytest.mark.parametrize("text, name", [("Bench-Arm 2", "bench_arm_2"), ("2dof", "robot_2dof"), ("class", "class_"),

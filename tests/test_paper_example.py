@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from conftest import generated
 
-from flexjoint_gen.cases import reference
 from flexjoint_gen.runtime import simulate
+from flexjoint_gen.runtime.cases import reference
 
 
 @pytest.fixture(scope="module")

@@ -43,10 +43,11 @@ def test_rk4_conserves_energy_without_torque_and_damping(planar):
     """tau = 0, B_m = 0, F_l = 0: kinetic + spring + gravity energy constant to 1e-6 (relative) over 5 s, h = 0.5 ms."""
     import pinocchio as pin
 
-    from flexjoint_gen.robot import load_robot
+    from flexjoint_gen.description import load_robot
+    from flexjoint_gen.description.export import to_urdf
 
     robot = load_robot(ROBOTS / "planar_2r.toml")
-    model = pin.buildModelFromXML(robot.to_urdf())
+    model = pin.buildModelFromXML(to_urdf(robot))
     model.gravity.linear = robot.gravity
     data = model.createData()
     pkg, n = planar, 2
@@ -160,7 +161,7 @@ def test_unstable_gains_are_reported_as_divergence(single):
 
 
 def test_cli_reports_divergence_with_exit_3(tmp_path, capsys, monkeypatch):
-    import flexjoint_gen.cli as cli
+    import flexjoint_gen.cli.simulate as cli
 
     real = cli.simulate
     monkeypatch.setattr(cli, "simulate", lambda *a, **k: real(*a, **(k | {"gains": {"gamma": 50.0, "kd2": 0.5}})))
@@ -225,12 +226,13 @@ def test_user_callable_reference(single):
 @pytest.mark.parametrize("name", ["single_link", "planar_2r"])
 def test_robot_scaled_defaults_keep_a_new_description_bounded(name):
     """Without a [controller] table the defaults (config.default_gains, default_sampling_time) are stable."""
-    from flexjoint_gen.cases import reference
-    from flexjoint_gen.runtime.config import controller_config, default_sampling_time
+    from flexjoint_gen.description.controller_table import default_sampling_time
+    from flexjoint_gen.runtime.cases import reference
+    from flexjoint_gen.runtime.config import arm_data, controller_config
 
     pkg = generated(name)
     cfg = controller_config(pkg, {})
-    assert cfg.Ts == default_sampling_time(pkg) and cfg.gains.kd2[0] * cfg.Ts / pkg.MOTOR_INERTIA[0] < 2
+    assert cfg.Ts == default_sampling_time(arm_data(pkg)) and cfg.gains.kd2[0] * cfg.Ts / pkg.MOTOR_INERTIA[0] < 2
     for case in ("point_to_point", "sines"):
         res = simulate(pkg, reference(case, pkg.N_JOINTS, 6.0, target=0.5), config=cfg, t_end=6.0, progress=False)
         assert not res.metrics["diverged"] and res.metrics["final_error"] < 0.3, (case, res.metrics)

@@ -20,11 +20,11 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from conftest import ROBOTS
+from support.symbolic import cached_package
 
-from flexjoint_gen import sweep as sw
+from flexjoint_gen import study as sw
 from flexjoint_gen.cli import main
-from flexjoint_gen.pipeline import cached_package
-from flexjoint_gen.runtime import ConfigError
+from flexjoint_gen.errors import SpecError
 
 SMALL = """\
 samples = 40
@@ -105,7 +105,7 @@ def _samples(table) -> list[int]:
 def test_invalid_spec_is_rejected(tmp_path, robot, capsys, body, message):
     spec = tmp_path / "bad.toml"
     spec.write_text(body)
-    with pytest.raises(ConfigError, match=message.replace("[", r"\[")):
+    with pytest.raises(SpecError, match=message.replace("[", r"\[")):
         sw.load_spec(spec)
     assert main(["sweep", str(robot), "--spec", str(spec), "-o", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err
@@ -183,6 +183,7 @@ def _assert_rows_match_simulate(pkg, spec, samples, rows) -> None:
 # ------------------------------------------------------------- sweeps on a cluster
 
 
+@pytest.mark.slow
 def test_small_sweep_table_and_figures(reference_run, spec_path):
     out, table = reference_run
     spec = sw.load_spec(spec_path)
@@ -202,6 +203,7 @@ def test_small_sweep_table_and_figures(reference_run, spec_path):
     assert "summary.png" in figures and sum(name.startswith("worst") for name in figures) >= 5, figures
 
 
+@pytest.mark.slow
 def test_same_table_with_one_worker_and_other_batches(reference_run, robot, tmp_path):
     _, expected = reference_run
     one = sw.sweep(robot, _spec(SMALL), tmp_path / "one", workers=1, quiet=True, figures=False)
@@ -211,6 +213,7 @@ def test_same_table_with_one_worker_and_other_batches(reference_run, robot, tmp_
     assert again.table.equals(expected)
 
 
+@pytest.mark.slow
 def test_resume_skips_finished_samples(reference_run, robot, client, tmp_path, seed):
     _, expected = reference_run
     out = tmp_path / "resume"
@@ -242,6 +245,7 @@ def test_resume_skips_finished_samples(reference_run, robot, client, tmp_path, s
     assert done.computed == 0 and done.table.equals(expected)
 
 
+@pytest.mark.slow
 def test_other_spec_in_same_folder_is_rejected(reference_run, robot, tmp_path, capsys):
     out, _ = reference_run
     other = tmp_path / "other.toml"
@@ -250,6 +254,7 @@ def test_other_spec_in_same_folder_is_rejected(reference_run, robot, tmp_path, c
     assert "holds the results of another sweep" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_absurd_stiffness_is_flagged_diverged(robot, client, tmp_path):
     spec = sw.parse_spec({"samples": 4, "t_end": 2.0, "max_substeps": 20, "batch": 2,
                           "axes": {"stiffness_scale": [1.0, 1e6]}})
@@ -261,6 +266,7 @@ def test_absurd_stiffness_is_flagged_diverged(robot, client, tmp_path):
         assert r["final_error"] is None
 
 
+@pytest.mark.slow
 def test_killed_worker_loses_no_sample(reference_run, robot, tmp_path):
     """SIGKILL one of two worker processes after the first part: every sample still lands exactly once."""
     from distributed import Client, LocalCluster
@@ -292,6 +298,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_existing_scheduler_address(reference_run, robot, spec_path, tmp_path):
     _, expected = reference_run
     port = _free_port()

@@ -14,7 +14,7 @@ import pytest
 from conftest import ROBOTS
 
 from flexjoint_gen.cli import main
-from flexjoint_gen.robot import load_robot
+from flexjoint_gen.description import load_robot
 
 # the link table without its [controller] table, so that cases can declare their own
 PLANAR = (ROBOTS / "planar_2r.toml").read_text(encoding="utf-8").split("\n[controller]")[0] + "\n"

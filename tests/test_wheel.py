@@ -25,8 +25,9 @@ from conftest import ROOT
 
 from flexjoint_gen import __version__
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("build") is None,
-                                reason="needs the `build` package (pip install build)")
+pytestmark = [pytest.mark.slow,  # make test-fast skips this module (docs/architecture.md)
+              pytest.mark.skipif(importlib.util.find_spec("build") is None,
+                                 reason="needs the `build` package (pip install build)")]
 
 COPY_IGNORED = {".git", ".venv", "generated", "build", "dist", "out", ".pytest_cache", "bench", "examples"}
 SCRATCH = ("robots/_scratch.toml", "robots/_cache/entry.toml", "robots/__pycache__/stale.pyc",

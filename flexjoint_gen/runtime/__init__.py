@@ -1,6 +1,11 @@
-"""Thin runtime: simulate a generated package's closed loop (needs casadi and numpy, not sympy)."""
+"""Runtime: simulate a generated package's closed loop (needs casadi and numpy, not sympy).
 
-from .config import ConfigError, controller_config
+It stands on the generated package's contract (package.py) and the description's
+`[controller]` schema; it imports nothing of the generator.
+"""
+
+from ..errors import ConfigError
+from .config import controller_config
 from .package import load_package
 from .references import Constant, FromCallable, Septic, SumOfSines, cosine, sum_of_sines
 from .result import SimulationResult

@@ -70,12 +70,13 @@ class SimulationResult:
         return self.qmd_hat - self.qm
 
     def plot(self, kind: str, path: str | Path | None = None, title: str | None = None):
-        """Paper-style figure (see flexjoint_gen.plots.FIGURES); returns the matplotlib Figure."""
-        from .. import plots
+        """Paper-style figure (see flexjoint_gen.plotting.figures.FIGURES); returns the matplotlib Figure."""
+        from ..plotting import figures
 
-        return plots.plot(self, kind, path, title)
+        return figures.plot(self, kind, path, title)
 
-    def to_csv(self, path: str | Path) -> None:
+    def to_csv(self, path: str | Path, every: int = 1) -> None:
+        """Every array as columns, one row per `every`-th sample (every = 10 at 5 kHz: a 500 Hz log)."""
         columns, header = [], []
         for name in ARRAYS:
             value = getattr(self, name)
@@ -86,7 +87,7 @@ class SimulationResult:
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(header)
-            writer.writerows(np.column_stack(columns).tolist())
+            writer.writerows(np.column_stack(columns)[::every].tolist())
 
 
 def compute_metrics(res: SimulationResult) -> dict:

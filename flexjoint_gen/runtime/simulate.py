@@ -1,43 +1,44 @@
-"""Pipeline stage 7: a generated package + reference + settings -> `SimulationResult` (paper section 4).
+"""Runtime: a generated package + reference + settings -> `SimulationResult` (paper section 4).
 
 Three engines run the same sampled loop (step.py):
 
-* "compiled": chunks of samples as one `mapaccum` Function, code-generated to C
-  and compiled once per package and controller (cached), so Python is out of
-  the inner loop (DESIGN: where the time goes);
+* "compiled": the chunk engine (engine.py) on C compiled once per package and
+  controller (cached), so Python is out of the inner loop (DESIGN: where the time goes);
 * "vm": the same chunk Function on CasADi's virtual machine (no compiler);
 * "python": the readable reference: a plain Python loop calling the
   package's Functions one by one; the tests check the engines against it.
 
-A NaN, an inf or a state beyond `BOUNDS` stops the run with
+A NaN, an inf or a state beyond `engine.BOUNDS` stops the run with
 `SimulationDiverged`, which names the time and the stage and keeps the
 partial result.
 """
 
 from __future__ import annotations
 
-import hashlib
-import inspect
-import os
 import sys
-import tempfile
-from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
-from ..cexport import CCompilerNotFound, c_compiler, run_compiler
-from . import step as step_module
-from .config import CONTROLLERS, K_FLOOR_FRACTION, ConfigError, ControllerConfig, controller_config, fastest_mode
+from ..description.controller_table import CONTROLLERS, ControllerConfig, fastest_mode
+from ..errors import ConfigError
+from .config import arm_data, controller_config
+from .engine import (
+    BOUNDS,
+    CHUNK,
+    OMEGA_H,
+    chunk_function,
+    default_substeps,
+    leaves_bounds,
+    package_identity,
+    run_chunks,
+    sample_count,
+)
 from .package import load_package
 from .references import as_reference
 from .result import SimulationResult
-from .step import Layout, initial_controller_state, pack_parameters, rk4, sample_step
+from .step import Layout, initial_controller_state, pack_parameters, rk4
 
-CHUNK = 100  # samples per mapaccum call (1 s at Ts = 0.01): divergence check and progress granularity
-BOUNDS = {"angle": 1e3, "velocity": 1e5, "torque": 1e7}
 ENGINES = ("compiled", "vm", "python")
-OMEGA_H = 0.1  # RK4 resolves the fastest mode with >= 60 steps per period
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
 
 
@@ -77,7 +78,7 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
     if not (np.isfinite(t_end) and t_end > 0 and np.isfinite(Ts) and 0 < Ts <= t_end):
         raise ConfigError([f"t_end, Ts: need 0 < Ts <= t_end (got Ts={Ts}, t_end={t_end})"])
     layout = Layout(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES))
-    steps = max(1, int(np.ceil(t_end / Ts - 1e-9)))
+    steps = sample_count(t_end, Ts)
     t = np.arange(steps) * Ts
     refs = as_reference(reference, layout.n)(t)
     x = np.zeros(4 * layout.n) if x0 is None else _finite_vector(x0, 4 * layout.n, "x0")
@@ -88,15 +89,16 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
         raise ConfigError([f"substeps: must be an integer >= 1, got {substeps!r}"])
     substeps = substeps or _default_substeps_cached(pkg, Ts, (plant or {}).get("K"))
     if substeps > MAX_SUBSTEPS:
+        omega = fastest_mode(arm_data(pkg), (plant or {}).get("K"))
         raise ConfigError([f"Ts: {Ts:g} s needs {substeps} RK4 substeps to resolve the fastest spring mode "
-                           f"({fastest_mode(pkg, (plant or {}).get('K')):.0f} rad/s); use Ts <= "
-                           f"{MAX_SUBSTEPS * OMEGA_H / fastest_mode(pkg, (plant or {}).get('K')):.2g} s"])
+                           f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * OMEGA_H / omega:.2g} s"])
     show = sys.stderr.isatty() if progress is None else progress
     if engine == "python":
         xs, cs, logs = _run_python(pkg, controller, cfg.switching, substeps, x, c, refs, par, layout, show)
     else:
         fn = chunk_function(pkg, controller, cfg.switching, substeps, compiled=(engine == "compiled"))
-        xs, cs, logs = _run_chunks(fn, x, c, refs, par, steps, show)
+        ref_rows = refs.transpose(1, 0, 2).reshape(1, steps, -1)  # (1, steps, 5n): derivative k, joint j
+        [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows, par[None], steps, _progress if show else None)
     return result_from_logs(pkg, layout, controller, cfg, t, refs, xs, cs, logs)
 
 
@@ -124,107 +126,10 @@ _SUBSTEPS: dict[tuple, int] = {}
 
 
 def _default_substeps_cached(pkg, Ts: float, stiffness=None) -> int:
-    key = (_identity(pkg), Ts, None if stiffness is None else tuple(np.asarray(stiffness, dtype=float)))
+    key = (package_identity(pkg), Ts, None if stiffness is None else tuple(np.asarray(stiffness, dtype=float)))
     if key not in _SUBSTEPS:
         _SUBSTEPS[key] = default_substeps(pkg, Ts, stiffness)
     return _SUBSTEPS[key]
-
-
-def default_substeps(pkg, Ts: float, stiffness=None) -> int:
-    """RK4 substeps so that h * omega_max <= OMEGA_H for the fastest spring mode (true K), at least 10."""
-    return max(10, int(np.ceil(Ts * fastest_mode(pkg, stiffness) / OMEGA_H)))
-
-
-# ------------------------------------------------------------- chunked engines
-
-
-_CHUNKS: dict[tuple, ca.Function] = {}
-
-
-def _identity(pkg) -> tuple:
-    """A package's identity for the in-memory caches: its path and the state of its functions.py."""
-    stat = (Path(pkg.__file__).parent / "functions.py").stat()
-    return pkg.__file__, stat.st_mtime_ns, stat.st_size
-
-
-def chunk_function(pkg, controller: str, switching: str, substeps: int, compiled: bool) -> ca.Function:
-    """CHUNK samples in one Function (x0, c0, refs, par) -> (X, C, L); built once per process."""
-    key = (_identity(pkg), controller, switching, substeps, compiled)
-    if key not in _CHUNKS:
-        _CHUNKS[key] = _build_chunk_function(pkg, controller, switching, substeps, compiled)
-    return _CHUNKS[key]
-
-
-def _build_chunk_function(pkg, controller: str, switching: str, substeps: int, compiled: bool) -> ca.Function:
-    step = sample_step(pkg, controller, switching, substeps)
-    acc = step.mapaccum("acc", CHUNK, 2)
-    x0, c0 = ca.MX.sym("x0", step.size1_in(0)), ca.MX.sym("c0", step.size1_in(1))
-    refs = ca.MX.sym("refs", step.size1_in(2), CHUNK)
-    par = ca.MX.sym("par", step.size1_in(3))
-    outs = acc(x0, c0, refs, ca.repmat(par, 1, CHUNK))
-    name = f"{step.name()}_{substeps}_chunk"
-    fn = ca.Function(name, [x0, c0, refs, par], list(outs), ["x0", "c0", "refs", "par"], ["X", "C", "L"])
-    if not compiled:
-        return fn
-    try:
-        c_compiler()
-    except CCompilerNotFound:
-        print("note: no C compiler found, simulating on CasADi's virtual machine", file=sys.stderr)
-        return fn
-    return _compiled(fn, _cache_key(pkg, controller, switching, substeps))
-
-
-def _cache_key(pkg, controller: str, switching: str, substeps: int) -> str:
-    h = hashlib.sha256()
-    h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
-    h.update(inspect.getsource(step_module).encode())
-    h.update(f"{controller}|{switching}|{substeps}|{CHUNK}|{ca.__version__}".encode())
-    return h.hexdigest()[:20]
-
-
-def cache_dir() -> Path:
-    base = os.environ.get("FLEXJOINT_GEN_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "flexjoint_gen")
-    return Path(base)
-
-
-def _compiled(fn: ca.Function, key: str) -> ca.Function:
-    so = cache_dir() / f"{fn.name()}_{key}.so"
-    if not so.exists():
-        so.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=so.parent) as tmp:
-            cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-            cg.add(fn)
-            cg.generate(tmp + os.sep)
-            run_compiler([c_compiler(), "-O1", "-fPIC", "-shared", f"{fn.name()}.c", "-o", so.name, "-lm"],
-                         Path(tmp))
-            os.replace(Path(tmp) / so.name, so)  # atomic: concurrent runs never load a half-written library
-    return ca.external(fn.name(), str(so))
-
-
-def _run_chunks(fn: ca.Function, x, c, refs, par, steps: int, show: bool):
-    n_chunks = -(-steps // CHUNK)
-    ref_rows = refs.transpose(0, 2, 1).reshape(-1, steps)  # (5n, steps), row = derivative k, joint j
-    xs, cs, logs = [], [], []
-    for k in range(n_chunks):
-        block = ref_rows[:, k * CHUNK:(k + 1) * CHUNK]
-        if block.shape[1] < CHUNK:  # pad the last chunk with its last reference sample; discarded below
-            block = np.hstack([block, np.repeat(block[:, -1:], CHUNK - block.shape[1], axis=1)])
-        out_x, out_c, out_l = (np.array(o) for o in fn(x, c, block, par))
-        xs.append(np.column_stack([x, out_x[:, :-1]]))
-        cs.append(np.column_stack([c, out_c[:, :-1]]))
-        logs.append(out_l)
-        x, c = out_x[:, -1], out_c[:, -1]
-        if show:
-            _progress(k + 1, n_chunks)
-        if _blown_up(out_x):
-            break
-    return (np.hstack(xs)[:, :steps].T, np.hstack(cs)[:, :steps].T, np.hstack(logs)[:, :steps].T)
-
-
-def _blown_up(x: np.ndarray) -> bool:
-    """Stop integrating: a state is non-finite or beyond the velocity bound (result_from_logs says which)."""
-    return not (np.all(np.isfinite(x)) and np.all(np.abs(x) < BOUNDS["velocity"]))
 
 
 def _progress(done: int, total: int) -> None:
@@ -233,6 +138,7 @@ def _progress(done: int, total: int) -> None:
     end = "\n" if done == total else ""
     print(f"\r  simulating [{'#' * filled}{'.' * (width - filled)}] {done}/{total} s-chunks", end=end,
           file=sys.stderr, flush=True)
+
 
 
 # ------------------------------------------------------------- python reference engine
@@ -257,7 +163,7 @@ def _run_python(pkg, controller, switching, substeps, x, c, refs, par, layout: L
         state["stage"] = np.array([stage], dtype=float)
         if show and (k + 1) % CHUNK == 0:
             _progress((k + 1) // CHUNK, -(-steps // CHUNK))
-        if _blown_up(x):
+        if leaves_bounds(x):
             break
     return np.array(xs), np.array(cs), np.array(logs)
 
@@ -346,6 +252,3 @@ def _first_bad(xs: np.ndarray, logs: np.ndarray) -> int | None:
     bad = np.flatnonzero(~ok)
     return int(bad[0]) if bad.size else None
 
-
-__all__ = ["simulate", "SimulationDiverged", "chunk_function", "default_substeps", "result_from_logs",
-           "K_FLOOR_FRACTION"]

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .config import K_FLOOR_FRACTION, ControllerConfig
+from ..description.controller_table import K_FLOOR_FRACTION, ControllerConfig
 
 MX = ca.MX
 

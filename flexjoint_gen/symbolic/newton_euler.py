@@ -1,4 +1,4 @@
-"""Pipeline stage 3: body motions -> the rigid-link dynamics, linear in the inertial parameters.
+"""Stage 2 (symbolic): body motions -> the rigid-link dynamics, linear in the inertial parameters.
 
 For every body the passivity-based (Slotine-Li / Niemeyer-Slotine) Newton-Euler
 wrench in its own frame is
@@ -16,9 +16,9 @@ them onto every joint axis between the body and the base.  Adding the link
 viscous friction F_l q'_ref (one parameter FV per joint) completes eq 1's
 rigid part:  tau = D q''_ref + C q'_ref + G + F_l q'_ref = Y(q, q', q'_ref, q''_ref) P.
 
-D, C and G themselves are read off that linear map (`regressor.py` and
-`laws.py`): D = d(YP)/dq''_ref, C = d(YP)/dq'_ref - F_l, G = YP at zero
-velocities and accelerations; exact, since YP is linear in q''_ref and q'_ref.
+D, C and G themselves are read off that linear map (`laws/rigid.py`):
+D = d(YP)/dq''_ref, C = d(YP)/dq'_ref - F_l, G = YP at zero velocities
+and accelerations; exact, since YP is linear in q''_ref and q'_ref.
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from ..description import Body
 from .kinematics import BodyMotion, Intermediates, add, cross, matvec
-from .robot import Body
 
 INERTIAL_PARAMETERS = ("XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M")
 FRICTION_PARAMETER = "FV"

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .runtime.references import Septic, cosine, sum_of_sines
+from .references import Septic, cosine, sum_of_sines
 
 CASES = ("regulation", "tracking", "point_to_point", "sines")
 FIGURES = {"regulation": ("fig1_1", "fig1_2", "estimates", "torque"),

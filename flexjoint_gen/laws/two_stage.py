@@ -1,18 +1,9 @@
-"""Pipeline stage 5: the regressor Function -> the paper's plant and control laws as CasADi Functions.
+"""Stage 3 (laws): eq 34 and the two-stage adaptive controller of ERRATA.md as CasADi Functions.
 
-Takes the symbolic regressor Y(q, q', q'_ref, q''_ref) over the base
-parameters (emitted from SymPy to CasADi SX by `emit.py`) and builds, in SX,
-every law of ERRATA.md:
-
-* the flexible-joint plant, eqs 1-2 (with link friction), x = [q, q', q_m, q_m']
-* D, C, G of eq 1, read off the linear map Y P (dynamics.py docstring)
 * eq 34 and its two time derivatives (P^, K^ held constant; exact forward AD)
 * stage 1: control eq 36, extended adaptation eqs 38-39
 * stage 2: control eq 40 with lambda of eq 24, adaptation eq 41
 * the known-parameter two-stage controller, eqs 19 and 30 with eqs 4-6
-
-Gains, eps, mu and true parameters are Function inputs, never constants.
-Input and output names and their order are the generated package's contract.
 """
 
 from __future__ import annotations
@@ -20,87 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
-SX = ca.SX
-
-REFERENCE_INPUTS = ("qd", "dqd", "ddqd", "d3qd", "d4qd")
-
-
-@dataclass(frozen=True)
-class LawContext:
-    """What every law needs: the regressor Function and the dimensions."""
-
-    name: str
-    regressor: ca.Function  # (q, dq, dq_ref, ddq_ref) -> Y, n x r
-    n: int
-    r: int
-    base_values: np.ndarray
-    link_damping: np.ndarray
-
-    def fn(self, quantity: str, inputs: dict[str, SX], outputs: dict[str, SX]) -> ca.Function:
-        # common-subexpression elimination: Y is called several times with shared arguments
-        expressions = ca.cse(list(outputs.values()))
-        return ca.Function(f"{self.name}_{quantity}", list(inputs.values()), expressions,
-                           list(inputs), list(outputs))
-
-    def vec(self, name: str, size: int | None = None) -> SX:
-        return SX.sym(name, self.n if size is None else size)
-
-    def reference_symbols(self) -> dict[str, SX]:
-        return {k: self.vec(k) for k in REFERENCE_INPUTS}
-
-
-def _split_state(x: SX, n: int) -> tuple[SX, SX, SX, SX]:
-    return x[:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:]
-
-
-# ------------------------------------------------------------- rigid dynamics
-
-
-def rigid_terms(ctx: LawContext, q: SX, dq: SX, p: SX) -> tuple[SX, SX]:
-    """D(q) and h = C(q,q')q' + G(q) + F_l q' of eq 1, from Y P (linear in q''_ref)."""
-    a = SX.sym("a", ctx.n)
-    d = ca.jacobian(ctx.regressor(q, SX.zeros(ctx.n), SX.zeros(ctx.n), a) @ p, a)
-    h = ctx.regressor(q, dq, dq, SX.zeros(ctx.n)) @ p
-    return d, h
-
-
-def plant(ctx: LawContext) -> ca.Function:
-    """Eqs 1-2: x' for x = [q, q', q_m, q_m'], true base parameters P and K, D_m, B_m."""
-    i = {"x": ctx.vec("x", 4 * ctx.n), "tau": ctx.vec("tau"), "P": ctx.vec("P", ctx.r),
-         "K": ctx.vec("K"), "Dm": ctx.vec("Dm"), "Bm": ctx.vec("Bm")}
-    q, dq, qm, dqm = _split_state(i["x"], ctx.n)
-    d, h = rigid_terms(ctx, q, dq, i["P"])
-    spring = i["K"] * (q - qm)
-    ddq = ca.solve(d, -h - spring)
-    ddqm = (i["tau"] - i["Bm"] * dqm + spring) / i["Dm"]
-    return ctx.fn("plant", i, {"dx": ca.vertcat(dq, ddq, dqm, ddqm)})
-
-
-def inertia(ctx: LawContext) -> ca.Function:
-    q = ctx.vec("q")
-    d, _ = rigid_terms(ctx, q, SX.zeros(ctx.n), SX(ctx.base_values))
-    return ctx.fn("inertia", {"q": q}, {"D": d})
-
-
-def coriolis(ctx: LawContext) -> ca.Function:
-    """C(q, q') with property P2 (ERRATA 1): d(Y P)/dq'_ref - F_l; G and D q''_ref do not depend on q'_ref."""
-    q, dq, vr = ctx.vec("q"), ctx.vec("dq"), SX.sym("vr", ctx.n)
-    c = ca.jacobian(ctx.regressor(q, dq, vr, SX.zeros(ctx.n)) @ SX(ctx.base_values), vr)
-    return ctx.fn("coriolis", {"q": q, "dq": dq}, {"C": c - ca.diag(SX(ctx.link_damping))})
-
-
-def gravity(ctx: LawContext) -> ca.Function:
-    q = ctx.vec("q")
-    zero = SX.zeros(ctx.n)
-    return ctx.fn("gravity", {"q": q}, {"G": ctx.regressor(q, zero, zero, zero) @ SX(ctx.base_values)})
-
-
-def regressor(ctx: LawContext) -> ca.Function:
-    i = {k: ctx.vec(k) for k in ("q", "dq", "dq_ref", "ddq_ref")}
-    return ctx.fn("regressor", i, {"Y": ctx.regressor(*i.values())})
-
+from .context import REFERENCE_INPUTS, SX, LawContext, split_state
 
 # ------------------------------------------------------------- eq 34
 
@@ -139,7 +51,7 @@ class Signals:
 
 
 def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, kv2: SX) -> Signals:
-    q, dq, qm, dqm = _split_state(x, ctx.n)
+    q, dq, qm, dqm = split_state(x, ctx.n)
     qmd, dqmd, ddqmd = motor_reference_terms(ctx, ref, p, k)
     e, de = ref["qd"] - q, ref["dqd"] - dq
     em, dem = qmd - qm, dqmd - dqm
@@ -226,16 +138,3 @@ def known_control(ctx: LawContext) -> ca.Function:
                          ca.if_else(first, norm2, 1.0))
     tau2 = stage2_torque(sig, i["P"], i["Dm"], i["Bm"], i["kD"], i["mu_min"], i["mu_max"])
     return ctx.fn("known_control", i, {"tau": ca.if_else(first, tau1, tau2), "s": sig.s, "sm": sig.sm})
-
-
-LAWS = (inertia, coriolis, gravity, regressor, plant, motor_reference, stage1_control, stage1_adaptation,
-        stage2_control, stage2_adaptation, known_control)
-
-
-def build_functions(ctx: LawContext) -> dict[str, ca.Function]:
-    """Every Function of the generated package, keyed by its name `<robot>_<quantity>`."""
-    functions = {}
-    for law in LAWS:
-        f = law(ctx)
-        functions[f.name()] = f
-    return functions

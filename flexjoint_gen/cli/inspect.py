@@ -1,11 +1,11 @@
 """`flexjoint-gen inspect`: a URDF's kinematic tree, its movable-joint chains, and a starting robot TOML.
 
-A helper of pipeline stage 1 (robot.py): it takes a URDF file and gives text,
-the tree (links with mass, joints with type, axis and limits), one chain per
-leaf link, and for a chosen base and tip a robot description that `load_robot`
-reads as it is.  The XML is parsed by robot.py's URDF helpers and the chain is
-robot.py's `build_urdf_chain`, so `inspect` accepts exactly what `generate`
-accepts.  Meshes are never opened.
+It takes a URDF file and gives text: the tree (links with mass, joints with
+type, axis and limits), one chain per leaf link, and for a chosen base and tip
+a robot description that `load_robot` reads as it is.  The tree is
+description/urdf.py's `UrdfTree` and the chain description/chain.py's
+`build_urdf_chain`, so `inspect` accepts exactly what `generate` accepts.
+Meshes are never opened.
 """
 
 from __future__ import annotations
@@ -16,122 +16,18 @@ import os
 import re
 import sys
 import textwrap
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from pathlib import Path
 
-from .robot import (
-    DEFAULT_URDF_GRAVITY,
-    Body,
-    RobotDescriptionError,
-    _floats,
-    _parse_urdf_joints,
-    _parse_urdf_links,
-    _Problems,
-    _UrdfJoint,
-    build_urdf_chain,
-    read_urdf_xml,
-)
-from .scaffold import CONTROLLER_EXAMPLE, FLEX_COMMENTS, comment_line, write_description
+from ..description.chain import DEFAULT_URDF_GRAVITY, build_urdf_chain
+from ..description.model import Body
+from ..description.problems import Problems
+from ..description.scaffold import CONTROLLER_EXAMPLE, FLEX_COMMENTS, comment_line, write_description
+from ..description.urdf import UrdfJoint, UrdfTree, read_urdf
+from ..errors import DescriptionError
 
 # Placeholders for the [flexibility] table: valid (load_robot accepts them) but not identified for any robot.
 FLEXIBILITY_PLACEHOLDERS = {"stiffness": 1000.0, "motor_inertia": 0.1, "motor_damping": 0.1, "link_damping": 0.1}
 LIMIT_UNITS = {"revolute": "rad", "prismatic": "m"}
-
-
-@dataclass
-class UrdfTree:
-    """A parsed URDF: its links (None = no <inertial>), joints, and the tree they form."""
-
-    name: str
-    path: Path
-    root: ET.Element
-    links: dict[str, Body | None]
-    joints: list[_UrdfJoint]
-    limits: dict[str, tuple[float, float]]  # joint name -> (lower, upper), revolute and prismatic joints
-    root_link: str
-
-    def children(self, link: str) -> list[_UrdfJoint]:
-        return [j for j in self.joints if j.parent == link]
-
-    def leaves(self, base: str) -> list[str]:
-        """Links below `base` (or `base` itself) that have no child joint, depth first in file order."""
-        out: list[str] = []
-        stack = [base]
-        while stack:
-            link = stack.pop()
-            below = self.children(link)
-            if not below:
-                out.append(link)
-            stack.extend(j.child for j in reversed(below))
-        return out
-
-    def joints_between(self, base: str, tip: str) -> list[_UrdfJoint] | None:
-        """Joints from `base` down to `tip`, or None if `tip` is not below `base`."""
-        by_child = {j.child: j for j in self.joints}
-        joints: list[_UrdfJoint] = []
-        link = tip
-        while link != base:
-            joint = by_child.get(link)
-            if joint is None:
-                return None
-            joints.append(joint)
-            link = joint.parent
-        return joints[::-1]
-
-
-def read_urdf(path: str | Path) -> UrdfTree:
-    """Parse and check a URDF (a tree with one root); every problem is a RobotDescriptionError line."""
-    path = Path(path)
-    label = path.name
-    root = read_urdf_xml(path, label)
-    problems = _Problems(label)
-    links = _parse_urdf_links(root, problems, label)
-    joints = _parse_urdf_joints(root, problems)
-    problems.raise_if_any()
-    # _parse_urdf_joints keeps only revolute limits; a prismatic joint's limits are worth showing too
-    limits = {j.name: j.limits for j in joints if j.limits is not None}
-    for element, joint in zip(root.findall("joint"), joints):
-        limit = element.find("limit")
-        if joint.kind == "prismatic" and limit is not None:
-            limits[joint.name] = tuple(float(_floats(limit.get(k, "0"), 1, (0.0,), problems,
-                                                     f"joint {joint.name!r} limit {k}")[0])
-                                       for k in ("lower", "upper"))
-    root_link = _tree_root(links, joints, problems)
-    problems.raise_if_any()
-    return UrdfTree(root.get("name") or path.stem, path, root, links, joints, limits, root_link)
-
-
-def _tree_root(links: dict, joints: list[_UrdfJoint], problems: _Problems) -> str:
-    """The one link that is no joint's child; also checks that every link is reached from it exactly once."""
-    if not links:
-        problems.add("robot", "has no <link>")
-        return ""
-    parent_of: dict[str, str] = {}
-    for j in joints:
-        for role, link in (("parent", j.parent), ("child", j.child)):
-            if link not in links:
-                problems.add(f"joint {j.name!r}", f"{role} link {link!r} is not defined")
-        if j.child in parent_of:
-            problems.add(f"link {j.child!r}", f"is the child of two joints ({parent_of[j.child]}, {j.name}); "
-                                              "a URDF must be a tree")
-        parent_of[j.child] = j.name
-    roots = [name for name in links if name not in parent_of]
-    if len(roots) != 1:
-        problems.add("robot", f"a URDF tree has one root link, found {len(roots)}"
-                              + (f" ({', '.join(roots)})" if roots else " (every link has a parent: a loop)"))
-        return roots[0] if roots else ""
-    reached, stack = {roots[0]}, [roots[0]]
-    while stack:
-        link = stack.pop()
-        for j in joints:
-            if j.parent == link and j.child not in reached:
-                reached.add(j.child)
-                stack.append(j.child)
-    unreached = [name for name in links if name not in reached]
-    if unreached:
-        problems.add("joints", f"links not below the root {roots[0]!r} (a kinematic loop): {', '.join(unreached)}")
-    return roots[0]
 
 
 # ---------------------------------------------------------------- text
@@ -151,7 +47,7 @@ def _mass(body: Body | None) -> str:
     return "massless" if body.mass == 0 else f"{_number(body.mass)} kg"
 
 
-def joint_summary(tree: UrdfTree, joint: _UrdfJoint) -> str:
+def joint_summary(tree: UrdfTree, joint: UrdfJoint) -> str:
     """`revolute, axis [0, 0, 1], limits [-2.9, 2.9] rad` (axis in the joint frame)."""
     if joint.kind == "fixed":
         return "fixed"
@@ -255,10 +151,10 @@ def _comment(text: str) -> str:
 
 def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str:
     """A robot description for the base-to-tip chain of `tree`, with `urdf` relative to `toml_dir`."""
-    chain = build_urdf_chain(tree.root, base, tip, _Problems(tree.path.name))
+    chain = build_urdf_chain(tree.root, base, tip, Problems(tree.path.name))
     bad = [j.name for j in chain.movable if not j.name.isidentifier() or keyword.iskeyword(j.name)]
     if bad:
-        raise RobotDescriptionError([f"{tree.path.name}: joint {n!r}: flexjoint_gen needs joint names that are "
+        raise DescriptionError([f"{tree.path.name}: joint {n!r}: flexjoint_gen needs joint names that are "
                                      "Python identifiers; rename it in the URDF" for n in bad])
     try:
         urdf = Path(os.path.relpath(tree.path.resolve(), toml_dir.resolve())).as_posix()
@@ -304,17 +200,17 @@ def cmd_inspect(args) -> int:
     tree = read_urdf(args.urdf)
     base = args.base or tree.root_link
     if base not in tree.links:
-        raise RobotDescriptionError([f"{tree.path.name}: --base: no link named {base!r} in the URDF"])
+        raise DescriptionError([f"{tree.path.name}: --base: no link named {base!r} in the URDF"])
     sys.stdout.write(inspect_text(tree, base))
     if args.tip is None:
         if args.write:
             tips = [leaf for leaf in tree.leaves(base) if leaf != base]
-            raise RobotDescriptionError([(f"{tree.path.name}: --write needs --tip (leaf links below {base}: "
+            raise DescriptionError([(f"{tree.path.name}: --write needs --tip (leaf links below {base}: "
                                           f"{', '.join(tips) or 'none'})")])
         return 0
     if args.tip not in tree.links:
         below = sorted(link for link in tree.links if link != base and tree.joints_between(base, link) is not None)
-        raise RobotDescriptionError([(f"{tree.path.name}: --tip: no link named {args.tip!r} in the URDF; "
+        raise DescriptionError([(f"{tree.path.name}: --tip: no link named {args.tip!r} in the URDF; "
                                       f"links below {base}: {', '.join(below) or 'none'}")])
     if args.write:
         target = Path(args.write)

@@ -1,4 +1,4 @@
-"""Pipeline stage 2: `Robot` -> symbolic frames and the motion recursion of every body.
+"""Stage 2 (symbolic): `Robot` -> symbolic frames and the motion recursion of every body.
 
 Everything is expressed in body (joint) frames with spatial vectors split into
 angular and linear 3-vectors (Featherstone's convention: the linear part is the
@@ -12,7 +12,7 @@ propagated from the base to the tip:
 
 with  Ar_i = X Ar_parent + S a_i - (S q'_i) x Vr_i,  which is J a + J' v_ref for
 the body Jacobian J.  This is the passivity-based (Slotine-Li) form of the
-recursive Newton-Euler algorithm used by `dynamics.py` (ERRATA section 1).
+recursive Newton-Euler algorithm used by `newton_euler.py` (ERRATA section 1).
 
 Every non-trivial intermediate result gets a name (an `Intermediates` entry),
 so that expressions never swell: nothing is expanded or simplified.
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .robot import Robot
+from ..description import Robot
 
 SNAP = 1e-12  # numbers this close to 0 or +-1 become exact (rpy = pi/2 gives cos = 6e-17)
 

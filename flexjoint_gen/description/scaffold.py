@@ -1,8 +1,8 @@
-"""`flexjoint-gen new`: a commented DH or modified-DH robot description to start from.
+"""Stage 1 (description): starting descriptions for `flexjoint-gen new` and `inspect --write`.
 
-A helper of pipeline stage 1 (robot.py): it takes a robot name, a convention
+Stage 1 (description), run backwards: it takes a robot name, a convention
 and a joint count and gives the text of a `[[links]]` table description with
-every field of robot.py's link schema (`LINK_FIELDS`), its unit and frame in a
+every field of the link schema (`LINK_FIELDS`), its unit and frame in a
 comment.  The numbers are placeholders of a planar N-link arm (rods of 0.3 m
 and 1 kg swinging in the x-y plane, gravity along -y), valid as they are: the
 file loads and generates before it is edited.
@@ -11,12 +11,12 @@ file loads and generates before it is edited.
 from __future__ import annotations
 
 import keyword
-import os
-import sys
-import tempfile
 from pathlib import Path
 
-from .robot import LINK_FIELDS, RobotDescriptionError, load_robot
+from ..errors import DescriptionError, OutputError
+from ..toolchain import write_atomically
+from . import load_robot
+from .model import LINK_FIELDS
 
 LINK_LENGTH = 0.3  # m, each placeholder rod
 LINK_MASS = 1.0  # kg
@@ -78,7 +78,7 @@ def _check(name: str, joints: int, convention: str) -> None:
     if convention not in ("dh", "mdh"):
         problems.append(f"new: convention must be \"dh\" or \"mdh\", got {convention!r}")
     if problems:
-        raise RobotDescriptionError(problems)
+        raise DescriptionError(problems)
 
 
 def comment_line(code: str, comment: str) -> str:
@@ -159,40 +159,13 @@ def write_description(text: str, target: Path, force: bool) -> None:
 
     It is checked where it will live, so that a relative `urdf` path resolves as it will.
     """
+    if target.is_dir():
+        raise OutputError(f"{target}: is a directory; give the path of a .toml file to write")
     if target.exists() and not force:
-        raise RobotDescriptionError([f"{target}: already exists; pass --force to overwrite it"])
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, staging = tempfile.mkstemp(prefix=f".{target.stem}-", suffix=".toml", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        raise OutputError(f"{target}: already exists; pass --force to overwrite it")
+
+    def build(staging: Path) -> None:
+        staging.write_text(text, encoding="utf-8")
         load_robot(staging)
-        os.replace(staging, target)
-    except BaseException:
-        Path(staging).unlink(missing_ok=True)
-        raise
 
-
-def cmd_new(args) -> int:
-    text = description_toml(args.name, args.convention, args.joints)
-    target = Path(args.output or f"{args.name}.toml")
-    write_description(text, target, args.force)
-    print(f"wrote {target} ({args.joints} joints, {args.convention}); edit it, then "
-          f"`flexjoint-gen generate {target}`", file=sys.stderr)
-    return 0
-
-
-def add_parser(subparsers) -> None:
-    """Register `new` on the `flexjoint-gen` subcommand parsers."""
-    p = subparsers.add_parser("new", help="write a commented DH/MDH robot description to start from",
-                              epilog="example: flexjoint-gen new my_arm --mdh --joints 3 -o robots/my_arm.toml")
-    p.add_argument("name", help="robot name (a Python identifier: the generated package's name)")
-    group = p.add_mutually_exclusive_group(required=True)
-    group.add_argument("--dh", dest="convention", action="store_const", const="dh",
-                       help="standard Denavit-Hartenberg table")
-    group.add_argument("--mdh", dest="convention", action="store_const", const="mdh",
-                       help="modified (Craig) Denavit-Hartenberg table")
-    p.add_argument("--joints", type=int, required=True, metavar="N", help="number of revolute joints (>= 1)")
-    p.add_argument("-o", "--output", metavar="ROBOT.toml", help="file to write (default: NAME.toml)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing file")
-    p.set_defaults(func=cmd_new)
+    write_atomically(target, build)

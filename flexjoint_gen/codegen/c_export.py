@@ -1,4 +1,4 @@
-"""Pipeline stage 6b: CasADi Functions -> C sources and a build recipe (`flexjoint-gen generate --c`).
+"""Stage 4 (codegen): CasADi Functions -> C sources and a build recipe (`flexjoint-gen generate --c`).
 
 `c_export_files(functions, robot_name)` returns the optional `c/` directory of a
 generated package as `{relative path: text}`:
@@ -12,33 +12,23 @@ generated package as `{relative path: text}`:
 The text is deterministic (no timestamps, no absolute paths; CasADi 3.8's
 output has none, `_normalise` makes sure of it), so `c/` is byte-identical
 across runs and can be committed and checked like the rest of the package.
-`compile_shared_library(c_dir)` builds the library with the system C compiler.
+`compile_shared_library(c_dir)` builds the library as the Makefile does (toolchain.py).
 """
 
 from __future__ import annotations
 
 import os
 import re
-import shutil
-import subprocess
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import casadi as ca
 
+from ..toolchain import LIBS, CCompileError, build_shared_library
+
 C_DIR = "c"
-LIBS = ("-lm",)
 # things that must never reach a generated file: dates, clock times
 _UNSTABLE = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{2}:\d{2}:\d{2}\b")
-
-
-class CCompilerNotFound(RuntimeError):
-    """No C compiler on this machine (`cc`, or `$CC`)."""
-
-
-class CCompileError(RuntimeError):
-    """The C compiler rejected the generated sources."""
 
 
 # ------------------------------------------------------------- sources
@@ -133,7 +123,7 @@ Do not edit: regenerate.
     make -j2             # cc -O1 -fPIC -c <fn>.c per Function, then cc -shared *.o -o lib{robot_name}.so -lm
     make OPT=-O2         # optional: slower to compile, usually a little faster to run
 
-From Python, `flexjoint_gen.cexport.compile_shared_library(Path("c"))` does the
+From Python, `flexjoint_gen.codegen.c_export.compile_shared_library(Path("c"))` does the
 same, and `casadi.external("{fn}", "c/lib{robot_name}.so")` loads one Function
 back as a `casadi.Function` with the same inputs and outputs.
 
@@ -175,46 +165,11 @@ int call_{fn}(const casadi_real** arg, casadi_real** res) {{
 # ------------------------------------------------------------- compiling
 
 
-def c_compiler() -> str:
-    """The system C compiler: `$CC` if set, else `cc` on PATH."""
-    name = os.environ.get("CC") or "cc"
-    found = shutil.which(name)
-    if found is None:
-        raise CCompilerNotFound(f"no C compiler: {name!r} is not on PATH (install gcc or clang, or set CC); "
-                                "the C export needs one to build the shared library")
-    return found
-
-
 def compile_shared_library(c_dir: Path, opt: str = "-O1") -> Path:
-    """Build `lib<robot>.so` in `c_dir` as the Makefile does (objects in parallel); returns its path.
-
-    The library is written under a temporary name and renamed, so a process that
-    has the previous library loaded is never handed a half-written file.
-    """
+    """Build `lib<robot>.so` in `c_dir` as the Makefile does (objects in parallel); returns its path."""
     c_dir = Path(c_dir)
     headers = [h for h in sorted(c_dir.glob("*.h")) if not (c_dir / f"{h.stem}.c").exists()]
     sources = sorted(c_dir.glob("*.c"))
     if len(headers) != 1 or not sources:
         raise CCompileError(f"{c_dir}: expected generated <fn>.c files and one umbrella header")
-    compiler = c_compiler()
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        objects = list(pool.map(lambda src: _compile_object(compiler, src, opt), sources))
-    target = c_dir / f"lib{headers[0].stem}.so"
-    partial = c_dir / f".{target.name}.partial-{os.getpid()}"
-    run_compiler([compiler, "-shared", *(o.name for o in objects), "-o", partial.name, *LIBS], c_dir)
-    os.replace(partial, target)
-    return target
-
-
-def _compile_object(compiler: str, source: Path, opt: str) -> Path:
-    obj = source.with_suffix(".o")
-    run_compiler([compiler, opt, "-fPIC", "-c", source.name, "-o", obj.name], source.parent)
-    return obj
-
-
-def run_compiler(command: list[str], cwd: Path) -> None:
-    """Run one compiler command in `cwd`; a failure is a CCompileError with the compiler's stderr."""
-    result = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise CCompileError(f"{' '.join(command)} failed in {cwd} (exit {result.returncode}):\n"
-                            + result.stderr[-4000:])
+    return build_shared_library(sources, c_dir / f"lib{headers[0].stem}.so", opt)

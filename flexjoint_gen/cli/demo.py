@@ -13,13 +13,14 @@ import json
 import sys
 from pathlib import Path
 
-from .cases import reference
-from .cli import _stage_printer, write_simulation
-from .emit import write_package
-from .pipeline import generate
-from .resources import robots_dir
-from .runtime.package import load_package
-from .runtime.simulate import SimulationDiverged, simulate
+from ..codegen.writer import write_package
+from ..pipeline import generate
+from ..resources import robots_dir
+from ..runtime.cases import reference
+from ..runtime.package import load_package
+from ..runtime.simulate import SimulationDiverged, simulate
+from .generate import stage_printer
+from .simulate import write_simulation
 
 RUNS = (("regulation", 20.0), ("tracking", 20.0), ("tracking", 60.0))
 CONTROLLERS = ("adaptive", "known", "pd_gravity")
@@ -30,7 +31,7 @@ def run(out: Path, quiet: bool = False) -> list[dict]:
     description = robots_dir() / "single_link.toml"
     if not quiet:
         print(f"generating {description.name}", file=sys.stderr)
-    package = generate(description, _stage_printer(quiet))
+    package = generate(description, stage_printer(quiet))
     target = write_package(package.files, out / "generated" / package.name, package.robot.source, force=True)
     pkg = load_package(target)
     rows = []

@@ -1,0 +1,82 @@
+"""`flexjoint-gen`: generate, check, list, simulate, sweep, inspect and new for flexible-joint adaptive controllers.
+
+Errors the user can fix print one line per problem to stderr and exit 2; a
+simulation that diverges exits 3; a stale `generated/` makes `check` exit 1.
+One module per subcommand group; this one builds the parser and runs it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
+from ..errors import FlexjointError
+from ..runtime.cases import CASES
+from ..runtime.simulate import ENGINES
+from . import inspect, new, sweep
+from .generate import cmd_check, cmd_generate, cmd_list
+from .simulate import cmd_simulate
+
+EXIT_USER_ERROR = 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="flexjoint-gen", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"flexjoint-gen {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("generate", help="generate controller packages",
+                       epilog="example: flexjoint-gen generate robots/single_link.toml -o generated/")
+    p.add_argument("robots", nargs="+", help="robot description TOML files")
+    p.add_argument("-o", "--output", default="generated", help="output directory (default: generated/)")
+    p.add_argument("--c", action="store_true", help="also write c/: CasADi C of every Function and a Makefile")
+    p.add_argument("--force", action="store_true", help="overwrite a package generated from another file")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=cmd_generate)
+
+    p = sub.add_parser("check", help="fail with a diff if generated packages are stale",
+                       epilog="example: flexjoint-gen check robots/panda.toml -o generated/")
+    p.add_argument("robots", nargs="*", help="descriptions (default: every bundled robot)")
+    p.add_argument("-o", "--output", default="generated", help="directory holding the packages")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("simulate", help="simulate a robot's closed loop and write metrics, log and figures",
+                       epilog="example: flexjoint-gen simulate robots/single_link.toml --case tracking -o out/tracking")
+    p.add_argument("robot", help="robot description TOML")
+    p.add_argument("--case", choices=CASES, default="regulation")
+    p.add_argument("--controller", choices=CONTROLLERS, default="adaptive")
+    p.add_argument("--switching", choices=SWITCHING_RULES, default=None, help="default: the description's")
+    p.add_argument("--t-end", type=float, default=20.0, help="simulated seconds (default 20)")
+    p.add_argument("--Ts", type=float, default=None, help="sampling time in s (default: description, else 0.01)")
+    p.add_argument("--eps", type=float, default=None, help="stage threshold on ||s_m||^2 (default: description)")
+    p.add_argument("--target", type=float, default=1.0, help="regulation / point-to-point target in rad")
+    p.add_argument("--amplitude", type=float, default=1.0, help="tracking / sines amplitude in rad")
+    p.add_argument("--engine", choices=ENGINES, default="compiled")
+    p.add_argument("--log-every", type=int, default=1, metavar="N",
+                   help="write every N-th sample to log.csv (default 1: every sample)")
+    p.add_argument("-o", "--output", required=True, help="output directory")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("list", help="list the bundled robots", epilog="example: flexjoint-gen list")
+    p.set_defaults(func=cmd_list)
+    sweep.add_parser(sub)
+    inspect.add_parser(sub)
+    new.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except FlexjointError as exc:
+        for line in str(exc).splitlines():
+            print(f"error: {line}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,78 @@
+"""`flexjoint-gen simulate`: one closed-loop simulation of a description -> metrics, log and figures.
+
+The description's package comes from the package cache (pipeline.cached_package_dir),
+so it is derived once per change of the description or the generator.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..errors import OutputError
+from ..pipeline import cached_package_dir
+from ..runtime.cases import FIGURES, reference
+from ..runtime.package import load_package
+from ..runtime.simulate import SimulationDiverged, simulate
+from ..toolchain import write_atomically
+from .generate import stage_printer
+
+EXIT_DIVERGED = 3
+SIMULATION_OUTPUTS = ("metrics.json", "log.csv")
+
+
+def check_simulation_output(out: Path) -> None:
+    """Only an empty directory or a previous simulation output is ever replaced."""
+    resolved = out.resolve()
+    if resolved in (Path.cwd().resolve(), Path.home().resolve(), Path(resolved.anchor)) or not out.name:
+        raise OutputError(f"output: {out} would replace the current, home or root directory; give a new directory")
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output: {out} is a file, not a directory")
+    if out.is_dir():
+        foreign = [p.name for p in out.iterdir() if p.name not in SIMULATION_OUTPUTS and p.suffix != ".png"]
+        if foreign:
+            names = ", ".join(sorted(foreign)[:3])
+            raise OutputError(f"output: {out} holds files that are not simulation outputs ({names}); "
+                              "give a new or empty directory")
+
+
+def write_simulation(res, case: str, out: Path, log_every: int = 1) -> None:
+    """metrics.json, log.csv (every `log_every`-th sample) and the case's figures, into `out` atomically."""
+    check_simulation_output(out)
+    write_atomically(out, lambda staging: _write_outputs(res, case, staging, log_every), directory=True)
+
+
+def _write_outputs(res, case: str, staging: Path, log_every: int) -> None:
+    metrics = dict(res.metrics) | {"controller": res.controller, "switching": res.switching, "case": case}
+    (staging / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    res.to_csv(staging / "log.csv", every=log_every)
+    for kind in FIGURES[case]:
+        if kind == "fig2_4" and "ZZ1" not in res.parameter_names:
+            continue
+        res.plot(kind, staging / f"{kind}.png")
+
+
+def cmd_simulate(args) -> int:
+    check_simulation_output(Path(args.output))
+    if args.log_every < 1:
+        raise OutputError(f"--log-every: must be an integer >= 1, got {args.log_every}")
+    pkg = load_package(cached_package_dir(args.robot, None if args.quiet else stage_printer(False)))
+    ref = reference(args.case, pkg.N_JOINTS, args.t_end, args.target, args.amplitude)
+    kwargs = {"controller": args.controller, "t_end": args.t_end, "Ts": args.Ts, "switching": args.switching,
+              "engine": args.engine, "progress": False if args.quiet else None}
+    if args.eps is not None:
+        kwargs["eps"] = args.eps
+    code = 0
+    try:
+        res = simulate(pkg, ref, **kwargs)
+    except SimulationDiverged as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        res, code = exc.result, EXIT_DIVERGED
+    write_simulation(res, args.case, Path(args.output), args.log_every)
+    if not args.quiet:
+        m = res.metrics
+        print(f"{pkg.NAME} {args.case} {args.controller}: final_error {m.get('final_error', float('nan')):.3e} rad, "
+              f"max |tau| {m.get('max_abs_torque', float('nan')):.3g} N m, {m.get('stage_switches', 0)} switches "
+              f"-> {Path(args.output)}/", file=sys.stderr)
+    return code

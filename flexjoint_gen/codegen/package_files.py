@@ -1,0 +1,88 @@
+"""Stage 4 (codegen): Functions and the regressor model -> the files of `generated/<robot>/`.
+
+`render_package` renders the Jinja2 templates (`__init__.py`, `functions.py`,
+`README.md`) and writes `model.json` and `MANIFEST.json`, all as a
+`dict[relative path, text]`: nothing is written here (writer.py does that).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import casadi as ca
+import jinja2
+import numpy as np
+
+from .. import __version__
+from ..description import Robot
+from ..resources import templates_dir
+from ..symbolic.regressor import RegressorModel
+from .python_source import FunctionSource, SxSourcePrinter
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())),
+                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
+                              trim_blocks=True, lstrip_blocks=True)
+
+
+def _array(values: np.ndarray) -> str:
+    return "np.array([" + ", ".join(repr(float(v)) for v in values) + "])"
+
+
+def model_description(model: RegressorModel, sources: list[FunctionSource]) -> dict:
+    """Content of model.json: dimensions, parameters, grouping, every Function's signature."""
+    robot = model.robot
+    return {
+        "name": robot.name,
+        "n_joints": robot.n_joints,
+        "joint_names": [j.name for j in robot.joints],
+        "state": "x = [q, dq, qm, dqm] (4 n)",
+        "gravity": [float(g) for g in robot.gravity],
+        "base_parameters": [
+            {"name": name, "value": float(value),
+             "grouping": [{"raw": raw, "coefficient": coef} for raw, coef in terms]}
+            for name, value, terms in zip(model.base.names, model.base.values, model.base.terms(model.raw_names))],
+        "raw_parameters": [{"name": n, "value": float(v)} for n, v in zip(model.raw_names, model.raw_values)],
+        "flexibility": {key: [float(v) for v in robot.flexibility(key)]
+                        for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "controller": robot.controller,
+        "notes": list(robot.notes),
+        "functions": {
+            s.name: {"inputs": [{"name": n, "shape": [size, 1]} for n, size in zip(s.input_names, s.input_sizes)],
+                     "outputs": [{"name": n, "shape": list(shape)}
+                                 for n, shape in zip(s.output_names, s.output_shapes)],
+                     "n_instructions": s.n_instructions}
+            for s in sources},
+    }
+
+
+def render_package(model: RegressorModel, functions: dict[str, ca.Function],
+                   extra: dict[str, str] | None = None) -> dict[str, str]:
+    """All files of generated/<name>/ as {relative path: text}; `extra` files (the C export) included."""
+    robot = model.robot
+    printer = SxSourcePrinter()
+    sources = [printer.source(f) for f in functions.values()]
+    env = _environment()
+    context = {
+        "robot": robot, "version": __version__, "sources": sources,
+        "base_names": model.base.names, "base_values": _array(model.base.values),
+        "flex": {key: _array(robot.flexibility(key)) for key in
+                 ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "n_base": len(model.base.names),
+    }
+    files = {}
+    for template in ("__init__.py", "functions.py", "README.md"):
+        files[template] = env.get_template(template + ".j2").render(template=template + ".j2", **context)
+    files["model.json"] = json.dumps(model_description(model, sources), indent=2) + "\n"
+    files.update(extra or {})
+    files["MANIFEST.json"] = manifest(robot, files)
+    return files
+
+
+def manifest(robot: Robot, files: dict[str, str]) -> str:
+    data = {"generator": "flexjoint_gen", "generator_version": __version__,
+            "description": robot.source, "description_sha256": robot.source_sha256,
+            "files": {path: hashlib.sha256(text.encode()).hexdigest() for path, text in sorted(files.items())}}
+    return json.dumps(data, indent=2) + "\n"

@@ -1,0 +1,63 @@
+"""Stage 1 (description): a robot description file -> a validated `Robot`.
+
+    load_robot(path)   TOML with a DH/MDH `[[links]]` table (tables.py), or a TOML that
+                       names a URDF chain (urdf.py reads the tree, chain.py cuts the chain)
+
+Nothing from a description is evaluated as code; every number is checked
+(finite, physical) and every problem is reported as `file: field: rule`
+(problems.py).  The `[controller]` table's schema (controller_table.py) lives
+here too: the generator and the runtime both read it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tomllib
+from pathlib import Path
+
+from ..errors import DescriptionError
+from .chain import load_urdf_description
+from .model import FLEX_FIELDS, LINK_FIELDS, Body, Joint, Robot
+from .tables import load_table_description
+
+__all__ = ["load_robot", "Robot", "Joint", "Body", "FLEX_FIELDS", "LINK_FIELDS", "description_digest"]
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Read and validate a robot description (DH/MDH table or URDF reference)."""
+    path = Path(path)
+    label = path.name
+    data, raw_bytes = _read_toml(path, label)
+    digest = hashlib.sha256(raw_bytes).hexdigest()
+    if "urdf" in data:
+        return load_urdf_description(data, path, label, digest)
+    return load_table_description(data, label, digest)
+
+
+def description_digest(path: str | Path) -> str:
+    """SHA-256 of everything a description is read from: its TOML and the URDF it names (if readable)."""
+    path = Path(path)
+    h = hashlib.sha256()
+    try:
+        raw = path.read_bytes()
+    except OSError:
+        return ""
+    h.update(raw)
+    try:
+        urdf = tomllib.loads(raw.decode("utf-8")).get("urdf")
+        if isinstance(urdf, str):
+            h.update((path.parent / urdf).read_bytes())
+    except (OSError, ValueError):
+        pass  # load_robot reports it
+    return h.hexdigest()
+
+
+def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:
+    try:
+        raw_bytes = path.read_bytes()
+    except OSError as exc:
+        raise DescriptionError([f"{label}: cannot read file ({exc.strerror})"]) from None
+    try:
+        return tomllib.loads(raw_bytes.decode("utf-8")), raw_bytes
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise DescriptionError([f"{label}: not valid TOML ({exc})"]) from None

@@ -1,0 +1,221 @@
+"""Stage 1 (description): the `[controller]` table's schema and its resolved settings.
+
+Gains, eps, mu, switching rule, initial estimates and Ts of one arm.  The
+generator resolves the description's table (robot-scaled defaults included)
+and the runtime resolves its overrides with the same function,
+`controller_config(arm, table)`, where `arm` holds the few numbers the
+defaults depend on (`ArmData`: dimensions, nominal values, D(0)).  Every value
+is validated: joint gains are positive n-vectors, Gamma has r + 2n and Lambda
+r positive entries, eps > 0, mu_min <= mu_max.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import ConfigError
+
+SWITCHING_RULES = ("literal", "hysteresis", "blend")
+CONTROLLERS = ("adaptive", "known", "pd_gravity")
+JOINT_GAINS = ("kv1", "kv2", "kd1", "kd2", "kD", "pd_kp", "pd_kd")
+GAIN_DEFAULTS = ("kv1", "kv2", "kd1", "kd2", "kD", "pd_kp", "pd_kd", "gamma", "lambda")  # the gain names
+NICE_SAMPLING_TIMES = (0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002, 0.0001)
+OMEGA_TS = 0.4  # default Ts resolves the fastest spring mode: omega_max * Ts <= 0.4
+K_FLOOR_FRACTION = 1e-3  # ERRATA 3: every K^ entry stays >= 1e-3 of its initial value
+
+
+@dataclass(frozen=True)
+class ArmData:
+    """What the `[controller]` defaults of an arm depend on (from a Robot and its model, or a package)."""
+
+    name: str
+    n: int
+    base_names: tuple[str, ...]
+    base_values: np.ndarray
+    stiffness: np.ndarray
+    motor_inertia: np.ndarray
+    inertia_at_zero: np.ndarray  # D(0), n x n
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Positive diagonal gains as vectors (ERRATA 2, 4, 5), and the PD baseline's gains."""
+
+    kv1: np.ndarray
+    kv2: np.ndarray
+    kd1: np.ndarray
+    kd2: np.ndarray
+    kD: np.ndarray
+    Gamma: np.ndarray  # r + 2n: [P; K_l; K_m]
+    Lambda: np.ndarray  # r
+    pd_kp: np.ndarray
+    pd_kd: np.ndarray
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    gains: Gains
+    eps: float = 0.1
+    eps_hi: float = 0.2  # hysteresis: back to stage 1 only above this
+    mu_min: np.ndarray = field(default_factory=lambda: np.array([-1.0]))
+    mu_max: np.ndarray = field(default_factory=lambda: np.array([1.0]))
+    switching: str = "literal"
+    P_hat0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    K_hat0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    known: tuple[str, ...] = ("motor_inertia", "motor_damping")
+    Ts: float = 0.01  # sampling time of the controller (the paper: 0.01 s)
+
+    def with_overrides(self, **kwargs) -> "ControllerConfig":
+        return replace(self, **kwargs)
+
+
+def _vector(value, size: int, where: str, *, positive: bool = False, nonneg: bool = False) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(value, dtype=float)) if _is_numeric(value) else None
+    if arr is None:
+        raise ConfigError([f"{where}: must be a number or a list of {size} numbers, got {value!r}"])
+    if arr.size == 1:
+        arr = np.full(size, float(arr[0]))
+    if arr.shape != (size,):
+        raise ConfigError([f"{where}: must have {size} entries (got {arr.size})"])
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError([f"{where}: must be finite"])
+    if positive and np.any(arr <= 0):
+        raise ConfigError([f"{where}: every entry must be > 0 (got {arr.tolist()})"])
+    if nonneg and np.any(arr < 0):
+        raise ConfigError([f"{where}: every entry must be >= 0 (got {arr.tolist()})"])
+    return arr
+
+
+def _is_numeric(value) -> bool:
+    items = value if isinstance(value, (list, tuple, np.ndarray)) else [value]
+    return all(isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) for v in items)
+
+
+def _positive_scalar(value, where: str) -> float:
+    if not _is_numeric(value) or np.ndim(value) != 0 or not math.isfinite(float(value)) or float(value) <= 0:
+        raise ConfigError([f"{where}: must be a finite number > 0, got {value!r}"])
+    return float(value)
+
+
+def fastest_mode(arm: ArmData, stiffness=None) -> float:
+    """Highest natural frequency [rad/s] of the undamped flexible-joint arm linearised at q = 0.
+
+    Generalised eigenvalues of the stiffness [[K, -K], [-K, K]] against the mass blockdiag(D(0), D_m).
+    """
+    n = arm.n
+    mass = np.block([[arm.inertia_at_zero, np.zeros((n, n))], [np.zeros((n, n)), np.diag(arm.motor_inertia)]])
+    k = np.diag(arm.stiffness if stiffness is None else np.asarray(stiffness, dtype=float))
+    spring = np.block([[k, -k], [-k, k]])
+    chol_inv = np.linalg.inv(np.linalg.cholesky(mass))
+    return float(np.sqrt(max(np.linalg.eigvalsh(chol_inv @ spring @ chol_inv.T).max(), 0.0)))
+
+
+def default_sampling_time(arm: ArmData) -> float:
+    """The largest of NICE_SAMPLING_TIMES (<= the paper's 0.01 s) with omega_max Ts <= OMEGA_TS.
+
+    A sampled two-stage law cannot act on spring modes near or above pi / Ts: stage 1's
+    K^ (q_m - q - xi) terms then feed the aliased vibration back (docs/method.md).
+    """
+    omega = fastest_mode(arm)
+    return next((ts for ts in NICE_SAMPLING_TIMES if ts * omega <= OMEGA_TS), NICE_SAMPLING_TIMES[-1])
+
+
+def default_gains(arm: ArmData, ts: float) -> dict:
+    """Starting gains scaled to the robot and to Ts, for a description without tuned ones.
+
+    kv1 = 0.03 / Ts, kv2 = 0.1 / Ts; kd1 = kD = 0.5 (D_ii(0) + J_m); kd2 = 0.6 J_m / Ts (well below
+    the 2 J_m / Ts limit); slow adaptation (0.01); PD baseline 100 and 0.5 J_m / Ts.  They kept all
+    four bundled arms and a user URDF bounded on point-to-point and sine references (README); they
+    are a start for tuning, not tuned (bench/tune_*.py show how).
+    """
+    jm = np.asarray(arm.motor_inertia, dtype=float)
+    inertia = np.diag(arm.inertia_at_zero) + jm
+    return {"kv1": 0.03 / ts, "kv2": 0.1 / ts, "kd1": 0.5 * inertia, "kD": 0.5 * inertia, "kd2": 0.6 * jm / ts,
+            "gamma": 0.01, "lambda": 0.01, "pd_kp": 100.0, "pd_kd": 0.5 * jm / ts}
+
+
+def controller_config(arm: ArmData, table: dict, source: str = "controller") -> ControllerConfig:
+    """Validated settings for an arm from a `[controller]`-style table (robot-scaled defaults filled in)."""
+    table = dict(table)
+    n, r = arm.n, len(arm.base_names)
+    allowed = {"known", "switching", "eps", "eps_hi", "mu_min", "mu_max", "gains", "initial_estimates", "Ts"}
+    for key in table:
+        if key not in allowed:
+            raise ConfigError([f"{source}.{key}: unknown field (allowed: {', '.join(sorted(allowed))})"])
+    for key in ("gains", "initial_estimates"):
+        if not isinstance(table.get(key, {}), dict):
+            raise ConfigError([f"{source}.{key}: must be a table ([{source}.{key}])"])
+    known_list = table.get("known", ["motor_inertia", "motor_damping"])
+    if not isinstance(known_list, (list, tuple)) or not all(isinstance(k, str) for k in known_list):
+        raise ConfigError([f"{source}.known: must be a list of names, e.g. [\"motor_inertia\", \"motor_damping\"]"])
+    ts = _positive_scalar(table["Ts"], f"{source}.Ts") if "Ts" in table else default_sampling_time(arm)
+    gains_table = default_gains(arm, ts) | dict(table.get("gains", {}))
+    for key in gains_table:
+        if key not in GAIN_DEFAULTS:
+            raise ConfigError([f"{source}.gains.{key}: unknown gain (allowed: {', '.join(GAIN_DEFAULTS)})"])
+    known = tuple(known_list)
+    _check_known(known, arm, source)
+    joint = {k: _vector(gains_table[k], n, f"{source}.gains.{k}", positive=True) for k in JOINT_GAINS}
+    gamma = _vector(gains_table["gamma"], r + 2 * n, f"{source}.gains.gamma", nonneg=True)
+    lam = _vector(gains_table["lambda"], r, f"{source}.gains.lambda", nonneg=True)
+    gamma, lam = _freeze_known(gamma, lam, known, arm)
+    eps = _positive_scalar(table.get("eps", 0.1), f"{source}.eps")
+    eps_hi = _positive_scalar(table.get("eps_hi", 2.0 * eps), f"{source}.eps_hi")
+    if eps_hi < eps:
+        raise ConfigError([f"{source}.eps_hi: must be >= eps ({eps_hi:g} < {eps:g})"])
+    mu_min = _vector(table.get("mu_min", -1.0), n, f"{source}.mu_min")
+    mu_max = _vector(table.get("mu_max", 1.0), n, f"{source}.mu_max")
+    if np.any(mu_min > mu_max):
+        raise ConfigError([f"{source}.mu_min: must be <= mu_max"])
+    switching = table.get("switching", "literal")
+    if switching not in SWITCHING_RULES:
+        raise ConfigError([f"{source}.switching: must be one of {', '.join(SWITCHING_RULES)}, got {switching!r}"])
+    p0, k0 = _initial_estimates(arm, table.get("initial_estimates", {}), known, f"{source}.initial_estimates")
+    gains = Gains(joint["kv1"], joint["kv2"], joint["kd1"], joint["kd2"], joint["kD"], gamma, lam,
+                  joint["pd_kp"], joint["pd_kd"])
+    return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts)
+
+
+def _check_known(known, arm: ArmData, source: str) -> None:
+    allowed = {"motor_inertia", "motor_damping", "stiffness", *arm.base_names}
+    for name in known:
+        if name not in allowed:
+            raise ConfigError([f"{source}.known: {name!r} is neither stiffness, motor_inertia, motor_damping nor a "
+                               f"base parameter ({', '.join(arm.base_names)})"])
+    for required in ("motor_inertia", "motor_damping"):
+        if required not in known:
+            raise ConfigError([f"{source}.known: must include {required} (the laws use D_m and B_m, ERRATA 4-5)"])
+
+
+def _freeze_known(gamma: np.ndarray, lam: np.ndarray, known, arm: ArmData) -> tuple[np.ndarray, np.ndarray]:
+    """Known parameters are not adapted: their adaptation gains are zero."""
+    gamma, lam = gamma.copy(), lam.copy()
+    r, n = len(arm.base_names), arm.n
+    for k, name in enumerate(arm.base_names):
+        if name in known:
+            gamma[k] = lam[k] = 0.0
+    if "stiffness" in known:
+        gamma[r:r + 2 * n] = 0.0
+    return gamma, lam
+
+
+def _initial_estimates(arm: ArmData, table: dict, known, source: str) -> tuple[np.ndarray, np.ndarray]:
+    """P^(0) = P_scale * P, K^(0) = K_scale * K (each a scalar or a vector); known ones exact."""
+    n, r = arm.n, len(arm.base_names)
+    for key in table:
+        if key not in ("P_scale", "K_scale", "P", "K"):
+            raise ConfigError([f"{source}.{key}: unknown field (allowed: P_scale, K_scale, P, K)"])
+    p_true, k_true = arm.base_values, arm.stiffness
+    p0 = (_vector(table["P"], r, f"{source}.P") if "P" in table
+          else p_true * _vector(table.get("P_scale", 0.5), r, f"{source}.P_scale"))
+    k0 = (_vector(table["K"], n, f"{source}.K", positive=True) if "K" in table
+          else k_true * _vector(table.get("K_scale", 1.5), n, f"{source}.K_scale", positive=True))
+    for k, name in enumerate(arm.base_names):
+        if name in known:
+            p0[k] = p_true[k]
+    if "stiffness" in known:
+        k0 = k_true.copy()
+    return p0, k0

@@ -1,0 +1,152 @@
+"""Stage 1 (description): the problem report and the checks of single values.
+
+`Problems` collects every problem of a description so that the user sees all
+of them at once, each as `file: field: rule`; `raise_if_any` turns them into
+one `DescriptionError` (exit 2 from the CLI).
+"""
+
+from __future__ import annotations
+
+import keyword
+import math
+
+import numpy as np
+
+from ..errors import DescriptionError
+from .model import FLEX_FIELDS
+
+TOP_DH_FIELDS = ("name", "convention", "gravity", "links", "controller", "zero_parameters", "description")
+TOP_URDF_FIELDS = ("name", "urdf", "base_link", "tip_link", "gravity", "flexibility", "joints",
+                   "controller", "zero_parameters", "description")
+
+
+class Problems:
+    """Collects validation problems so that the user sees all of them at once."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.items: list[str] = []
+
+    def add(self, where: str, rule: str) -> None:
+        self.items.append(f"{self.label}: {where}: {rule}")
+
+    def raise_if_any(self) -> None:
+        if self.items:
+            raise DescriptionError(self.items)
+
+    def number(self, table: dict, key: str, where: str, *, positive=False, nonneg=False,
+               default: float | None = None) -> float:
+        if key not in table:
+            if default is not None:
+                return default
+            self.add(f"{where}.{key}", "missing")
+            return math.nan
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.add(f"{where}.{key}", f"must be a number, got {value!r}")
+            return math.nan
+        value = float(value)
+        if not math.isfinite(value):
+            self.add(f"{where}.{key}", "must be finite")
+        elif positive and value <= 0:
+            self.add(f"{where}.{key}", f"must be > 0, got {value:g}")
+        elif nonneg and value < 0:
+            self.add(f"{where}.{key}", f"must be >= 0, got {value:g}")
+        return value
+
+    def vector(self, table: dict, key: str, where: str, length: int,
+               default: tuple[float, ...] | None = None) -> np.ndarray:
+        if key not in table:
+            if default is not None:
+                return np.array(default, dtype=float)
+            self.add(f"{where}.{key}", "missing")
+            return np.full(length, math.nan)
+        value = table[key]
+        ok = isinstance(value, list) and len(value) == length and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        if not ok:
+            self.add(f"{where}.{key}", f"must be a list of {length} numbers, got {value!r}")
+            return np.full(length, math.nan)
+        arr = np.array(value, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            self.add(f"{where}.{key}", "must be finite")
+        return arr
+
+    def unknown(self, table: dict, allowed: tuple[str, ...], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                self.add(f"{where}.{key}" if where else key,
+                         f"unknown field (allowed: {', '.join(allowed)})")
+
+    def identifier(self, value, where: str) -> str:
+        if not isinstance(value, str) or not value.isidentifier() or keyword.iskeyword(value):
+            self.add(where, f"must be a Python identifier, got {value!r}")
+            return "invalid"
+        return value
+
+
+def check_inertia(problems: Problems, inertia: np.ndarray, where: str) -> None:
+    """Physical consistency: positive definite and principal moments obey the triangle inequality."""
+    if not np.all(np.isfinite(inertia)):
+        return
+    moments = np.linalg.eigvalsh(inertia)
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(moments))))
+    if moments[0] <= 0:
+        problems.add(where, f"inertia must be positive definite (principal moments {moments.round(9).tolist()})")
+    elif moments[0] + moments[1] < moments[2] - tol:
+        problems.add(where, "inertia violates the triangle inequality of principal moments "
+                            f"({moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g})")
+
+
+def inertia_matrix(ixx, iyy, izz, ixy, ixz, iyz) -> np.ndarray:
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)
+
+
+
+def check_plain_values(problems: Problems, value, where: str) -> None:
+    """Controller settings go to model.json as they are: finite numbers, strings, booleans, arrays, tables."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            check_plain_values(problems, item, f"{where}.{key}")
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            check_plain_values(problems, item, f"{where}[{i}]")
+    elif isinstance(value, float) and not math.isfinite(value):
+        problems.add(where, "must be finite")
+    elif not isinstance(value, (str, int, float)):
+        problems.add(where, f"must be a number, string, boolean, array or table, got a {type(value).__name__}")
+
+
+
+def flex_values(problems: Problems, table: dict, where: str, defaults: dict) -> dict:
+    values = {}
+    for key in FLEX_FIELDS:
+        positive = key in ("stiffness", "motor_inertia")
+        values[key] = problems.number(table, key, where, positive=positive, nonneg=not positive,
+                                      default=defaults.get(key))
+    return values
+
+
+def check_unique_names(problems: Problems, names: list[str]) -> None:
+    seen = set()
+    for n in names:
+        if n in seen:
+            problems.add("joints", f"joint name {n!r} is used twice")
+        seen.add(n)
+
+
+def common_top(problems: Problems, data: dict,
+               default_gravity=None) -> tuple[str, np.ndarray, tuple[str, ...], dict]:
+    name = problems.identifier(data.get("name"), "name")
+    gravity = problems.vector(data, "gravity", "", 3, default_gravity)
+    zero = data.get("zero_parameters", [])
+    if not isinstance(zero, list) or not all(isinstance(z, str) for z in zero):
+        problems.add("zero_parameters", "must be a list of raw parameter names such as \"MY1\"")
+        zero = []
+    controller = data.get("controller", {})
+    if not isinstance(controller, dict):
+        problems.add("controller", "must be a table")
+        controller = {}
+    check_plain_values(problems, controller, "controller")
+    return name, gravity, tuple(zero), controller
+

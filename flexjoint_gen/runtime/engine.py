@@ -1,0 +1,174 @@
+"""The chunk engine: samples of the sampled loop (step.py) advanced CHUNK at a time, for one run or a batch.
+
+`chunk_function` puts CHUNK samples into one `mapaccum` Function, code-generated
+to C and compiled once per package, controller, rule and substeps (cached in
+`toolchain.cache_dir()`), or left on CasADi's virtual machine.  `run_chunks`
+advances B runs at once through `fn.map(B)`; `simulate` is the case B = 1 and
+a sweep's batch the general one, so the step count (`sample_count`) and the
+divergence rule (`leaves_bounds`) exist once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..description.controller_table import fastest_mode
+from ..toolchain import CCompilerNotFound, c_compiler, cache_dir, run_compiler, write_atomically
+from . import step as step_module
+from .config import arm_data
+from .step import sample_step
+
+CHUNK = 100  # samples per call (1 s at Ts = 0.01): divergence check and progress granularity
+BOUNDS = {"angle": 1e3, "velocity": 1e5, "torque": 1e7}
+OMEGA_H = 0.1  # RK4 resolves the fastest mode with >= 60 steps per period
+MIN_SUBSTEPS = 10
+
+Progress = Callable[[int, int], None]  # (chunks done, chunks in all)
+
+
+def sample_count(t_end: float, Ts: float) -> int:
+    """Samples t_k = k Ts in [0, t_end): the one rule for simulate, sweeps and replays."""
+    return max(1, math.ceil(t_end / Ts - 1e-9))
+
+
+def default_substeps(pkg, Ts: float, stiffness=None) -> int:
+    """RK4 substeps so that h * omega_max <= OMEGA_H for the fastest spring mode (true K), at least 10."""
+    return max(MIN_SUBSTEPS, math.ceil(Ts * fastest_mode(arm_data(pkg), stiffness) / OMEGA_H))
+
+
+def leaves_bounds(x: np.ndarray, axis=None) -> np.ndarray:
+    """A state that is non-finite or beyond the velocity bound: the run stops being integrated."""
+    return ~(np.all(np.isfinite(x), axis=axis) & np.all(np.abs(x) < BOUNDS["velocity"], axis=axis))
+
+
+# ------------------------------------------------------------- the chunk Function
+
+
+_CHUNKS: dict[tuple, ca.Function] = {}
+
+
+def package_identity(pkg) -> tuple:
+    """A package's identity for the in-memory caches: its path and the state of its functions.py."""
+    stat = (Path(pkg.__file__).parent / "functions.py").stat()
+    return pkg.__file__, stat.st_mtime_ns, stat.st_size
+
+
+def chunk_function(pkg, controller: str, switching: str, substeps: int, compiled: bool) -> ca.Function:
+    """CHUNK samples in one Function (x0, c0, refs, par) -> (X, C, L); built once per process."""
+    key = (package_identity(pkg), controller, switching, substeps, compiled)
+    if key not in _CHUNKS:
+        _CHUNKS[key] = _build_chunk_function(pkg, controller, switching, substeps, compiled)
+    return _CHUNKS[key]
+
+
+def _build_chunk_function(pkg, controller: str, switching: str, substeps: int, compiled: bool) -> ca.Function:
+    step = sample_step(pkg, controller, switching, substeps)
+    acc = step.mapaccum("acc", CHUNK, 2)
+    x0, c0 = ca.MX.sym("x0", step.size1_in("x")), ca.MX.sym("c0", step.size1_in("c"))
+    refs = ca.MX.sym("refs", step.size1_in("ref"), CHUNK)
+    par = ca.MX.sym("par", step.size1_in("par"))
+    outs = acc(x0, c0, refs, ca.repmat(par, 1, CHUNK))
+    name = f"{step.name()}_{substeps}_chunk"
+    fn = ca.Function(name, [x0, c0, refs, par], list(outs), ["x0", "c0", "refs", "par"], ["X", "C", "L"])
+    if not compiled:
+        return fn
+    try:
+        c_compiler()
+    except CCompilerNotFound:
+        print("note: no C compiler found, simulating on CasADi's virtual machine", file=sys.stderr)
+        return fn
+    return _compiled(fn, _cache_key(pkg, controller, switching, substeps))
+
+
+def _cache_key(pkg, controller: str, switching: str, substeps: int) -> str:
+    h = hashlib.sha256()
+    h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
+    h.update(inspect.getsource(step_module).encode())
+    h.update(f"{controller}|{switching}|{substeps}|{CHUNK}|{ca.__version__}".encode())
+    return h.hexdigest()[:20]
+
+
+def _compiled(fn: ca.Function, key: str) -> ca.Function:
+    so = cache_dir() / f"{fn.name()}_{key}.so"
+    if not so.exists():
+        write_atomically(so, lambda target: _compile(fn, target))  # concurrent runs never load half a library
+    return ca.external(fn.name(), str(so))
+
+
+def _compile(fn: ca.Function, target: Path) -> None:
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        cg.add(fn)
+        cg.generate(tmp + os.sep)
+        run_compiler([c_compiler(), "-O1", "-fPIC", "-shared", f"{fn.name()}.c", "-o", str(target.resolve()), "-lm"],
+                     Path(tmp))
+
+
+# ------------------------------------------------------------- running
+
+
+_MAPPED: dict[tuple[int, int], tuple] = {}
+
+
+def _mapped(fn: ca.Function, batch: int) -> tuple:
+    """`fn.map(batch)` with a zero-copy buffer evaluator, built once per process, Function and batch size.
+
+    Keyed by the Function object (chunk_function keeps one per controller, rule and substeps);
+    the entry holds `fn`, so its id is not reused.
+    """
+    key = (id(fn), batch)
+    if key not in _MAPPED:
+        _MAPPED[key] = (fn, *fn.map(batch).buffer())
+    return _MAPPED[key][1:]
+
+
+def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray, par: np.ndarray, steps: int,
+               progress: Progress | None = None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """B runs through `fn.map(B)`, CHUNK samples per call; per run (xs, cs, logs), one row per sample.
+
+    x0 (B, 4n), c0 (B, nc), refs (B, steps, 5n) (q_d and its 4 derivatives per sample), par (B, npar).
+    CasADi matrices are column-major, so a C-ordered (B, CHUNK, rows) array is the mapped
+    Function's (rows, B * CHUNK) argument as is.  A run stops being recorded after the chunk in
+    which its state `leaves_bounds`; `simulate.result_from_logs` finds the first bad sample.
+    """
+    batch = x0.shape[0]
+    buffer, evaluate = _mapped(fn, batch)
+    n_chunks = -(-steps // CHUNK)
+    padded = np.concatenate([refs, np.repeat(refs[:, -1:], n_chunks * CHUNK - steps, axis=1)], axis=1)
+    x, c, par = (np.ascontiguousarray(a, dtype=float) for a in (x0, c0, par))
+    sizes = (x.shape[1], c.shape[1], fn.size1_out("L"))
+    outs = [np.empty((batch, CHUNK, size)) for size in sizes]
+    xs, cs, logs = (np.empty((batch, n_chunks * CHUNK, size)) for size in sizes)
+    recorded, alive = np.full(batch, n_chunks), np.ones(batch, dtype=bool)
+    for k in range(n_chunks):
+        block = np.ascontiguousarray(padded[:, k * CHUNK:(k + 1) * CHUNK])
+        for name, arg in zip(("x0", "c0", "refs", "par"), (x, c, block, par)):
+            buffer.set_arg(fn.index_in(name), memoryview(arg))
+        for name, res in zip(("X", "C", "L"), outs):
+            buffer.set_res(fn.index_out(name), memoryview(res))
+        evaluate()
+        out_x, out_c, out_l = outs
+        first, window = k * CHUNK, slice(k * CHUNK + 1, (k + 1) * CHUNK)
+        xs[:, first], xs[:, window] = x, out_x[:, :-1]
+        cs[:, first], cs[:, window] = c, out_c[:, :-1]
+        logs[:, first:first + CHUNK] = out_l
+        x, c = out_x[:, -1].copy(), out_c[:, -1].copy()
+        bad = leaves_bounds(out_x, axis=(1, 2))
+        recorded[alive & bad] = k + 1
+        alive &= ~bad
+        if progress is not None:
+            progress(k + 1, n_chunks)
+        if not alive.any():
+            break
+    keep = np.minimum(recorded * CHUNK, steps)
+    return [(xs[b, :keep[b]], cs[b, :keep[b]], logs[b, :keep[b]]) for b in range(batch)]

@@ -1,0 +1,108 @@
+"""Study: samples -> batch jobs -> table rows, run through the runtime's own chunk engine.
+
+Each job advances samples that share controller, switching rule and RK4
+substeps through `runtime.engine.run_chunks` (one CasADi call per CHUNK
+samples of the whole batch), so the step count and the divergence rule are
+those of `simulate`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from ..description.controller_table import SWITCHING_RULES, ControllerConfig
+from ..runtime.cases import reference
+from ..runtime.engine import chunk_function, run_chunks, sample_count
+from ..runtime.package import load_package
+from ..runtime.references import as_reference
+from ..runtime.simulate import SimulationDiverged, result_from_logs
+from ..runtime.step import Layout, initial_controller_state, pack_parameters
+from .samples import SampleInputs, sample_config
+from .spec import SweepSpec
+
+
+@dataclass(frozen=True)
+class BatchJob:
+    """One dask task: samples sharing the chunk Function (controller, switching rule, substeps)."""
+
+    package: str  # the generated package's directory; each worker imports it by path
+    seed: int
+    controller: str
+    switching: str
+    substeps: int
+    t_end: float
+    Ts: float
+    converged_below: float
+    samples: tuple[SampleInputs, ...]
+
+
+def run_batch(job: BatchJob) -> list[dict]:
+    """Simulate a batch on a worker; one table row (a dict, `table_schema` order) per sample."""
+    pkg = load_package(job.package)
+    layout = Layout(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES))
+    steps = sample_count(job.t_end, job.Ts)
+    t = np.arange(steps) * job.Ts
+    refs = {case: as_reference(reference(case, layout.n, job.t_end), layout.n)(t)
+            for case in {s.reference for s in job.samples}}
+    configs = [sample_config(pkg, s) for s in job.samples]
+    plants = [{"K": s.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)} for s in job.samples]
+    par = np.array([pack_parameters(layout, pkg, cfg, job.Ts, plant)
+                    for cfg, plant in zip(configs, plants, strict=True)])
+    c0 = np.array([initial_controller_state(layout, cfg) for cfg in configs])
+    ref_rows = {case: value.transpose(1, 0, 2).reshape(steps, -1) for case, value in refs.items()}  # (steps, 5n)
+    fn = chunk_function(pkg, job.controller, job.switching, job.substeps, compiled=True)
+    runs = run_chunks(fn, np.zeros((len(job.samples), 4 * layout.n)), c0,
+                       np.array([ref_rows[s.reference] for s in job.samples]), par, steps)
+    return [_row(pkg, layout, job, s, cfg, t, refs[s.reference], run)
+            for s, cfg, run in zip(job.samples, configs, runs, strict=True)]
+
+
+def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: ControllerConfig, t: np.ndarray,
+         refs: np.ndarray, run: tuple) -> dict:
+    """Inputs and metrics of one sample; null where a metric does not apply (final error of a diverged run)."""
+    try:
+        res = result_from_logs(pkg, layout, job.controller, cfg, t, refs, *run)
+    except SimulationDiverged as exc:
+        res = exc.result
+    m = res.metrics
+    stage_time = m.get("time_in_stage", {})
+    final = None if res.diverged else m["final_error"]
+    inputs = asdict(sample)
+    inputs.pop("gains")
+    inputs["P_error"], inputs["K_error"] = list(sample.P_error), list(sample.K_error)
+    return {"sample": inputs.pop("index"), "seed": job.seed, **inputs, "t_end": job.t_end, "Ts": job.Ts,
+            **{f"gain_{g}": v for g, v in sample.gains},
+            "final_error": final, **{k: m.get(k) for k in ("itae", "rms_error", "max_abs_torque", "max_deflection")},
+            "stage_switches": m.get("stage_switches", 0), "time_in_stage1": stage_time.get("1", 0.0),
+            "time_in_stage2": stage_time.get("2", 0.0), "diverged": res.diverged,
+            "diverged_at": float(t[min(res.nsamples, t.shape[0] - 1)]) if res.diverged else None,
+            "converged": final is not None and final < job.converged_below}
+
+
+def table_schema(spec: SweepSpec) -> pa.Schema:
+    """Column order and types of the results table (one row per simulation)."""
+    f64, i64, text, flag = pa.float64(), pa.int64(), pa.string(), pa.bool_()
+    columns = [("sample", i64), ("seed", i64), ("controller", text), ("switching", text), ("reference", text),
+               ("stiffness_scale", f64), ("P_error", pa.list_(f64)), ("K_error", pa.list_(f64)),
+               ("substeps", i64), ("under_resolved", flag), ("t_end", f64), ("Ts", f64),
+               *((f"gain_{g}", f64) for g in spec.gain_names),
+               ("final_error", f64), ("itae", f64), ("rms_error", f64), ("max_abs_torque", f64),
+               ("max_deflection", f64), ("stage_switches", i64), ("time_in_stage1", f64), ("time_in_stage2", f64),
+               ("diverged", flag), ("diverged_at", f64), ("converged", flag)]
+    return pa.schema(columns)
+
+
+def batch_jobs(spec: SweepSpec, package: str, samples: list[SampleInputs]) -> list[BatchJob]:
+    """Group samples by chunk Function, then cut each group into batches of `spec.batch` in index order."""
+    groups: dict[tuple, list[SampleInputs]] = {}
+    for s in samples:
+        # known and pd_gravity ignore the switching rule (runtime/step.py): one Function serves both rules
+        rule = s.switching if s.controller == "adaptive" else SWITCHING_RULES[0]
+        groups.setdefault((s.controller, rule, s.substeps), []).append(s)
+    return [BatchJob(package, spec.seed, controller, rule, substeps, spec.t_end, spec.Ts, spec.converged_below,
+                     tuple(group[k:k + spec.batch]))
+            for (controller, rule, substeps), group in groups.items()
+            for k in range(0, len(group), spec.batch)]

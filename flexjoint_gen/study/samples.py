@@ -1,0 +1,102 @@
+"""Study: a `SweepSpec` and a generated package -> the inputs of every simulation of the sweep.
+
+Sample i takes grid point i mod (grid size) and draws its random inputs from
+`numpy.random.default_rng([seed, i])`, so the table does not depend on the
+number of workers or on how a resumed run regroups the samples.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..description.controller_table import ControllerConfig, fastest_mode
+from ..runtime.config import arm_data, controller_config
+from ..runtime.engine import MIN_SUBSTEPS, OMEGA_H, default_substeps
+from .spec import SweepSpec
+
+
+@dataclass(frozen=True)
+class SampleInputs:
+    """Everything one simulation of a sweep needs; P_error, K_error are relative to the true values."""
+
+    index: int
+    controller: str
+    switching: str
+    reference: str
+    stiffness_scale: float
+    gains: tuple[tuple[str, float], ...]
+    P_error: tuple[float, ...]
+    K_error: tuple[float, ...]
+    substeps: int
+    under_resolved: bool
+
+
+def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
+    """The spec's samples for a generated package, in index order (module docstring)."""
+    base = controller_config(pkg)
+    defaults = {"controller": "adaptive", "switching": base.switching, "reference": "regulation",
+                "stiffness_scale": 1.0}
+    grid_axes = [a for a in spec.axes if not a.is_random]
+    cells = list(itertools.product(*(a.values for a in grid_axes)))
+    n, r = pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES)
+    default_error = _default_estimate_error(pkg, base)
+    frozen = _known_mask(pkg, base)
+    omega, nominal = fastest_mode(arm_data(pkg)), default_substeps(pkg, spec.Ts)
+    samples = []
+    for i in range(spec.samples):
+        rng = np.random.default_rng([spec.seed, i])
+        values = defaults | dict(zip((a.name for a in grid_axes), cells[i % len(cells)], strict=True))
+        for axis in (a for a in spec.axes if a.is_random):
+            values[axis.name] = axis.draw(rng, r + n if axis.name == "estimate_error" else None)
+        error = np.broadcast_to(values.get("estimate_error", default_error), (r + n,)).copy()
+        error[frozen] = 0.0
+        scale = float(values["stiffness_scale"])
+        substeps, under = substeps_for(scale, omega, spec.Ts, nominal, spec.max_substeps)
+        samples.append(SampleInputs(
+            i, values["controller"], values["switching"], values["reference"], scale,
+            tuple((g, float(values[f"gains.{g}"])) for g in spec.gain_names),
+            tuple(float(e) for e in error[:r]), tuple(float(e) for e in error[r:]), substeps, under))
+    return samples
+
+
+def _default_estimate_error(pkg, base: ControllerConfig) -> np.ndarray:
+    """Without an estimate_error axis: the description's initial estimates, as errors relative to the truth."""
+    p_true = np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
+    p_error = np.divide(base.P_hat0, p_true, out=np.ones_like(p_true), where=p_true != 0) - 1.0
+    return np.concatenate([p_error, base.K_hat0 / np.asarray(pkg.STIFFNESS) - 1.0])
+
+
+def _known_mask(pkg, base: ControllerConfig) -> np.ndarray:
+    """Entries of [P; K] the controller knows exactly: their initial estimate has no error."""
+    n = pkg.N_JOINTS
+    return np.array([name in base.known for name in pkg.BASE_PARAMETER_NAMES] + ["stiffness" in base.known] * n)
+
+
+def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) -> tuple[int, bool]:
+    """RK4 substeps for a stiffness scale: the fastest spring mode grows as sqrt(scale).
+
+    The nominal count (what `simulate` picks) doubles until h * omega <= OMEGA_H, so few
+    distinct counts (compiled Functions) serve a log-spaced stiffness axis; beyond `cap` the
+    sample runs at `cap` and is flagged under-resolved.
+    """
+    needed = max(MIN_SUBSTEPS, math.ceil(Ts * omega * math.sqrt(scale) / OMEGA_H))
+    substeps = nominal
+    while substeps < needed:
+        substeps *= 2
+    return min(substeps, cap), needed > cap
+
+
+def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:
+    """The description's [controller] table with the sample's gains, switching rule and initial estimates."""
+    table = dict(pkg.MODEL["controller"])
+    table["gains"] = dict(table.get("gains", {})) | dict(sample.gains)
+    table["switching"] = sample.switching
+    k_true = sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)
+    p0 = (1.0 + np.asarray(sample.P_error)) * np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
+    table["initial_estimates"] = {"P": p0.tolist(), "K": ((1.0 + np.asarray(sample.K_error)) * k_true).tolist()}
+    cfg = controller_config(pkg, table)
+    return cfg.with_overrides(K_hat0=k_true) if "stiffness" in cfg.known else cfg

@@ -1,0 +1,87 @@
+"""Stage 2 (symbolic): the SymPy regressor -> a CasADi SX Function, the input of every law.
+
+`CasadiPrinter` is table-driven (SymPy function -> CasADi function), with one
+declared place for unsupported nodes; each named intermediate of the
+Newton-Euler recursion becomes one shared SX node, so the graph stays a DAG.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import sympy as sp
+
+from .regressor import RegressorModel
+
+
+class UnsupportedExpression(TypeError):
+    """A SymPy or CasADi node the printers do not translate."""
+
+
+class CasadiPrinter:
+    """SymPy -> CasADi SX, memoised per node so that shared sub-trees stay shared."""
+
+    FUNCTIONS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
+                 sp.Abs: ca.fabs, sp.sign: ca.sign, sp.atan2: ca.atan2}
+
+    def __init__(self, env: dict[sp.Symbol, ca.SX]):
+        self.env = dict(env)
+        self._memo: dict[sp.Expr, ca.SX] = {}
+
+    def define(self, symbol: sp.Symbol, expr: sp.Expr) -> None:
+        self.env[symbol] = self.convert(expr)
+
+    def convert(self, expr: sp.Expr) -> ca.SX:
+        if expr in self.env:
+            return self.env[expr]
+        found = self._memo.get(expr)
+        if found is None:
+            found = self._convert(expr)
+            self._memo[expr] = found
+        return found
+
+    def _convert(self, expr: sp.Expr) -> ca.SX:
+        if expr.is_Number:
+            return ca.SX(float(expr))
+        if expr.is_Add:
+            return _balanced(ca.plus, [self.convert(a) for a in expr.args])
+        if expr.is_Mul:
+            return _balanced(ca.times, [self.convert(a) for a in expr.args])
+        if expr.is_Pow:
+            base, exp = expr.args
+            if exp == 2:  # x**2 as one square, not a power call
+                x = self.convert(base)
+                return x * x
+            if exp == -1:
+                return 1 / self.convert(base)
+            if exp == sp.Rational(1, 2):
+                return ca.sqrt(self.convert(base))
+            return ca.power(self.convert(base), self.convert(exp))
+        fn = self.FUNCTIONS.get(type(expr))
+        if fn is not None:
+            return fn(*(self.convert(a) for a in expr.args))
+        raise UnsupportedExpression(f"CasadiPrinter cannot translate {type(expr).__name__}: {expr}")
+
+
+def _balanced(op, items: list[ca.SX]) -> ca.SX:
+    while len(items) > 1:
+        items = [op(items[k], items[k + 1]) if k + 1 < len(items) else items[k] for k in range(0, len(items), 2)]
+    return items[0]
+
+
+def regressor_function(model: RegressorModel) -> ca.Function:
+    """Y over the base parameters as an SX Function (q, dq, dq_ref, ddq_ref) -> Y."""
+    n = model.n_joints
+    args = {k: ca.SX.sym(k, n) for k in ("q", "dq", "dq_ref", "ddq_ref")}
+    env = {}
+    for group, syms in zip(args.values(), (model.symbols.q, model.symbols.dq, model.symbols.dq_ref,
+                                           model.symbols.ddq_ref)):
+        env.update({s: group[i] for i, s in enumerate(syms)})
+    printer = CasadiPrinter(env)
+    for symbol, expr in model.definitions:
+        printer.define(symbol, expr)
+    cols = model.base_columns()
+    y = ca.SX.zeros(n, len(cols))
+    for c, col in enumerate(cols):
+        for k in range(n):
+            y[k, c] = printer.convert(col[k])
+    return ca.Function("regressor", list(args.values()), [y], list(args), ["Y"])
