@@ -23,7 +23,7 @@ def stage_printer(quiet: bool):
         return None
 
     def report(stage: str, seconds: float) -> None:
-        print(f"  {stage:<11} {seconds:7.3f} s", file=sys.stderr, flush=True)
+        print(f"  {stage:<12} {seconds:7.3f} s", file=sys.stderr, flush=True)
 
     return report
 
