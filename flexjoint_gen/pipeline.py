@@ -24,10 +24,10 @@ import numpy as np
 
 from . import __version__
 from .codegen.c_export import c_export_files
-from .codegen.package_files import render_package
+from .codegen.package_files import controller_description, render_package
 from .codegen.writer import write_package
 from .description import Robot, description_digest, load_robot
-from .description.controller_table import ArmData, controller_config
+from .description.controller_table import ArmData, ControllerConfig, controller_config
 from .laws import LawContext, build_functions
 from .resources import templates_dir
 from .symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
@@ -47,6 +47,7 @@ class GeneratedPackage:
     robot: Robot
     model: RegressorModel
     files: dict[str, str]
+    controller: ControllerConfig  # the description's [controller] table, resolved (robot-scaled defaults)
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -81,11 +82,11 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
         model = regressor_model(robot, symbols, names, torques)
     with stage("laws"):
         functions = build_functions(law_context(model))
-        check_controller_table(robot, model, functions)
+        controller = resolve_controller_table(robot, model, functions)
     with stage("codegen"):
-        extra = c_export_files(functions, robot.name) if c_export else {}
-        files = render_package(model, functions, extra)
-    return GeneratedPackage(robot, model, files, timings)
+        extra = c_export_files(functions, robot.name, controller_description(model, controller)) if c_export else {}
+        files = render_package(model, functions, controller, extra)
+    return GeneratedPackage(robot, model, files, controller, timings)
 
 
 def law_context(model: RegressorModel) -> LawContext:
@@ -95,12 +96,13 @@ def law_context(model: RegressorModel) -> LawContext:
                       model.base.values, robot.flexibility("link_damping"))
 
 
-def check_controller_table(robot: Robot, model: RegressorModel, functions: dict[str, ca.Function]) -> None:
-    """Validate the description's [controller] table now, against the derived dimensions (exit 2)."""
+def resolve_controller_table(robot: Robot, model: RegressorModel,
+                             functions: dict[str, ca.Function]) -> ControllerConfig:
+    """The description's [controller] table resolved against the derived arm (a bad table: exit 2 now)."""
     inertia = np.array(functions[f"{robot.name}_inertia"](q=np.zeros(robot.n_joints))["D"])
     arm = ArmData(robot.name, robot.n_joints, model.base.names, model.base.values, robot.flexibility("stiffness"),
                   robot.flexibility("motor_inertia"), inertia)
-    controller_config(arm, robot.controller, source=f"{robot.source}: controller")
+    return controller_config(arm, robot.controller, source=f"{robot.source}: controller")
 
 
 def cached_package_dir(path: str | Path, report: Report | None = None) -> Path:

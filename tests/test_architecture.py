@@ -22,7 +22,7 @@ ALLOWED = {
     "toolchain": {"errors"},
     "description": {"errors", "toolchain"},
     "symbolic": {"description", "errors"},
-    "laws": {"errors"},
+    "laws": {"errors", "description.controller_table"},
     "codegen": {"laws", "symbolic", "description", "errors", "resources", "toolchain", "flexjoint_gen"},
     "pipeline": GENERATOR | LEAVES,
     "plotting": {"errors"},

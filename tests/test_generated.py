@@ -29,7 +29,9 @@ N_INPUTS = 20
 ROUND_TRIP = ("single_link", "planar_2r", "puma560")
 
 QUANTITIES = ("inertia", "coriolis", "gravity", "regressor", "plant", "motor_reference", "stage1_control",
-              "stage1_adaptation", "stage2_control", "stage2_adaptation", "known_control")
+              "stage1_adaptation", "stage2_control", "stage2_adaptation", "known_control", "adaptive_step",
+              "known_step", "pd_gravity_step")
+_STEP = (("y", "ref", "z", "theta"), ("tau", "z_next", "stage", "qmd", "s", "sm"))
 _REF = ("qd", "dqd", "ddqd", "d3qd", "d4qd")
 _STAGE1 = ("x", "xi", *_REF, "P_hat", "Kl_hat", "Km_hat", "Dm", "Bm", "kv1", "kv2", "kd1", "kd2")
 _STAGE2 = ("x", *_REF, "P_hat", "Kl_hat", "Dm", "Bm", "kv1", "kv2", "kD", "mu_min", "mu_max")
@@ -46,16 +48,28 @@ CONTRACT = {
     "stage2_adaptation": ((*_STAGE2, "Lambda"), ("dP_hat",)),
     "known_control": (("x", "xi", *_REF, "P", "K", "Dm", "Bm", "kv1", "kv2", "kd1", "kd2", "kD", "mu_min",
                        "mu_max", "eps"), ("tau", "s", "sm")),
+    "adaptive_step": _STEP,
+    "known_step": _STEP,
+    "pd_gravity_step": _STEP,
 }
 
 
+def state_size(n: int, r: int) -> int:
+    return r + 3 * n + 1  # xi, P^, K_l^, K_m^, stage
+
+
+def setting_size(n: int, r: int) -> int:
+    return 14 * n + 2 * r + 4  # 12 joint vectors, K floor and Gamma's 2n; Gamma's r and Lambda; 4 scalars
+
+
 def input_size(name: str, n: int, r: int) -> int:
-    return {"x": 4 * n, "P": r, "P_hat": r, "Gamma": r + 2 * n, "Lambda": r, "eps": 1}.get(name, n)
+    return {"x": 4 * n, "P": r, "P_hat": r, "Gamma": r + 2 * n, "Lambda": r, "eps": 1, "y": 4 * n, "ref": 5 * n,
+            "z": state_size(n, r), "theta": setting_size(n, r)}.get(name, n)
 
 
 def output_shape(quantity: str, name: str, n: int, r: int) -> tuple[int, int]:
     return {"D": (n, n), "C": (n, n), "Y": (n, r), "dx": (4 * n, 1), "dPE_hat": (r + 2 * n, 1),
-            "dP_hat": (r, 1)}.get(name, (n, 1))
+            "dP_hat": (r, 1), "z_next": (state_size(n, r), 1), "stage": (1, 1)}.get(name, (n, 1))
 
 
 @lru_cache(maxsize=None)

@@ -184,7 +184,7 @@ def test_cli_reports_divergence_with_exit_3(tmp_path, capsys, monkeypatch):
 def test_bad_settings_are_config_errors(single, override, words):
     from flexjoint_gen.runtime.config import controller_config
 
-    table = dict(single.MODEL["controller"]) | override
+    table = dict(single.MODEL["controller"]["table"]) | override
     with pytest.raises(ConfigError) as info:
         controller_config(single, table)
     for word in words:

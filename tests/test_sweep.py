@@ -133,7 +133,7 @@ def test_sample_draws_depend_on_seed_and_index_only(robot, seed):
     for i in pick:
         assert few[i] == many[i], f"sample {i} differs (seed={seed}; replay with numpy.random.default_rng({seed}))"
     assert len({s.P_error for s in many}) == 30, f"draws repeat (seed={seed})"
-    known = [k for k, name in enumerate(pkg.BASE_PARAMETER_NAMES) if name in pkg.MODEL["controller"]["known"]]
+    known = [k for k, name in enumerate(pkg.BASE_PARAMETER_NAMES) if name in pkg.MODEL["controller"]["table"]["known"]]
     assert all(s.P_error[k] == 0.0 for s in many for k in known)
 
 

@@ -13,10 +13,11 @@ from pathlib import Path
 from ..errors import OutputError
 from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, reference
+from ..runtime.config import controller_config
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
 from ..toolchain import write_atomically
-from .generate import stage_printer
+from .generate import sampling_note, stage_printer
 
 EXIT_DIVERGED = 3
 SIMULATION_OUTPUTS = ("metrics.json", "log.csv")
@@ -63,6 +64,10 @@ def cmd_simulate(args) -> int:
               "engine": args.engine, "progress": False if args.quiet else None}
     if args.eps is not None:
         kwargs["eps"] = args.eps
+    if not args.quiet:
+        cfg = controller_config(pkg)
+        note = f"Ts = {args.Ts:g} s (from --Ts)" if args.Ts is not None else sampling_note(cfg)
+        print(f"simulating {pkg.NAME} {args.case} {args.controller}: {note}", file=sys.stderr)
     code = 0
     try:
         res = simulate(pkg, ref, **kwargs)

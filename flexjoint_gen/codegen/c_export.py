@@ -25,6 +25,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..toolchain import LIBS, CCompileError, build_shared_library
+from .c_controller import controller_files
 
 C_DIR = "c"
 # things that must never reach a generated file: dates, clock times
@@ -34,9 +35,20 @@ _UNSTABLE = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{2}:\d{2}:\d{2}\b")
 # ------------------------------------------------------------- sources
 
 
-def c_export_files(functions: dict[str, ca.Function], robot_name: str) -> dict[str, str]:
-    """The files of `c/` for these Functions, keyed by path relative to the package directory."""
+def c_export_files(functions: dict[str, ca.Function], robot_name: str,
+                   controller: dict | None = None) -> dict[str, str]:
+    """The files of `c/` for these Functions, keyed by path relative to the package directory.
+
+    With `controller` (model.json's "controller": resolved settings and the step layout) also
+    `c/<robot>_controller.{h,c}`, the whole sampled controller as a C struct (c_controller.py).
+    """
     files = {f"{C_DIR}/{name}": text for name, text in casadi_sources(functions, robot_name).items()}
+    if controller is not None:
+        step = functions[f"{robot_name}_{controller['step']['controllers'][0]}_step"]
+        init = controller["initial_state"]["known"]  # the baselines' z holds the true P and K
+        plant = {"P": init["P_hat"], "K": init["Kl_hat"], "Dm": controller["settings"]["Dm"],
+                 "Bm": controller["settings"]["Bm"]}
+        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, plant, step, C_DIR)
     files[f"{C_DIR}/Makefile"] = makefile(robot_name)
     files[f"{C_DIR}/README.md"] = readme(functions, robot_name)
     return dict(sorted(files.items()))

@@ -16,6 +16,8 @@ import numpy as np
 
 from .. import __version__
 from ..description import Robot
+from ..description.controller_table import CONTROLLERS, SWITCHING_RULES, ControllerConfig
+from ..laws import setting_fields, state_fields
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
 from .python_source import FunctionSource, SxSourcePrinter
@@ -31,8 +33,28 @@ def _array(values: np.ndarray) -> str:
     return "np.array([" + ", ".join(repr(float(v)) for v in values) + "])"
 
 
-def model_description(model: RegressorModel, sources: list[FunctionSource]) -> dict:
-    """Content of model.json: dimensions, parameters, grouping, every Function's signature."""
+def controller_description(model: RegressorModel, controller: ControllerConfig) -> dict:
+    """model.json's resolved controller settings: the explicit table, theta and z by field name, and the
+    layout of the step Functions (the order of theta's and z's fields), so every user packs them alike."""
+    robot, n, r = model.robot, model.robot.n_joints, len(model.base.names)
+    settings = controller.settings(robot.flexibility("motor_inertia"), robot.flexibility("motor_damping"))
+    return {"table": controller.to_table(), "automatic": list(controller.automatic),
+            "settings": {k: [float(x) for x in v] for k, v in settings.items()},
+            "initial_state": {name: {k: [float(x) for x in v] for k, v in state.initial_state().items()}
+                              for name, state in _per_controller(controller, model).items()},
+            "step": {"controllers": list(CONTROLLERS), "switching_rules": list(SWITCHING_RULES),
+                     "state": [[name, size] for name, size in state_fields(n, r)],
+                     "settings": [[name, size] for name, size in setting_fields(n, r)]}}
+
+
+def _per_controller(controller: ControllerConfig, model: RegressorModel) -> dict[str, ControllerConfig]:
+    """The baselines (known, pd_gravity) start from, and keep, the true P and K."""
+    truth = controller.with_overrides(P_hat0=model.base.values, K_hat0=model.robot.flexibility("stiffness"))
+    return {name: controller if name == "adaptive" else truth for name in CONTROLLERS}
+
+
+def model_description(model: RegressorModel, sources: list[FunctionSource], controller: ControllerConfig) -> dict:
+    """Content of model.json: dimensions, parameters, grouping, controller settings, every Function's signature."""
     robot = model.robot
     return {
         "name": robot.name,
@@ -47,7 +69,7 @@ def model_description(model: RegressorModel, sources: list[FunctionSource]) -> d
         "raw_parameters": [{"name": n, "value": float(v)} for n, v in zip(model.raw_names, model.raw_values)],
         "flexibility": {key: [float(v) for v in robot.flexibility(key)]
                         for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
-        "controller": robot.controller,
+        "controller": controller_description(model, controller),
         "notes": list(robot.notes),
         "functions": {
             s.name: {"inputs": [{"name": n, "shape": [size, 1]} for n, size in zip(s.input_names, s.input_sizes)],
@@ -58,7 +80,7 @@ def model_description(model: RegressorModel, sources: list[FunctionSource]) -> d
     }
 
 
-def render_package(model: RegressorModel, functions: dict[str, ca.Function],
+def render_package(model: RegressorModel, functions: dict[str, ca.Function], controller: ControllerConfig,
                    extra: dict[str, str] | None = None) -> dict[str, str]:
     """All files of generated/<name>/ as {relative path: text}; `extra` files (the C export) included."""
     robot = model.robot
@@ -73,9 +95,9 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function],
         "n_base": len(model.base.names),
     }
     files = {}
-    for template in ("__init__.py", "functions.py", "README.md"):
+    for template in ("__init__.py", "functions.py", "controller.py", "README.md"):
         files[template] = env.get_template(template + ".j2").render(template=template + ".j2", **context)
-    files["model.json"] = json.dumps(model_description(model, sources), indent=2) + "\n"
+    files["model.json"] = json.dumps(model_description(model, sources, controller), indent=2) + "\n"
     files.update(extra or {})
     files["MANIFEST.json"] = manifest(robot, files)
     return files

@@ -67,9 +67,39 @@ class ControllerConfig:
     K_hat0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     known: tuple[str, ...] = ("motor_inertia", "motor_damping")
     Ts: float = 0.01  # sampling time of the controller (the paper: 0.01 s)
+    automatic: tuple[str, ...] = ()  # the settings the table left out: robot-scaled defaults
 
     def with_overrides(self, **kwargs) -> "ControllerConfig":
         return replace(self, **kwargs)
+
+    def to_table(self) -> dict:
+        """The resolved settings as an explicit `[controller]` table (resolving it again gives the same)."""
+        g = self.gains
+        gains = {"kv1": g.kv1, "kv2": g.kv2, "kd1": g.kd1, "kd2": g.kd2, "kD": g.kD, "pd_kp": g.pd_kp,
+                 "pd_kd": g.pd_kd, "gamma": g.Gamma, "lambda": g.Lambda}
+        return {"known": list(self.known), "switching": self.switching, "Ts": self.Ts, "eps": self.eps,
+                "eps_hi": self.eps_hi, "mu_min": _floats(self.mu_min), "mu_max": _floats(self.mu_max),
+                "gains": {k: _floats(v) for k, v in gains.items()},
+                "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)}}
+
+    def settings(self, motor_inertia, motor_damping, Ts: float | None = None) -> dict[str, np.ndarray]:
+        """theta of the controller step Functions by field name (laws/controller.py: setting_fields)."""
+        g = self.gains
+        return {"Dm": np.asarray(motor_inertia, dtype=float), "Bm": np.asarray(motor_damping, dtype=float),
+                "kv1": g.kv1, "kv2": g.kv2, "kd1": g.kd1, "kd2": g.kd2, "kD": g.kD, "Gamma": g.Gamma,
+                "Lambda": g.Lambda, "mu_min": self.mu_min, "mu_max": self.mu_max, "pd_kp": g.pd_kp,
+                "pd_kd": g.pd_kd, "eps": np.array([self.eps]), "eps_hi": np.array([self.eps_hi]),
+                "Ts": np.array([self.Ts if Ts is None else Ts]), "K_floor": K_FLOOR_FRACTION * self.K_hat0,
+                "rule": np.array([float(SWITCHING_RULES.index(self.switching))])}
+
+    def initial_state(self) -> dict[str, np.ndarray]:
+        """z at t = 0 by field name (laws/controller.py: state_fields): xi = 0, the estimates, stage 1."""
+        return {"xi": np.zeros(self.K_hat0.shape), "P_hat": self.P_hat0, "Kl_hat": self.K_hat0,
+                "Km_hat": self.K_hat0, "stage": np.array([1.0])}
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in np.atleast_1d(values)]
 
 
 def _vector(value, size: int, where: str, *, positive: bool = False, nonneg: bool = False) -> np.ndarray:
@@ -153,6 +183,8 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
         raise ConfigError([f"{source}.known: must be a list of names, e.g. [\"motor_inertia\", \"motor_damping\"]"])
     ts = _positive_scalar(table["Ts"], f"{source}.Ts") if "Ts" in table else default_sampling_time(arm)
     gains_table = default_gains(arm, ts) | dict(table.get("gains", {}))
+    automatic = (("Ts",) if "Ts" not in table else ()) + tuple(
+        f"gains.{k}" for k in GAIN_DEFAULTS if k not in table.get("gains", {}))
     for key in gains_table:
         if key not in GAIN_DEFAULTS:
             raise ConfigError([f"{source}.gains.{key}: unknown gain (allowed: {', '.join(GAIN_DEFAULTS)})"])
@@ -176,7 +208,7 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     p0, k0 = _initial_estimates(arm, table.get("initial_estimates", {}), known, f"{source}.initial_estimates")
     gains = Gains(joint["kv1"], joint["kv2"], joint["kd1"], joint["kd2"], joint["kD"], gamma, lam,
                   joint["pd_kp"], joint["pd_kd"])
-    return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts)
+    return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts, automatic)
 
 
 def _check_known(known, arm: ArmData, source: str) -> None:

@@ -3,7 +3,8 @@
 Takes `LawContext` (the SX regressor Y(q, q', q'_ref, q''_ref) over the base
 parameters, from symbolic/) and builds, in SX, every law of ERRATA.md:
 the plant and D, C, G (rigid.py), eq 34 and both stages' control and
-adaptation laws and the known-parameter controller (two_stage.py).
+adaptation laws and the known-parameter controller (two_stage.py), and one
+sample of each whole sampled controller (controller.py).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import casadi as ca
 
 from .context import REFERENCE_INPUTS, LawContext
+from .controller import CONTROLLERS, STEPS, SWITCHING_RULES, setting_fields, state_fields
 from .rigid import coriolis, gravity, inertia, plant, regressor
 from .two_stage import (
     known_control,
@@ -21,10 +23,11 @@ from .two_stage import (
     stage2_control,
 )
 
-__all__ = ["LawContext", "REFERENCE_INPUTS", "LAWS", "build_functions"]
+__all__ = ["LawContext", "REFERENCE_INPUTS", "LAWS", "build_functions", "CONTROLLERS", "SWITCHING_RULES",
+           "state_fields", "setting_fields"]
 
 LAWS = (inertia, coriolis, gravity, regressor, plant, motor_reference, stage1_control, stage1_adaptation,
-        stage2_control, stage2_adaptation, known_control)
+        stage2_control, stage2_adaptation, known_control, *STEPS)
 
 
 def build_functions(ctx: LawContext) -> dict[str, ca.Function]:

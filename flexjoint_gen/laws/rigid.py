@@ -45,10 +45,15 @@ def coriolis(ctx: LawContext) -> ca.Function:
     return ctx.fn("coriolis", {"q": q, "dq": dq}, {"C": c - ca.diag(SX(ctx.link_damping))})
 
 
+def gravity_terms(ctx: LawContext, q: SX, p: SX) -> SX:
+    """G(q) of eq 1 for base parameters p: Y P at zero velocities and accelerations."""
+    zero = SX.zeros(ctx.n)
+    return ctx.regressor(q, zero, zero, zero) @ p
+
+
 def gravity(ctx: LawContext) -> ca.Function:
     q = ctx.vec("q")
-    zero = SX.zeros(ctx.n)
-    return ctx.fn("gravity", {"q": q}, {"G": ctx.regressor(q, zero, zero, zero) @ SX(ctx.base_values)})
+    return ctx.fn("gravity", {"q": q}, {"G": gravity_terms(ctx, q, SX(ctx.base_values))})
 
 
 def regressor(ctx: LawContext) -> ca.Function:

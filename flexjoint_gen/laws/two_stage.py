@@ -48,6 +48,7 @@ class Signals:
     deta_m: SX  # eta_m' = q_md'' + k_v2 e_m'
     ddqmd: SX
     ybar: SX
+    qmd: SX  # q_md^ of eq 34 (q_md of eq 4 with the true values)
 
 
 def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, kv2: SX) -> Signals:
@@ -57,7 +58,7 @@ def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, k
     em, dem = qmd - qm, dqmd - dqm
     eta, deta = ref["dqd"] + kv1 * e, ref["ddqd"] + kv1 * de
     ybar = ctx.regressor(q, dq, eta, deta)
-    return Signals(q, dq, qm, dqm, de + kv1 * e, dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar)
+    return Signals(q, dq, qm, dqm, de + kv1 * e, dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar, qmd)
 
 
 def stage1_torque(sig: Signals, xi: SX, p: SX, kl: SX, km: SX, dm: SX, bm: SX, kd1: SX, kd2: SX,
@@ -72,6 +73,12 @@ def stage2_torque(sig: Signals, p: SX, dm: SX, bm: SX, kd: SX, mu_min: SX, mu_ma
     """Eq 40 (eq 30) with lambda of eq 24; sgn(0) = 0."""
     lam = 0.5 * dm * (ca.sign(sig.s) * (mu_min - mu_max) + mu_min + mu_max)
     return sig.ybar @ p + dm * sig.ddqmd + bm * sig.dqm + kd * sig.s - lam
+
+
+def extended_regressor_term(sig: Signals, xi: SX) -> SX:
+    """Y_E^T s_a of eqs 38-39: the stage-1 adaptation rate of [P^; K_l^; K_m^] before the gain Gamma."""
+    spring = (sig.q - sig.qm) + xi
+    return ca.vertcat(sig.ybar.T @ sig.s, spring * sig.s, -spring * sig.sm)
 
 
 def _stage1_inputs(ctx: LawContext) -> dict[str, SX]:
@@ -98,9 +105,7 @@ def stage1_adaptation(ctx: LawContext) -> ca.Function:
     """Eq 38: P_E^' = Gamma Y_E^T s_a with Y_E of eq 39 (ERRATA section 4)."""
     i = _stage1_inputs(ctx) | {"Gamma": ctx.vec("Gamma", ctx.r + 2 * ctx.n)}
     sig = _estimated_signals(ctx, i)
-    spring = (sig.q - sig.qm) + i["xi"]
-    ye_t_sa = ca.vertcat(sig.ybar.T @ sig.s, spring * sig.s, -spring * sig.sm)
-    return ctx.fn("stage1_adaptation", i, {"dPE_hat": i["Gamma"] * ye_t_sa})
+    return ctx.fn("stage1_adaptation", i, {"dPE_hat": i["Gamma"] * extended_regressor_term(sig, i["xi"])})
 
 
 def _stage2_inputs(ctx: LawContext) -> dict[str, SX]:

@@ -23,4 +23,4 @@ def arm_data(pkg) -> ArmData:
 
 def controller_config(pkg, table: dict | None = None, source: str = "controller") -> ControllerConfig:
     """Validated settings for a package from a `[controller]`-style table (default: the description's)."""
-    return resolve_table(arm_data(pkg), pkg.MODEL["controller"] if table is None else table, source)
+    return resolve_table(arm_data(pkg), pkg.MODEL["controller"]["table"] if table is None else table, source)

@@ -63,16 +63,19 @@ def package_identity(pkg) -> tuple:
     return pkg.__file__, stat.st_mtime_ns, stat.st_size
 
 
-def chunk_function(pkg, controller: str, switching: str, substeps: int, compiled: bool) -> ca.Function:
-    """CHUNK samples in one Function (x0, c0, refs, par) -> (X, C, L); built once per process."""
-    key = (package_identity(pkg), controller, switching, substeps, compiled)
+def chunk_function(pkg, controller: str, substeps: int, compiled: bool) -> ca.Function:
+    """CHUNK samples in one Function (x0, c0, refs, par) -> (X, C, L); built once per process.
+
+    The switching rule is a setting (theta), so one Function serves every rule and tuning.
+    """
+    key = (package_identity(pkg), controller, substeps, compiled)
     if key not in _CHUNKS:
-        _CHUNKS[key] = _build_chunk_function(pkg, controller, switching, substeps, compiled)
+        _CHUNKS[key] = _build_chunk_function(pkg, controller, substeps, compiled)
     return _CHUNKS[key]
 
 
-def _build_chunk_function(pkg, controller: str, switching: str, substeps: int, compiled: bool) -> ca.Function:
-    step = sample_step(pkg, controller, switching, substeps)
+def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool) -> ca.Function:
+    step = sample_step(pkg, controller, substeps)
     acc = step.mapaccum("acc", CHUNK, 2)
     x0, c0 = ca.MX.sym("x0", step.size1_in("x")), ca.MX.sym("c0", step.size1_in("c"))
     refs = ca.MX.sym("refs", step.size1_in("ref"), CHUNK)
@@ -87,14 +90,14 @@ def _build_chunk_function(pkg, controller: str, switching: str, substeps: int, c
     except CCompilerNotFound:
         print("note: no C compiler found, simulating on CasADi's virtual machine", file=sys.stderr)
         return fn
-    return _compiled(fn, _cache_key(pkg, controller, switching, substeps))
+    return _compiled(fn, _cache_key(pkg, controller, substeps))
 
 
-def _cache_key(pkg, controller: str, switching: str, substeps: int) -> str:
+def _cache_key(pkg, controller: str, substeps: int) -> str:
     h = hashlib.sha256()
     h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
     h.update(inspect.getsource(step_module).encode())
-    h.update(f"{controller}|{switching}|{substeps}|{CHUNK}|{ca.__version__}".encode())
+    h.update(f"{controller}|{substeps}|{CHUNK}|{ca.__version__}".encode())
     return h.hexdigest()[:20]
 
 

@@ -36,7 +36,7 @@ from .engine import (
 from .package import load_package
 from .references import as_reference
 from .result import SimulationResult
-from .step import Layout, initial_controller_state, pack_parameters, rk4
+from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
 
 ENGINES = ("compiled", "vm", "python")
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
@@ -66,10 +66,7 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
     if config is not None and any(v is not None for v in (gains, initial_estimates, switching, eps)):
         raise ConfigError(["config: pass either a ControllerConfig or gains/initial_estimates/switching/eps, not both"])
     cfg = config or _config(pkg, gains, initial_estimates, switching, eps)
-    if controller != "adaptive":  # the baselines use the true values: log those, not unused estimates
-        truth = plant or {}
-        cfg = cfg.with_overrides(P_hat0=np.asarray(truth.get("P", pkg.BASE_PARAMETER_VALUES), dtype=float),
-                                 K_hat0=np.asarray(truth.get("K", pkg.STIFFNESS), dtype=float))
+    cfg = for_controller(cfg, controller, pkg, plant)
     Ts = cfg.Ts if Ts is None else float(Ts)
     if controller not in CONTROLLERS:
         raise ConfigError([f"controller: must be one of {', '.join(CONTROLLERS)}, got {controller!r}"])
@@ -77,7 +74,7 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
         raise ConfigError([f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}"])
     if not (np.isfinite(t_end) and t_end > 0 and np.isfinite(Ts) and 0 < Ts <= t_end):
         raise ConfigError([f"t_end, Ts: need 0 < Ts <= t_end (got Ts={Ts}, t_end={t_end})"])
-    layout = Layout(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES))
+    layout = Layout.of(pkg)
     steps = sample_count(t_end, Ts)
     t = np.arange(steps) * Ts
     refs = as_reference(reference, layout.n)(t)
@@ -94,16 +91,16 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
                            f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * OMEGA_H / omega:.2g} s"])
     show = sys.stderr.isatty() if progress is None else progress
     if engine == "python":
-        xs, cs, logs = _run_python(pkg, controller, cfg.switching, substeps, x, c, refs, par, layout, show)
+        xs, cs, logs = _run_python(pkg, controller, substeps, x, c, refs, par, layout, show)
     else:
-        fn = chunk_function(pkg, controller, cfg.switching, substeps, compiled=(engine == "compiled"))
+        fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"))
         ref_rows = refs.transpose(1, 0, 2).reshape(1, steps, -1)  # (1, steps, 5n): derivative k, joint j
         [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows, par[None], steps, _progress if show else None)
     return result_from_logs(pkg, layout, controller, cfg, t, refs, xs, cs, logs)
 
 
 def _config(pkg, gains, initial_estimates, switching, eps) -> ControllerConfig:
-    table = dict(pkg.MODEL["controller"])
+    table = dict(pkg.MODEL["controller"]["table"])
     if gains:
         table["gains"] = dict(table.get("gains", {})) | dict(gains)
     if initial_estimates:
@@ -144,74 +141,26 @@ def _progress(done: int, total: int) -> None:
 # ------------------------------------------------------------- python reference engine
 
 
-def _run_python(pkg, controller, switching, substeps, x, c, refs, par, layout: Layout, show: bool):
-    """Readable reference: one sample at a time, every law called explicitly."""
+def _run_python(pkg, controller, substeps, x, c, refs, par, layout: Layout, show: bool):
+    """Readable reference: one sample at a time, the package's step and plant Functions called by name."""
     fns = pkg.functions()
-    name, n, r = pkg.NAME, layout.n, layout.r
-    p = Layout.split(par, layout.parameter_fields)
-    state = Layout.split(c.copy(), layout.controller_fields)
+    step, plant = fns[f"{pkg.NAME}_{controller}_step"], fns[f"{pkg.NAME}_plant"]
+    truth = Layout.split(par, layout.parameter_fields)
+    theta = par[layout.r + layout.n:]
     xs, cs, logs = [], [], []
     steps = refs.shape[1]
     for k in range(steps):
-        ref = [refs[d, k] for d in range(5)]
         xs.append(x.copy())
-        cs.append(np.concatenate([state[f] for f, _ in layout.controller_fields]))
-        tau, s, sm, qmd, stage = _python_control(fns, name, controller, switching, x, state, ref, p, n, r)
-        logs.append(np.concatenate([tau, [stage], qmd, s, sm]))
-        x = _python_rk4(fns[f"{name}_plant"], x, tau, p, substeps)
-        state["xi"] = state["xi"] + p["Ts"][0] * (s - sm)
-        state["stage"] = np.array([stage], dtype=float)
+        cs.append(c.copy())
+        out = {key: np.array(v).ravel() for key, v in step(y=x, ref=refs[:, k].reshape(-1), z=c, theta=theta).items()}
+        logs.append(np.concatenate([out[key] for key in LOG_FIELDS]))
+        x = np.array(rk4(plant, x, out["tau"], truth, truth["Ts"][0] / substeps, substeps)).ravel()
+        c = out["z_next"]
         if show and (k + 1) % CHUNK == 0:
             _progress((k + 1) // CHUNK, -(-steps // CHUNK))
         if leaves_bounds(x):
             break
     return np.array(xs), np.array(cs), np.array(logs)
-
-
-def _python_control(fns, name, controller, switching, x, state, ref, p, n, r):
-    col = lambda v: np.array(v).ravel()  # noqa: E731
-    q, dq, qm, dqm = np.split(x, 4)
-    if controller == "pd_gravity":
-        gd = col(fns[f"{name}_gravity"](ref[0]))
-        qmd = ref[0] + gd / p["K"]
-        tau = gd + p["pd_kp"] * (qmd - qm) + p["pd_kd"] * (ref[1] - dqm)
-        return tau, (ref[1] - dq) + p["kv1"] * (ref[0] - q), (ref[1] - dqm) + p["kv2"] * (qmd - qm), qmd, 0
-    if controller == "known":
-        qmd = col(fns[f"{name}_motor_reference"](*ref, p["P"], p["K"])[0])
-        out = fns[f"{name}_known_control"](x, state["xi"], *ref, p["P"], p["K"], p["Dm"], p["Bm"], p["kv1"], p["kv2"],
-                                           p["kd1"], p["kd2"], p["kD"], p["mu_min"], p["mu_max"], p["eps"])
-        tau, s, sm = (col(o) for o in out)
-        return tau, s, sm, qmd, 1 if sm @ sm > p["eps"][0] else 2
-    qmd, dqmd, _ = (col(o) for o in fns[f"{name}_motor_reference"](*ref, state["P_hat"], state["Kl_hat"]))
-    sm_pre = (dqmd - dqm) + p["kv2"] * (qmd - qm)
-    threshold = p["eps_hi"][0] if (switching == "hysteresis" and state["stage"][0] > 1.5) else p["eps"][0]
-    norm2 = float(sm_pre @ sm_pre)
-    sigma = 0.0 if norm2 <= threshold else 1.0  # weight of stage 1
-    if switching == "blend" and sigma:
-        sigma = min(max((norm2 - p["eps"][0]) / (p["eps_hi"][0] - p["eps"][0]), 0.0), 1.0)
-    outs = []
-    if sigma > 0:  # eq 36, 38: only above eps
-        args = [x, state["xi"], *ref, state["P_hat"], state["Kl_hat"], state["Km_hat"], p["Dm"], p["Bm"], p["kv1"],
-                p["kv2"], p["kd1"], p["kd2"]]
-        outs.append((sigma, [col(o) for o in fns[f"{name}_stage1_control"](*args)]
-                     + [col(fns[f"{name}_stage1_adaptation"](*args, p["Gamma"]))]))
-    if sigma < 1 or (switching == "blend" and sigma > 0):  # eq 40, 41 (the blend evaluates both)
-        args = [x, *ref, state["P_hat"], state["Kl_hat"], p["Dm"], p["Bm"], p["kv1"], p["kv2"], p["kD"],
-                p["mu_min"], p["mu_max"]]
-        rates = np.concatenate([col(fns[f"{name}_stage2_adaptation"](*args, p["Lambda"])), np.zeros(2 * n)])
-        outs.append((1.0 - sigma, [col(o) for o in fns[f"{name}_stage2_control"](*args)] + [rates]))
-    tau, s, sm, dpe = (sum(w * o[k] for w, o in outs) for k in range(4))
-    pe = np.concatenate([state["P_hat"], state["Kl_hat"], state["Km_hat"]]) + p["Ts"][0] * dpe
-    state["P_hat"] = pe[:r]
-    state["Kl_hat"] = np.maximum(pe[r:r + n], p["K_floor"])
-    state["Km_hat"] = np.maximum(pe[r + n:], p["K_floor"])
-    stage = 2.0 - sigma if switching == "blend" else (1 if sigma else 2)
-    return tau, s, sm, qmd, stage
-
-
-def _python_rk4(plant, x, tau, p, substeps: int):
-    """step.rk4 on numbers: one Function call per RK4 stage."""
-    return np.array(rk4(plant, x, tau, p, p["Ts"][0] / substeps, substeps)).ravel()
 
 
 # ------------------------------------------------------------- result

@@ -11,9 +11,9 @@ Sample i takes grid point i mod (grid size) and draws its random inputs from
 number of workers or on how a resumed run regroups the samples.  Rerunning
 with the same spec and output skips the samples already on disk.
 
-Each task advances a batch of samples that share controller, switching rule
-and RK4 substeps through the runtime's chunk engine (batches.py); dask runs
-the tasks (cluster.py) and the table is stored part by part (store.py).
+Each task advances a batch of samples that share controller and RK4 substeps
+through the runtime's chunk engine (batches.py); dask runs the tasks (cluster.py)
+and the table is stored part by part (store.py).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Study: samples -> batch jobs -> table rows, run through the runtime's own chunk engine.
 
-Each job advances samples that share controller, switching rule and RK4
-substeps through `runtime.engine.run_chunks` (one CasADi call per CHUNK
-samples of the whole batch), so the step count and the divergence rule are
+Each job advances samples that share controller and RK4 substeps through
+`runtime.engine.run_chunks` (one CasADi call per CHUNK samples of the whole batch),
+so the step count and the divergence rule are
 those of `simulate`.
 """
 
@@ -13,25 +13,24 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pyarrow as pa
 
-from ..description.controller_table import SWITCHING_RULES, ControllerConfig
+from ..description.controller_table import ControllerConfig
 from ..runtime.cases import reference
 from ..runtime.engine import chunk_function, run_chunks, sample_count
 from ..runtime.package import load_package
 from ..runtime.references import as_reference
 from ..runtime.simulate import SimulationDiverged, result_from_logs
-from ..runtime.step import Layout, initial_controller_state, pack_parameters
+from ..runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
 from .samples import SampleInputs, sample_config
 from .spec import SweepSpec
 
 
 @dataclass(frozen=True)
 class BatchJob:
-    """One dask task: samples sharing the chunk Function (controller, switching rule, substeps)."""
+    """One dask task: samples sharing the chunk Function (controller and substeps; the rule is a setting)."""
 
     package: str  # the generated package's directory; each worker imports it by path
     seed: int
     controller: str
-    switching: str
     substeps: int
     t_end: float
     Ts: float
@@ -42,18 +41,19 @@ class BatchJob:
 def run_batch(job: BatchJob) -> list[dict]:
     """Simulate a batch on a worker; one table row (a dict, `table_schema` order) per sample."""
     pkg = load_package(job.package)
-    layout = Layout(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES))
+    layout = Layout.of(pkg)
     steps = sample_count(job.t_end, job.Ts)
     t = np.arange(steps) * job.Ts
     refs = {case: as_reference(reference(case, layout.n, job.t_end), layout.n)(t)
             for case in {s.reference for s in job.samples}}
-    configs = [sample_config(pkg, s) for s in job.samples]
     plants = [{"K": s.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)} for s in job.samples]
+    configs = [for_controller(sample_config(pkg, s), job.controller, pkg, plant)
+               for s, plant in zip(job.samples, plants, strict=True)]
     par = np.array([pack_parameters(layout, pkg, cfg, job.Ts, plant)
                     for cfg, plant in zip(configs, plants, strict=True)])
     c0 = np.array([initial_controller_state(layout, cfg) for cfg in configs])
     ref_rows = {case: value.transpose(1, 0, 2).reshape(steps, -1) for case, value in refs.items()}  # (steps, 5n)
-    fn = chunk_function(pkg, job.controller, job.switching, job.substeps, compiled=True)
+    fn = chunk_function(pkg, job.controller, job.substeps, compiled=True)
     runs = run_chunks(fn, np.zeros((len(job.samples), 4 * layout.n)), c0,
                        np.array([ref_rows[s.reference] for s in job.samples]), par, steps)
     return [_row(pkg, layout, job, s, cfg, t, refs[s.reference], run)
@@ -99,10 +99,8 @@ def batch_jobs(spec: SweepSpec, package: str, samples: list[SampleInputs]) -> li
     """Group samples by chunk Function, then cut each group into batches of `spec.batch` in index order."""
     groups: dict[tuple, list[SampleInputs]] = {}
     for s in samples:
-        # known and pd_gravity ignore the switching rule (runtime/step.py): one Function serves both rules
-        rule = s.switching if s.controller == "adaptive" else SWITCHING_RULES[0]
-        groups.setdefault((s.controller, rule, s.substeps), []).append(s)
-    return [BatchJob(package, spec.seed, controller, rule, substeps, spec.t_end, spec.Ts, spec.converged_below,
+        groups.setdefault((s.controller, s.substeps), []).append(s)
+    return [BatchJob(package, spec.seed, controller, substeps, spec.t_end, spec.Ts, spec.converged_below,
                      tuple(group[k:k + spec.batch]))
-            for (controller, rule, substeps), group in groups.items()
+            for (controller, substeps), group in groups.items()
             for k in range(0, len(group), spec.batch)]

@@ -92,7 +92,7 @@ def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) 
 
 def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:
     """The description's [controller] table with the sample's gains, switching rule and initial estimates."""
-    table = dict(pkg.MODEL["controller"])
+    table = dict(pkg.MODEL["controller"]["table"])
     table["gains"] = dict(table.get("gains", {})) | dict(sample.gains)
     table["switching"] = sample.switching
     k_true = sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)

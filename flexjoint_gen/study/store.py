@@ -26,7 +26,7 @@ PART_GLOB = "part-*.parquet"
 
 def claim_output(out: Path, spec: SweepSpec, pkg) -> None:
     """sweep.json records what the folder's rows were computed from; a different sweep may not mix in."""
-    manifest = {"robot": pkg.NAME, "package": package_digest(pkg), "controller": pkg.MODEL["controller"],
+    manifest = {"robot": pkg.NAME, "package": package_digest(pkg), "controller": pkg.MODEL["controller"]["table"],
                 "spec": spec.to_dict()}
     path = out / "sweep.json"
     (out / "parts").mkdir(parents=True, exist_ok=True)

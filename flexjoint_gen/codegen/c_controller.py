@@ -1,0 +1,141 @@
+"""Stage 4 (codegen): the sampled controller as a plain C struct, `c/<robot>_controller.{h,c}`.
+
+    <robot>_controller_t c;
+    <robot>_controller_init(&c);                       /* adaptive, the description's settings */
+    <robot>_controller_step(&c, y, ref, tau);          /* one sample; 0 on success */
+
+The struct holds the state z, the settings theta (both laid out as the step
+Functions' `z` and `theta`, model.json "controller"."step"), the controller kind
+and the CasADi work arrays: no heap, no globals, so two controllers can run side
+by side.  `init` copies the resolved settings of model.json; `step` calls the
+CasADi-generated `<robot>_<kind>_step` and keeps z_next.
+"""
+
+from __future__ import annotations
+
+
+def _array(values: list[float]) -> str:
+    return "{" + ", ".join(repr(float(v)) for v in values) + "}"
+
+
+def _offsets(fields: list, prefix: str) -> list[str]:
+    lines, k = [], 0
+    for name, size in fields:
+        lines.append(f"#define {prefix}_{name.upper()} {k}  /* {size} */")
+        k += size
+    return lines
+
+
+def controller_header(robot: str, n: int, controller: dict) -> str:
+    step = controller["step"]
+    up = robot.upper()
+    nz = sum(size for _, size in step["state"])
+    ntheta = sum(size for _, size in step["settings"])
+    kinds = ", ".join(f"{up}_{kind.upper()} = {k}" for k, kind in enumerate(step["controllers"]))
+    fns = [f"{robot}_{kind}_step" for kind in step["controllers"]]
+    max_w = _max_macro(up, [f"{f}_SZ_W" for f in fns])
+    max_iw = _max_macro(up, [f"{f}_SZ_IW" for f in fns])
+    return "\n".join([
+        f"/* The sampled controller of {robot} as a plain C struct (flexjoint_gen; do not edit). */",
+        f"#ifndef {up}_CONTROLLER_H", f"#define {up}_CONTROLLER_H", "",
+        f'#include "{robot}.h"', "",
+        f"#define {up}_N_JOINTS {n}", f"#define {up}_N_BASE {len(controller['settings']['Lambda'])}",
+        f"#define {up}_NZ {nz}", f"#define {up}_NTHETA {ntheta}",
+        f"#define {up}_MAX(a, b) ((a) > (b) ? (a) : (b))",
+        f"#define {up}_CONTROLLER_SZ_W ({max_w})", f"#define {up}_CONTROLLER_SZ_IW ({max_iw})", "",
+        "/* offsets of the fields of z (state) and theta (settings) */",
+        *_offsets(step["state"], f"{up}_Z"), *_offsets(step["settings"], f"{up}_THETA"), "",
+        f"typedef enum {{ {kinds} }} {robot}_controller_kind;", "",
+        "typedef struct {",
+        f"  {robot}_controller_kind kind;",
+        f"  double z[{up}_NZ];          /* xi, P_hat, Kl_hat, Km_hat, stage of the last sample */",
+        f"  double theta[{up}_NTHETA];  /* gains, eps, mu, Ts, K floor, switching rule (offsets above) */",
+        f"  double z_next[{up}_NZ], stage, qmd[{up}_N_JOINTS], s[{up}_N_JOINTS], sm[{up}_N_JOINTS];",
+        f"  casadi_int iw[{up}_CONTROLLER_SZ_IW + 1];",
+        f"  casadi_real w[{up}_CONTROLLER_SZ_W + 1];",
+        f"}} {robot}_controller_t;", "",
+        f"/* The description's settings and initial state for `kind` (adaptive: {robot}_controller_init). */",
+        f"void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_kind kind);",
+        f"void {robot}_controller_init({robot}_controller_t *c);",
+        "/* One sample: y = [q, q', q_m, q_m'] (4n), ref = [q_d, q_d', q_d'', q_d''', q_d''''] (5n) -> tau (n).",
+        "   Returns 0 on success, nonzero if the CasADi function failed; z advances only on success. */",
+        f"int {robot}_controller_step({robot}_controller_t *c, const double *y, const double *ref, double *tau);",
+        "/* The description's true plant values, to simulate the plant Function in C:",
+        "   P (N_BASE), K, Dm, Bm (N_JOINTS each). */",
+        f"void {robot}_plant_parameters(double *P, double *K, double *Dm, double *Bm);",
+        "", "#endif", ""])
+
+
+def _max_macro(up: str, names: list[str]) -> str:
+    expr = names[0]
+    for name in names[1:]:
+        expr = f"{up}_MAX({expr}, {name})"
+    return expr
+
+
+ARGUMENTS = {"y": "y", "ref": "ref", "z": "c->z", "theta": "c->theta"}
+RESULTS = {"tau": "tau", "z_next": "c->z_next", "stage": "&c->stage", "qmd": "c->qmd", "s": "c->s", "sm": "c->sm"}
+
+
+def controller_source(robot: str, controller: dict, plant: dict, inputs: list[str], outputs: list[str]) -> str:
+    """`inputs`, `outputs`: the step Functions' names in order (the C API passes them by position)."""
+    step = controller["step"]
+    up = robot.upper()
+    settings = [v for name, size in step["settings"] for v in controller["settings"][name]]
+    states = {kind: [v for name, size in step["state"] for v in controller["initial_state"][kind][name]]
+              for kind in step["controllers"]}
+    cases = "\n".join(f"    case {up}_{kind.upper()}: fn = {robot}_{kind}_step; break;"
+                      for kind in step["controllers"])
+    inits = "\n".join(f"  static const double z_{kind}[{up}_NZ] = {_array(states[kind])};"
+                      for kind in step["controllers"])
+    picks = "\n".join(f"  if (kind == {up}_{kind.upper()}) z0 = z_{kind};" for kind in step["controllers"])
+    return f"""/* The sampled controller of {robot} as a plain C struct (flexjoint_gen; do not edit). */
+#include <string.h>
+
+#include "{robot}_controller.h"
+
+void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_kind kind) {{
+  static const double theta[{up}_NTHETA] = {_array(settings)};
+{inits}
+  const double *z0 = z_adaptive;
+{picks}
+  memset(c, 0, sizeof *c);
+  c->kind = kind;
+  memcpy(c->theta, theta, sizeof theta);
+  memcpy(c->z, z0, sizeof c->z);
+}}
+
+void {robot}_controller_init({robot}_controller_t *c) {{
+  {robot}_controller_init_kind(c, {up}_ADAPTIVE);
+}}
+
+int {robot}_controller_step({robot}_controller_t *c, const double *y, const double *ref, double *tau) {{
+  int (*fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int) = 0;
+  switch (c->kind) {{
+{cases}
+    default: return -1;
+  }}
+  const casadi_real *arg[{len(inputs)}] = {{{", ".join(ARGUMENTS[k] for k in inputs)}}};
+  casadi_real *res[{len(outputs)}] = {{{", ".join(RESULTS[k] for k in outputs)}}};
+  int status = fn(arg, res, c->iw, c->w, 0);
+  if (status == 0) memcpy(c->z, c->z_next, sizeof c->z);
+  return status;
+}}
+
+void {robot}_plant_parameters(double *P, double *K, double *Dm, double *Bm) {{
+  static const double p[] = {_array(plant["P"])}, k[] = {_array(plant["K"])};
+  static const double dm[] = {_array(plant["Dm"])}, bm[] = {_array(plant["Bm"])};
+  memcpy(P, p, sizeof p);
+  memcpy(K, k, sizeof k);
+  memcpy(Dm, dm, sizeof dm);
+  memcpy(Bm, bm, sizeof bm);
+}}
+"""
+
+
+def controller_files(robot: str, n: int, controller: dict, plant: dict, step_function, c_dir: str) -> dict[str, str]:
+    """`step_function`: one of the package's `<robot>_<kind>_step` Functions (they share one signature);
+    `plant`: the true P, K, Dm, Bm."""
+    source = controller_source(robot, controller, plant, step_function.name_in(), step_function.name_out())
+    return {f"{c_dir}/{robot}_controller.h": controller_header(robot, n, controller),
+            f"{c_dir}/{robot}_controller.c": source}

@@ -1,0 +1,146 @@
+"""Stage 3 (laws): one sample of the whole sampled controller as one CasADi Function per controller.
+
+    <robot>_<controller>_step(y, ref, z, theta) -> (tau, z_next, stage, qmd, s, sm)
+
+y = [q, q', q_m, q_m'] are the measurements at t_k, ref = [q_d, q_d', q_d'',
+q_d''', q_d''''] the reference at t_k, z the controller state (`state_fields`)
+and theta the settings (`setting_fields`: gains, eps, mu, Ts, K^ floor, the
+switching rule); tau is held over [t_k, t_k + Ts).  This is the digital
+controller of the paper's section 4, once, for every user of the package
+(the runtime, `Controller`, the C struct):
+
+* stage choice: stage 1 when ||s_m||^2 > eps (eq 33); the hysteresis rule
+  returns to stage 1 only above eps_hi; the blend rule (beyond the paper)
+  weights stage 1 by sigma rising from 0 at eps to 1 at eps_hi;
+* tau from eq 36 (stage 1) or eq 40 (stage 2); the stage-1 division is only
+  formed with a denominator > eps (ERRATA section 6);
+* forward-Euler update of the estimates at the sample rate, eqs 38 / 41:
+  P_E^_{k+1} = P_E^_k + Ts P_E^'_k, then K^ >= K floor (ERRATA 3);
+* xi_{k+1} = xi_k + Ts (s_k - s_m,k) (eq 16).
+
+`known` is the same loop with the true P and K (held in z, never adapted);
+`pd_gravity` is the motor PD baseline with gravity compensation.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
+from .context import REFERENCE_INPUTS, SX, LawContext
+from .rigid import gravity_terms
+from .two_stage import Signals, extended_regressor_term, signals, stage1_torque, stage2_torque
+
+__all__ = ["CONTROLLERS", "SWITCHING_RULES", "STEPS", "state_fields", "setting_fields"]  # theta["rule"]: index
+
+
+def state_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
+    """Layout of z: the integral xi, the estimates, and the stage of the previous sample."""
+    return (("xi", n), ("P_hat", r), ("Kl_hat", n), ("Km_hat", n), ("stage", 1))
+
+
+def setting_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
+    """Layout of theta: everything the controller needs besides y, ref and z."""
+    return (("Dm", n), ("Bm", n), ("kv1", n), ("kv2", n), ("kd1", n), ("kd2", n), ("kD", n),
+            ("Gamma", r + 2 * n), ("Lambda", r), ("mu_min", n), ("mu_max", n), ("pd_kp", n), ("pd_kd", n),
+            ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("rule", 1))
+
+
+def split(vector: SX, fields) -> dict[str, SX]:
+    out, k = {}, 0
+    for name, size in fields:
+        out[name] = vector[k:k + size]
+        k += size
+    return out
+
+
+class _Sample:
+    """The symbolic inputs of one step, split into named fields."""
+
+    def __init__(self, ctx: LawContext):
+        n, r = ctx.n, ctx.r
+        self.inputs = {"y": ctx.vec("y", 4 * n), "ref": ctx.vec("ref", 5 * n),
+                       "z": ctx.vec("z", sum(s for _, s in state_fields(n, r))),
+                       "theta": ctx.vec("theta", sum(s for _, s in setting_fields(n, r)))}
+        self.ref = {k: self.inputs["ref"][i * n:(i + 1) * n] for i, k in enumerate(REFERENCE_INPUTS)}
+        self.z = split(self.inputs["z"], state_fields(n, r))
+        self.theta = split(self.inputs["theta"], setting_fields(n, r))
+
+    def signals(self, ctx: LawContext) -> Signals:
+        z, th = self.z, self.theta
+        return signals(ctx, self.inputs["y"], self.ref, z["P_hat"], z["Kl_hat"], th["kv1"], th["kv2"])
+
+    def z_next(self, sig: Signals, estimates: list[SX], stage: SX) -> SX:
+        return ca.vertcat(self.z["xi"] + self.theta["Ts"] * (sig.s - sig.sm), *estimates, stage)
+
+    def outputs(self, tau: SX, sig: Signals, estimates: list[SX], stage: SX, qmd: SX) -> dict:
+        return {"tau": tau, "z_next": self.z_next(sig, estimates, stage), "stage": stage, "qmd": qmd,
+                "s": sig.s, "sm": sig.sm}
+
+
+def _two_stage_torques(sample: _Sample, sig: Signals, first: SX, kl: SX, km: SX) -> tuple[SX, SX]:
+    z, th = sample.z, sample.theta
+    norm2 = ca.dot(sig.sm, sig.sm)
+    tau1 = stage1_torque(sig, z["xi"], z["P_hat"], kl, km, th["Dm"], th["Bm"], th["kd1"], th["kd2"],
+                         ca.if_else(first, norm2, 1.0))
+    tau2 = stage2_torque(sig, z["P_hat"], th["Dm"], th["Bm"], th["kD"], th["mu_min"], th["mu_max"])
+    return tau1, tau2
+
+
+def blend_weight(norm2: SX, eps: SX, eps_hi: SX) -> SX:
+    """Weight of stage 1 in the blend rule: 0 at ||s_m||^2 = eps, 1 at eps_hi, linear between."""
+    return ca.fmin(ca.fmax((norm2 - eps) / ca.fmax(eps_hi - eps, 1e-300), 0), 1)
+
+
+def adaptive_step(ctx: LawContext) -> ca.Function:
+    """The two-stage adaptive controller (eqs 33-41) with the switching rule theta["rule"]."""
+    sample = _Sample(ctx)
+    z, th = sample.z, sample.theta
+    sig = sample.signals(ctx)
+    norm2 = ca.dot(sig.sm, sig.sm)
+    hysteresis, blend = th["rule"] == 1, th["rule"] == 2
+    threshold = ca.if_else(ca.logic_and(hysteresis, z["stage"] > 1.5), th["eps_hi"], th["eps"])
+    first = norm2 > threshold
+    sigma = ca.if_else(first, ca.if_else(blend, blend_weight(norm2, th["eps"], th["eps_hi"]), 1), 0)
+    tau1, tau2 = _two_stage_torques(sample, sig, first, z["Kl_hat"], z["Km_hat"])
+    rate1 = th["Gamma"] * extended_regressor_term(sig, z["xi"])
+    rate2 = ca.vertcat(th["Lambda"] * (sig.ybar.T @ sig.s), SX.zeros(2 * ctx.n))
+    tau = ca.if_else(blend, sigma * tau1 + (1 - sigma) * tau2, ca.if_else(first, tau1, tau2))
+    rate = ca.if_else(blend, sigma * rate1 + (1 - sigma) * rate2, ca.if_else(first, rate1, rate2))
+    pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"]) + th["Ts"] * rate
+    r, n = ctx.r, ctx.n
+    estimates = [pe[:r], ca.fmax(pe[r:r + n], th["K_floor"]), ca.fmax(pe[r + n:], th["K_floor"])]
+    stage = ca.if_else(blend, 2 - sigma, ca.if_else(first, 1, 2))  # the blend logs 2 - sigma
+    return ctx.fn("adaptive_step", sample.inputs, sample.outputs(tau, sig, estimates, stage, sig.qmd))
+
+
+def known_step(ctx: LawContext) -> ca.Function:
+    """Eqs 19/30 with the true P and K (z holds them, unchanged), switched on ||s_m||^2 > eps."""
+    sample = _Sample(ctx)
+    z, th = sample.z, sample.theta
+    sig = sample.signals(ctx)
+    first = ca.dot(sig.sm, sig.sm) > th["eps"]
+    tau1, tau2 = _two_stage_torques(sample, sig, first, z["Kl_hat"], z["Kl_hat"])
+    stage = ca.if_else(first, 1, 2)
+    estimates = [z["P_hat"], z["Kl_hat"], z["Km_hat"]]
+    return ctx.fn("known_step", sample.inputs,
+                  sample.outputs(ca.if_else(first, tau1, tau2), sig, estimates, stage, sig.qmd))
+
+
+def pd_gravity_step(ctx: LawContext) -> ca.Function:
+    """Motor PD with gravity compensation: q_md = q_d + K^-1 G(q_d), tau = G(q_d) + k_p e_m + k_d e_m'."""
+    sample = _Sample(ctx)
+    z, th = sample.z, sample.theta
+    n = ctx.n
+    y, qd, dqd = sample.inputs["y"], sample.ref["qd"], sample.ref["dqd"]
+    q, dq, qm, dqm = y[:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:]
+    gd = gravity_terms(ctx, qd, z["P_hat"])
+    qmd = qd + gd / z["Kl_hat"]
+    tau = gd + th["pd_kp"] * (qmd - qm) + th["pd_kd"] * (dqd - dqm)
+    sig = Signals(q, dq, qm, dqm, (dqd - dq) + th["kv1"] * (qd - q), (dqd - dqm) + th["kv2"] * (qmd - qm),
+                  SX.zeros(n), SX.zeros(n), SX.zeros(n, ctx.r), qmd)
+    estimates = [z["P_hat"], z["Kl_hat"], z["Km_hat"]]
+    return ctx.fn("pd_gravity_step", sample.inputs, sample.outputs(tau, sig, estimates, SX(0), qmd))
+
+
+STEPS = (adaptive_step, known_step, pd_gravity_step)
