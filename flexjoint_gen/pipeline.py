@@ -80,10 +80,12 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
     with stage("regressor"):
         model = regressor_model(robot, symbols, names, torques)
     with stage("laws"):
-        functions = build_functions(law_context(model))
+        context = law_context(model)
+        functions = build_functions(context)
         check_controller_table(robot, model, functions)
     with stage("codegen"):
-        extra = c_export_files(functions, robot.name) if c_export else {}
+        # C runs faster with the shared sub-Functions inlined into every law than with calls of them
+        extra = c_export_files(build_functions(context.with_inline(True)), robot.name) if c_export else {}
         files = render_package(model, functions, extra)
     return GeneratedPackage(robot, model, files, timings)
 

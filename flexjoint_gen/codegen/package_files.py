@@ -18,7 +18,7 @@ from .. import __version__
 from ..description import Robot
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
-from .python_source import FunctionSource, SxSourcePrinter
+from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
 
 def _environment() -> jinja2.Environment:
@@ -62,11 +62,14 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function],
                    extra: dict[str, str] | None = None) -> dict[str, str]:
     """All files of generated/<name>/ as {relative path: text}; `extra` files (the C export) included."""
     robot = model.robot
-    printer = SxSourcePrinter()
-    sources = [printer.source(f) for f in functions.values()]
+    package = SxSourcePrinter().package(functions)
+    sources = package.functions
     env = _environment()
     context = {
         "robot": robot, "version": __version__, "sources": sources,
+        "built": [s for s in package.steps if isinstance(s, FunctionSource)],
+        "derived": [s for s in package.steps if isinstance(s, DerivedSource)],
+        "order": [s.name for s in package.steps], "public": package.public, "operations": OPERATIONS,
         "base_names": model.base.names, "base_values": _array(model.base.values),
         "flex": {key: _array(robot.flexibility(key)) for key in
                  ("stiffness", "motor_inertia", "motor_damping", "link_damping")},

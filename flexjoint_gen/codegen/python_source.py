@@ -1,32 +1,48 @@
-"""Stage 4 (codegen): a finished SX `casadi.Function` -> plain Python source that rebuilds it.
+"""Stage 4 (codegen): finished SX `casadi.Function`s -> plain Python source that rebuilds them.
 
-`SxSourcePrinter` prints one instruction per line (named work registers), so
-that the generated package is readable, diffable, independent of the casadi
-serialisation format and importable without sympy.  Table-driven, with one
-declared place for unsupported operations.
+`SxSourcePrinter` prints one instruction per line, each temporary named and
+assigned once, so that the generated package is readable, diffable,
+independent of the casadi serialisation format and importable without sympy.
+Table-driven, with one declared place for unsupported operations.
+
+A call of a shared sub-Function (laws/context.py) is printed as a call,
+`fns["<robot>_torque"].call([...])`, and each sub-Function is printed once,
+before its callers.  A derivative that CasADi's AD created for a call
+(`fwd<k>_<g>`, `adj<k>_<g>`) is not printed: the package derives it again at
+load time (`<g>.forward(k)`), and `package` checks now that this gives the
+same name and sparsity.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import casadi as ca
 
 from ..symbolic.to_casadi import UnsupportedExpression
 
-_BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}", ca.OP_DIV: "{0} / {1}",
-           ca.OP_POW: "ca.power({0}, {1})", ca.OP_CONSTPOW: "ca.constpow({0}, {1})",
-           ca.OP_LT: "{0} < {1}", ca.OP_LE: "{0} <= {1}", ca.OP_EQ: "{0} == {1}", ca.OP_NE: "{0} != {1}",
-           ca.OP_AND: "ca.logic_and({0}, {1})", ca.OP_OR: "ca.logic_or({0}, {1})",
-           ca.OP_FMIN: "ca.fmin({0}, {1})", ca.OP_FMAX: "ca.fmax({0}, {1})", ca.OP_ATAN2: "ca.atan2({0}, {1})",
-           ca.OP_IF_ELSE_ZERO: "ca.if_else({0}, {1}, 0)", ca.OP_COPYSIGN: "ca.copysign({0}, {1})",
-           ca.OP_HYPOT: "ca.hypot({0}, {1})"}
-_UNARY = {ca.OP_ASSIGN: "{0}", ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_SQRT: "ca.sqrt({0})",
-          ca.OP_SIN: "ca.sin({0})", ca.OP_COS: "ca.cos({0})", ca.OP_TAN: "ca.tan({0})", ca.OP_EXP: "ca.exp({0})",
-          ca.OP_LOG: "ca.log({0})", ca.OP_FABS: "ca.fabs({0})", ca.OP_SIGN: "ca.sign({0})",
-          ca.OP_INV: "1 / {0}", ca.OP_TWICE: "2 * {0}", ca.OP_NOT: "ca.logic_not({0})",
-          ca.OP_FLOOR: "ca.floor({0})", ca.OP_CEIL: "ca.ceil({0})", ca.OP_TANH: "ca.tanh({0})"}
+# CasADi SX operation -> the helper of the generated module that applies it (OPERATIONS defines them)
+_BINARY_NAMES = {"OP_ADD": "add", "OP_SUB": "sub", "OP_MUL": "mul", "OP_DIV": "div", "OP_POW": "power",
+                 "OP_CONSTPOW": "constpow", "OP_LT": "lt", "OP_LE": "le", "OP_EQ": "eq", "OP_NE": "ne",
+                 "OP_AND": "logic_and", "OP_OR": "logic_or", "OP_FMIN": "fmin", "OP_FMAX": "fmax",
+                 "OP_ATAN2": "atan2", "OP_IF_ELSE_ZERO": "if_else_zero", "OP_COPYSIGN": "copysign",
+                 "OP_HYPOT": "hypot"}
+_UNARY_NAMES = {"OP_NEG": "neg", "OP_SQ": "sq", "OP_SQRT": "sqrt", "OP_SIN": "sin", "OP_COS": "cos",
+                "OP_TAN": "tan", "OP_EXP": "exp", "OP_LOG": "log", "OP_FABS": "fabs", "OP_SIGN": "sign",
+                "OP_INV": "inv", "OP_TWICE": "twice", "OP_NOT": "logic_not", "OP_FLOOR": "floor",
+                "OP_CEIL": "ceil", "OP_TANH": "tanh"}
+_BINARY = {getattr(ca, op): name for op, name in _BINARY_NAMES.items()}
+_UNARY = {getattr(ca, op): name for op, name in _UNARY_NAMES.items()}
+# `w = mul(a, b)` is `casadi.SX.binary(OP_MUL, a, b)`: the same node as `a * b`, built about ten
+# times faster (the operators resolve overloads for float, DM and SX on every call)
+OPERATIONS = tuple([f"{name} = partial(ca.SX.binary, ca.{op})" for op, name in _BINARY_NAMES.items()]
+                   + [f"{name} = partial(ca.SX.unary, ca.{op})" for op, name in _UNARY_NAMES.items()])
+# AD-created callees: prefix -> the Function method that derives them again at load
+_DERIVATIVES = {"fwd": "forward", "adj": "reverse"}
+_DERIVED_NAME = re.compile(r"^(fwd|adj)(\d+)_(.+)$")
+SUB_FUNCTIONS = "fns"  # the builders' first argument: the sub-Functions built so far, by name
 
 
 def _const(x: float) -> str:
@@ -35,6 +51,10 @@ def _const(x: float) -> str:
     if math.isinf(x):
         return "math.inf" if x > 0 else "-math.inf"
     return repr(float(x))
+
+
+def _sparsity(s: ca.Sparsity) -> str:
+    return f"ca.Sparsity({s.size1()}, {s.size2()}, {list(s.colind())}, {list(s.row())})"
 
 
 @dataclass(frozen=True)
@@ -47,24 +67,120 @@ class FunctionSource:
     input_sizes: tuple[int, ...]
     output_names: tuple[str, ...]
     output_shapes: tuple[tuple[int, int], ...]
-    n_instructions: int
+    n_instructions: int  # a call of a sub-Function counts as one
     body: str
+    shared: bool = False  # called by other Functions: `never_inline` in the package's light form
+
+
+@dataclass(frozen=True)
+class DerivedSource:
+    """A sub-Function CasADi's AD made for a call: rebuilt at load as `<parent>.<method>(<order>)`."""
+
+    name: str
+    parent: str
+    method: str
+    order: int
+
+
+@dataclass(frozen=True)
+class PackageSource:
+    """Every Function to rebuild, callees before callers, and which of them the package returns."""
+
+    steps: tuple[FunctionSource | DerivedSource, ...]
+    public: tuple[str, ...]
+
+    @property
+    def functions(self) -> list[FunctionSource]:
+        """The public Functions' sources, in the order given to `SxSourcePrinter.package`."""
+        built = {s.name: s for s in self.steps if isinstance(s, FunctionSource)}
+        return [built[name] for name in self.public]
+
+
+class _Temporaries:
+    """CasADi reuses its work registers; the printed names are fresh at each assignment."""
+
+    def __init__(self) -> None:
+        self._current: dict[int, str] = {}
+        self._count = 0
+
+    def __getitem__(self, register: int) -> str:
+        return self._current[register]
+
+    def assign(self, register: int) -> str:
+        name = f"w{self._count}"
+        self._count += 1
+        self._current[register] = name
+        return name
 
 
 class SxSourcePrinter:
-    """Prints an SX Function as `def _build_<name>(<inputs>) -> list[SX]` (module docstring)."""
+    """Prints SX Functions as `def _build_<name>(fns, <inputs>) -> list[SX]` (module docstring).
 
-    def source(self, f: ca.Function) -> FunctionSource:
+    Each input arrives as the list of its nonzeros (scalar SX); `fns` holds the sub-Functions.
+    """
+
+    def package(self, functions: dict[str, ca.Function]) -> PackageSource:
+        """The public `functions` and every sub-Function they call, in build order."""
+        self._known: dict[str, ca.Function] = {}
+        for f in functions.values():
+            self._known[f.name()] = f
+            self._known.update((g.name(), g) for g in f.find_functions())
+        self._steps: dict[str, FunctionSource | DerivedSource] = {}
+        callees = {g.name() for f in functions.values() for g in f.find_functions()}
+        for f in functions.values():
+            self._visit(f, f.name() in callees)
+        return PackageSource(tuple(self._steps.values()), tuple(f.name() for f in functions.values()))
+
+    def _visit(self, f: ca.Function, shared: bool) -> None:
+        if f.name() in self._steps:
+            return
+        derived = _DERIVED_NAME.match(f.name()) if shared else None
+        if derived:
+            prefix, order, parent = derived.groups()
+            self._visit(self._resolve(parent), True)
+            self._check_derivation(self._resolve(parent), _DERIVATIVES[prefix], int(order), f)
+            self._steps[f.name()] = DerivedSource(f.name(), parent, _DERIVATIVES[prefix], int(order))
+            return
+        for g in f.find_functions(0):
+            self._visit(g, True)
+        self._steps[f.name()] = self.source(f, shared)
+
+    def _resolve(self, name: str) -> ca.Function:
+        """The Function `name`: one of the package's, or a derivative of one that no law calls directly."""
+        if name not in self._known:
+            derived = _DERIVED_NAME.match(name)
+            if not derived:
+                raise UnsupportedExpression(f"a call of {name}, which is neither a Function of the package "
+                                            "nor a derivative of one")
+            prefix, order, parent = derived.groups()
+            self._known[name] = getattr(self._resolve(parent), _DERIVATIVES[prefix])(int(order))
+        return self._known[name]
+
+    @staticmethod
+    def _check_derivation(parent: ca.Function, method: str, order: int, called: ca.Function) -> None:
+        """What the package derives at load must be the Function the laws call: same name and sparsity."""
+        again = getattr(parent, method)(order)
+        same = (again.name() == called.name() and again.n_in() == called.n_in() and again.n_out() == called.n_out()
+                and all(again.sparsity_in(k) == called.sparsity_in(k) for k in range(again.n_in()))
+                and all(again.sparsity_out(k) == called.sparsity_out(k) for k in range(again.n_out())))
+        if not same:
+            raise UnsupportedExpression(f"{parent.name()}.{method}({order}) is not the {called.name()} "
+                                        "that the laws call; it cannot be derived again at load")
+
+    def source(self, f: ca.Function, shared: bool = False) -> FunctionSource:
         if not f.is_a("SXFunction"):
             raise UnsupportedExpression(f"{f.name()} is not an SX Function")
         for k in range(f.n_in()):
             if not f.sparsity_in(k).is_dense() or f.size2_in(k) != 1:
                 raise UnsupportedExpression(f"{f.name()}: input {f.name_in(k)} must be a dense column")
-        lines = [self._instruction(f, k) for k in range(f.n_instructions())]
-        lines = [line for line in lines if line]
+        temporaries = _Temporaries()
+        instructions = f.instructions_sx() if f.find_functions(0) else None  # only call nodes need it
+        lines = []
+        for k in range(f.n_instructions()):
+            lines += self._instruction(f, k, temporaries, instructions)
         outputs = [self._output(f, k) for k in range(f.n_out())]
         builder = f"_build_{f.name()}"
-        args = ", ".join(f.name_in())
+        args = ", ".join([SUB_FUNCTIONS, *f.name_in()])
         header = [f"def {builder}({args}):",
                   f'    """{f.name()}: {f.n_instructions()} SX instructions (generated)."""']
         declare = [f"    out{k} = [0.0] * {f.nnz_out(k)}" for k in range(f.n_out())]
@@ -72,27 +188,55 @@ class SxSourcePrinter:
                          + [f"    return [{', '.join(outputs)}]"])
         return FunctionSource(f.name(), builder, tuple(f.name_in()), tuple(f.size1_in(k) for k in range(f.n_in())),
                               tuple(f.name_out()), tuple(f.size_out(k) for k in range(f.n_out())),
-                              f.n_instructions(), body)
+                              f.n_instructions(), body, shared)
 
-    @staticmethod
-    def _instruction(f: ca.Function, k: int) -> str:
+    def _instruction(self, f: ca.Function, k: int, t: _Temporaries, instructions) -> list[str]:
         op = f.instruction_id(k)
         ins, outs = f.instruction_input(k), f.instruction_output(k)
         if op == ca.OP_INPUT:
-            return f"w{outs[0]} = {f.name_in(ins[0])}[{ins[1]}]"
+            return [f"{t.assign(outs[0])} = {f.name_in(ins[0])}[{ins[1]}]"]
         if op == ca.OP_OUTPUT:
-            return f"out{outs[0]}[{outs[1]}] = w{ins[0]}"
+            return [f"out{outs[0]}[{outs[1]}] = {t[ins[0]]}"]
         if op == ca.OP_CONST:
-            return f"w{outs[0]} = ca.SX({_const(f.instruction_constant(k))})"
-        args = [f"w{i}" for i in ins]
+            return [f"{t.assign(outs[0])} = ca.SX({_const(f.instruction_constant(k))})"]
+        if op == ca.OP_ASSIGN:
+            return [f"{t.assign(outs[0])} = {t[ins[0]]}"]
+        if op == ca.OP_CALL:
+            return self._call(k, instructions[k].which_function(), ins, outs, t)
+        args = [t[i] for i in ins]
         if op in _BINARY:
-            return f"w{outs[0]} = " + _BINARY[op].format(*args)
+            return [f"{t.assign(outs[0])} = {_BINARY[op]}({args[0]}, {args[1]})"]
         if op in _UNARY:
-            return f"w{outs[0]} = " + _UNARY[op].format(args[0])
+            return [f"{t.assign(outs[0])} = {_UNARY[op]}({args[0]})"]
         raise UnsupportedExpression(f"{f.name()}: SX operation {op} has no Python translation")
 
     @staticmethod
+    def _call(k: int, g: ca.Function, ins: list[int], outs: list[int], t: _Temporaries) -> list[str]:
+        """One call node: the callee's inputs from their nonzeros, then each used output nonzero named."""
+        args, position = [], 0
+        for j in range(g.n_in()):
+            s = g.sparsity_in(j)
+            nonzeros = ", ".join(t[i] for i in ins[position:position + s.nnz()])
+            position += s.nnz()
+            if s.nnz() == 0:
+                args.append(f"ca.SX({s.size1()}, {s.size2()})")
+            elif s.is_dense() and s.size2() == 1:
+                args.append(f"ca.vertcat({nonzeros})")
+            elif s.is_dense():
+                args.append(f"ca.reshape(ca.vertcat({nonzeros}), {s.size1()}, {s.size2()})")
+            else:
+                args.append(f"ca.SX({_sparsity(s)}, ca.vertcat({nonzeros}))")
+        result = f"call{k}"
+        lines = [f'{result} = [y.nonzeros() for y in {SUB_FUNCTIONS}["{g.name()}"].call([{", ".join(args)}])]']
+        position = 0
+        for j in range(g.n_out()):
+            for nz in range(g.nnz_out(j)):
+                if outs[position] >= 0:  # -1: this output nonzero is not used
+                    lines.append(f"{t.assign(outs[position])} = {result}[{j}][{nz}]")
+                position += 1
+        return lines
+
+    @staticmethod
     def _output(f: ca.Function, k: int) -> str:
-        sp_ = f.sparsity_out(k)
-        pattern = f"ca.Sparsity({sp_.size1()}, {sp_.size2()}, {list(sp_.colind())}, {list(sp_.row())})"
-        return f"ca.SX({pattern}, ca.vertcat(*out{k}))" if f.nnz_out(k) else f"ca.SX({sp_.size1()}, {sp_.size2()})"
+        s = f.sparsity_out(k)
+        return f"ca.SX({_sparsity(s)}, ca.vertcat(*out{k}))" if f.nnz_out(k) else f"ca.SX({s.size1()}, {s.size2()})"

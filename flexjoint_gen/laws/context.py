@@ -1,12 +1,19 @@
-"""Stage 3 (laws): what every law needs, `LawContext`: the regressor Function as SX and the dimensions.
+"""Stage 3 (laws): what every law needs, `LawContext`: the regressor Function as SX, the dimensions and the
+shared sub-Functions.
 
 Gains, eps, mu and true parameters are Function inputs, never constants.
 Input and output names and their order are the generated package's contract.
+
+The regressor, the torque Y P and eq 34 are each built once (`LawContext.shared`) and called by
+every law that needs them.  With `inline=False` (the generated package's functions.py) they are
+`never_inline` sub-Functions: each law holds call nodes, so the package prints each of them once.
+With `inline=True` (the C export) the same calls expand at build time into one flat SX graph per law.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -15,23 +22,39 @@ SX = ca.SX
 
 REFERENCE_INPUTS = ("qd", "dqd", "ddqd", "d3qd", "d4qd")
 
+Terms = tuple[dict[str, SX], dict[str, SX]]  # (inputs, outputs) of one Function, by name
+
 
 @dataclass(frozen=True)
 class LawContext:
-    """What every law needs: the regressor Function and the dimensions."""
+    """What every law needs: the regressor Function, the dimensions and the shared sub-Functions."""
 
     name: str
-    regressor: ca.Function  # (q, dq, dq_ref, ddq_ref) -> Y, n x r
+    regressor: ca.Function  # (q, dq, dq_ref, ddq_ref) -> Y, n x r, from the symbolic stage
     n: int
     r: int
     base_values: np.ndarray
     link_damping: np.ndarray
+    inline: bool = False  # True: shared sub-Functions expand into every law (for compiled C)
+    _shared: dict[str, ca.Function] = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def fn(self, quantity: str, inputs: dict[str, SX], outputs: dict[str, SX]) -> ca.Function:
-        # common-subexpression elimination: Y is called several times with shared arguments
+    def fn(self, quantity: str, inputs: dict[str, SX], outputs: dict[str, SX],
+           options: dict | None = None) -> ca.Function:
+        # common-subexpression elimination: sub-Functions are called several times with shared arguments
         expressions = ca.cse(list(outputs.values()))
         return ca.Function(f"{self.name}_{quantity}", list(inputs.values()), expressions,
-                           list(inputs), list(outputs))
+                           list(inputs), list(outputs), options or {})
+
+    def shared(self, quantity: str, terms: Callable[[LawContext], Terms]) -> ca.Function:
+        """The sub-Function `<robot>_<quantity>` of `terms(ctx)`, built once; `never_inline` unless `inline`."""
+        if quantity not in self._shared:
+            options = {} if self.inline else {"never_inline": True}
+            self._shared[quantity] = self.fn(quantity, *terms(self), options)
+        return self._shared[quantity]
+
+    def with_inline(self, inline: bool) -> LawContext:
+        """The same robot with its own, empty set of shared sub-Functions."""
+        return LawContext(self.name, self.regressor, self.n, self.r, self.base_values, self.link_damping, inline)
 
     def vec(self, name: str, size: int | None = None) -> SX:
         return SX.sym(name, self.n if size is None else size)

@@ -3,20 +3,59 @@
 D = d(YP)/dq''_ref, C = d(YP)/dq'_ref - F_l, G = YP at zero velocities and
 accelerations; exact, since YP is linear in q''_ref and q'_ref
 (symbolic/newton_euler.py).  x = [q, q', q_m, q_m'].
+
+The regressor and the torque Y P are the shared sub-Functions of every law (context.py).
 """
 
 from __future__ import annotations
 
 import casadi as ca
 
-from .context import SX, LawContext, split_state
+from .context import SX, LawContext, Terms, split_state
+
+REGRESSOR_INPUTS = ("q", "dq", "dq_ref", "ddq_ref")
+
+
+def _regressor_terms(ctx: LawContext) -> Terms:
+    i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS}
+    return i, {"Y": ctx.regressor(*i.values())}
+
+
+def _torque_terms(ctx: LawContext) -> Terms:
+    i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS} | {"P": ctx.vec("P", ctx.r)}
+    y = regressor(ctx)(*(i[k] for k in REGRESSOR_INPUTS))
+    return i, {"tau": y @ i["P"]}
+
+
+def regressor(ctx: LawContext) -> ca.Function:
+    """Y(q, q', q'_ref, q''_ref) over the base parameters (shared: every other law calls it)."""
+    return ctx.shared("regressor", _regressor_terms)
+
+
+def torque(ctx: LawContext) -> ca.Function:
+    """Y(q, q', q'_ref, q''_ref) P = D q''_ref + C q'_ref + G + F_l q'_ref (shared, not in the package contract)."""
+    return ctx.shared("torque", _torque_terms)
+
+
+def linear_part(ctx: LawContext, q: SX, dq: SX, p: SX, wrt: str) -> SX:
+    """d(Y P)/d`wrt` (n x n) for `wrt` = dq_ref or ddq_ref, at q'_ref = q''_ref = 0.
+
+    Exact for any q'_ref, q''_ref since Y P is linear in both.  One call of the n-direction forward
+    derivative (identity seeds), not n one-direction calls.
+    """
+    f = torque(ctx)
+    zero = SX.zeros(ctx.n)
+    seeds = [SX.zeros(f.size1_in(k), ctx.n) for k in range(f.n_in())]
+    seeds[f.index_in(wrt)] = SX.eye(ctx.n)
+    # forward mode does not read the nominal output: zeros of its shape
+    return f.forward(ctx.n)(q, dq, zero, zero, p, zero, *seeds)
 
 
 def rigid_terms(ctx: LawContext, q: SX, dq: SX, p: SX) -> tuple[SX, SX]:
     """D(q) and h = C(q,q')q' + G(q) + F_l q' of eq 1, from Y P (linear in q''_ref)."""
-    a = SX.sym("a", ctx.n)
-    d = ca.jacobian(ctx.regressor(q, SX.zeros(ctx.n), SX.zeros(ctx.n), a) @ p, a)
-    h = ctx.regressor(q, dq, dq, SX.zeros(ctx.n)) @ p
+    zero = SX.zeros(ctx.n)
+    d = linear_part(ctx, q, zero, p, "ddq_ref")
+    h = torque(ctx)(q, dq, dq, zero, p)
     return d, h
 
 
@@ -40,17 +79,12 @@ def inertia(ctx: LawContext) -> ca.Function:
 
 def coriolis(ctx: LawContext) -> ca.Function:
     """C(q, q') with property P2 (ERRATA 1): d(Y P)/dq'_ref - F_l; G and D q''_ref do not depend on q'_ref."""
-    q, dq, vr = ctx.vec("q"), ctx.vec("dq"), SX.sym("vr", ctx.n)
-    c = ca.jacobian(ctx.regressor(q, dq, vr, SX.zeros(ctx.n)) @ SX(ctx.base_values), vr)
+    q, dq = ctx.vec("q"), ctx.vec("dq")
+    c = linear_part(ctx, q, dq, SX(ctx.base_values), "dq_ref")
     return ctx.fn("coriolis", {"q": q, "dq": dq}, {"C": c - ca.diag(SX(ctx.link_damping))})
 
 
 def gravity(ctx: LawContext) -> ca.Function:
     q = ctx.vec("q")
     zero = SX.zeros(ctx.n)
-    return ctx.fn("gravity", {"q": q}, {"G": ctx.regressor(q, zero, zero, zero) @ SX(ctx.base_values)})
-
-
-def regressor(ctx: LawContext) -> ca.Function:
-    i = {k: ctx.vec(k) for k in ("q", "dq", "dq_ref", "ddq_ref")}
-    return ctx.fn("regressor", i, {"Y": ctx.regressor(*i.values())})
+    return ctx.fn("gravity", {"q": q}, {"G": torque(ctx)(q, zero, zero, zero, SX(ctx.base_values))})

@@ -12,24 +12,25 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .context import REFERENCE_INPUTS, SX, LawContext, split_state
+from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
+from .rigid import regressor, torque
 
 # ------------------------------------------------------------- eq 34
 
 
-def motor_reference_terms(ctx: LawContext, ref: dict[str, SX], p: SX, k: SX) -> tuple[SX, SX, SX]:
+def _motor_reference_terms(ctx: LawContext) -> Terms:
     """Eq 34 (eq 4 with P^, K_l^) and its first two time derivatives along q_d(t), estimates frozen."""
-    qd, dqd, ddqd, d3qd, d4qd = (ref[k_] for k_ in REFERENCE_INPUTS)
-    qmd = ctx.regressor(qd, dqd, dqd, ddqd) @ p / k + qd
+    i = ctx.reference_symbols() | {"P_hat": ctx.vec("P_hat", ctx.r), "Kl_hat": ctx.vec("Kl_hat")}
+    qd, dqd, ddqd, d3qd, d4qd = (i[k] for k in REFERENCE_INPUTS)
+    qmd = torque(ctx)(qd, dqd, dqd, ddqd, i["P_hat"]) / i["Kl_hat"] + qd
     dqmd = ca.jtimes(qmd, ca.vertcat(qd, dqd, ddqd), ca.vertcat(dqd, ddqd, d3qd))
     ddqmd = ca.jtimes(dqmd, ca.vertcat(qd, dqd, ddqd, d3qd), ca.vertcat(dqd, ddqd, d3qd, d4qd))
-    return qmd, dqmd, ddqmd
+    return i, {"qmd": qmd, "dqmd": dqmd, "ddqmd": ddqmd}
 
 
 def motor_reference(ctx: LawContext) -> ca.Function:
-    i = ctx.reference_symbols() | {"P_hat": ctx.vec("P_hat", ctx.r), "Kl_hat": ctx.vec("Kl_hat")}
-    qmd, dqmd, ddqmd = motor_reference_terms(ctx, i, i["P_hat"], i["Kl_hat"])
-    return ctx.fn("motor_reference", i, {"qmd": qmd, "dqmd": dqmd, "ddqmd": ddqmd})
+    """Eq 34 and two time derivatives (shared: the control and adaptation laws call it)."""
+    return ctx.shared("motor_reference", _motor_reference_terms)
 
 
 # ------------------------------------------------------------- signals
@@ -48,30 +49,31 @@ class Signals:
     deta_m: SX  # eta_m' = q_md'' + k_v2 e_m'
     ddqmd: SX
     ybar: SX
+    ybar_p: SX  # Ybar P^ (one call of the shared torque, not Ybar @ P^ in every law)
 
 
 def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, kv2: SX) -> Signals:
     q, dq, qm, dqm = split_state(x, ctx.n)
-    qmd, dqmd, ddqmd = motor_reference_terms(ctx, ref, p, k)
+    qmd, dqmd, ddqmd = motor_reference(ctx)(*(ref[k_] for k_ in REFERENCE_INPUTS), p, k)
     e, de = ref["qd"] - q, ref["dqd"] - dq
     em, dem = qmd - qm, dqmd - dqm
     eta, deta = ref["dqd"] + kv1 * e, ref["ddqd"] + kv1 * de
-    ybar = ctx.regressor(q, dq, eta, deta)
-    return Signals(q, dq, qm, dqm, de + kv1 * e, dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar)
+    ybar, ybar_p = regressor(ctx)(q, dq, eta, deta), torque(ctx)(q, dq, eta, deta, p)
+    return Signals(q, dq, qm, dqm, de + kv1 * e, dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar, ybar_p)
 
 
-def stage1_torque(sig: Signals, xi: SX, p: SX, kl: SX, km: SX, dm: SX, bm: SX, kd1: SX, kd2: SX,
+def stage1_torque(sig: Signals, xi: SX, kl: SX, km: SX, dm: SX, bm: SX, kd1: SX, kd2: SX,
                   sm_norm2: SX) -> SX:
     """Eq 36 (eq 19 when the estimates are the true values); `sm_norm2` = ||s_m||^2 > eps."""
-    link = sig.ybar @ p + kl * ((sig.q - sig.qm) + xi) + kd1 * sig.s
+    link = sig.ybar_p + kl * ((sig.q - sig.qm) + xi) + kd1 * sig.s
     return (dm * sig.deta_m + bm * sig.dqm + km * ((sig.qm - sig.q) - xi) + kd2 * sig.sm
             + sig.sm * ca.dot(sig.s, link) / sm_norm2)
 
 
-def stage2_torque(sig: Signals, p: SX, dm: SX, bm: SX, kd: SX, mu_min: SX, mu_max: SX) -> SX:
+def stage2_torque(sig: Signals, dm: SX, bm: SX, kd: SX, mu_min: SX, mu_max: SX) -> SX:
     """Eq 40 (eq 30) with lambda of eq 24; sgn(0) = 0."""
     lam = 0.5 * dm * (ca.sign(sig.s) * (mu_min - mu_max) + mu_min + mu_max)
-    return sig.ybar @ p + dm * sig.ddqmd + bm * sig.dqm + kd * sig.s - lam
+    return sig.ybar_p + dm * sig.ddqmd + bm * sig.dqm + kd * sig.s - lam
 
 
 def _stage1_inputs(ctx: LawContext) -> dict[str, SX]:
@@ -89,7 +91,7 @@ def _estimated_signals(ctx: LawContext, i: dict[str, SX]) -> Signals:
 def stage1_control(ctx: LawContext) -> ca.Function:
     i = _stage1_inputs(ctx)
     sig = _estimated_signals(ctx, i)
-    tau = stage1_torque(sig, i["xi"], i["P_hat"], i["Kl_hat"], i["Km_hat"], i["Dm"], i["Bm"], i["kd1"],
+    tau = stage1_torque(sig, i["xi"], i["Kl_hat"], i["Km_hat"], i["Dm"], i["Bm"], i["kd1"],
                         i["kd2"], ca.dot(sig.sm, sig.sm))
     return ctx.fn("stage1_control", i, {"tau": tau, "s": sig.s, "sm": sig.sm})
 
@@ -112,7 +114,7 @@ def _stage2_inputs(ctx: LawContext) -> dict[str, SX]:
 def stage2_control(ctx: LawContext) -> ca.Function:
     i = _stage2_inputs(ctx)
     sig = _estimated_signals(ctx, i)
-    tau = stage2_torque(sig, i["P_hat"], i["Dm"], i["Bm"], i["kD"], i["mu_min"], i["mu_max"])
+    tau = stage2_torque(sig, i["Dm"], i["Bm"], i["kD"], i["mu_min"], i["mu_max"])
     return ctx.fn("stage2_control", i, {"tau": tau, "s": sig.s, "sm": sig.sm})
 
 
@@ -134,7 +136,7 @@ def known_control(ctx: LawContext) -> ca.Function:
     norm2 = ca.dot(sig.sm, sig.sm)
     first = norm2 > i["eps"]
     # the stage-1 division is only formed with a denominator > eps (ERRATA section 6)
-    tau1 = stage1_torque(sig, i["xi"], i["P"], i["K"], i["K"], i["Dm"], i["Bm"], i["kd1"], i["kd2"],
+    tau1 = stage1_torque(sig, i["xi"], i["K"], i["K"], i["Dm"], i["Bm"], i["kd1"], i["kd2"],
                          ca.if_else(first, norm2, 1.0))
-    tau2 = stage2_torque(sig, i["P"], i["Dm"], i["Bm"], i["kD"], i["mu_min"], i["mu_max"])
+    tau2 = stage2_torque(sig, i["Dm"], i["Bm"], i["kD"], i["mu_min"], i["mu_max"])
     return ctx.fn("known_control", i, {"tau": ca.if_else(first, tau1, tau2), "s": sig.s, "sm": sig.sm})

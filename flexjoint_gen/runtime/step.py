@@ -19,6 +19,7 @@ In the adaptive controller the two stages are a short-circuit
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
 import casadi as ca
@@ -132,9 +133,18 @@ def blend_weight(norm2, eps, eps_hi):
     return ca.fmin(ca.fmax((norm2 - eps) / (eps_hi - eps), 0), 1)
 
 
+def expanded_functions(pkg) -> dict[str, ca.Function]:
+    """The package's Functions with every sub-Function call expanded: slower to build than the default,
+    faster on CasADi's virtual machine and in compiled C.  Packages generated before sub-Functions
+    existed have only this form (`functions()` without `inline`)."""
+    if "inline" in inspect.signature(pkg.functions).parameters:
+        return pkg.functions(inline=True)
+    return pkg.functions()
+
+
 def sample_step(pkg, controller: str, switching: str, substeps: int) -> ca.Function:
     """The whole sample (module docstring) for one controller and switching rule."""
-    fns = pkg.functions()
+    fns = expanded_functions(pkg)
     name, layout = pkg.NAME, Layout(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES))
     n = layout.n
     x = MX.sym("x", 4 * n)
