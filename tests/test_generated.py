@@ -124,6 +124,31 @@ def test_committed_functions_equal_in_memory_functions(name, seed):
                 assert_close(a, e, RTOL, f"{key}.{f.name_out(k)} committed vs in-memory", seed)
 
 
+@pytest.mark.parametrize("name", ROUND_TRIP)
+def test_inline_functions_equal_the_light_ones(name, seed):
+    """functions(inline=True): the same Functions with every sub-Function call expanded."""
+    pkg = generated(name)
+    light, flat = pkg.functions(), pkg.functions(inline=True)
+    assert list(light) == list(flat)
+    rng = np.random.default_rng(seed)
+    for key, f in light.items():
+        g = flat[key]
+        assert g.name_in() == f.name_in() and g.name_out() == f.name_out(), key
+        assert not g.find_functions(), f"{key}: the inline form still calls {[h.name() for h in g.find_functions()]}"
+        args = [random_input(f.name_in(k), f.size_in(k)[0], pkg, rng) for k in range(f.n_in())]
+        for k, (e, a) in enumerate(zip(f.call(args), g.call(args))):
+            assert_close(a.full(), e.full(), RTOL, f"{key}.{f.name_out(k)} inline vs light", seed)
+
+
+def test_panda_package_is_light():
+    """Issue 10: the laws call the shared sub-Functions, each printed once (was 99,205 lines)."""
+    source = (GENERATED / "panda" / "functions.py").read_text(encoding="utf-8")
+    assert source.count("\n") < 20_000
+    builders = re.findall(r"^def (_build_\w+)\(", source, re.M)
+    assert len(builders) == len(set(builders))
+    assert "_build_panda_torque" in builders and '"fwd7_panda_torque": ("panda_torque", "forward", 7)' in source
+
+
 # ------------------------------------------------------------- 2. generated regressor vs SymPy
 
 

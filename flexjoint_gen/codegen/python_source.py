@@ -137,23 +137,23 @@ class SxSourcePrinter:
         derived = _DERIVED_NAME.match(f.name()) if shared else None
         if derived:
             prefix, order, parent = derived.groups()
-            self._visit(self._resolve(parent), True)
-            self._check_derivation(self._resolve(parent), _DERIVATIVES[prefix], int(order), f)
+            self._visit(self._resolve(parent, f.name()), True)
+            self._check_derivation(self._resolve(parent, f.name()), _DERIVATIVES[prefix], int(order), f)
             self._steps[f.name()] = DerivedSource(f.name(), parent, _DERIVATIVES[prefix], int(order))
             return
         for g in f.find_functions(0):
             self._visit(g, True)
         self._steps[f.name()] = self.source(f, shared)
 
-    def _resolve(self, name: str) -> ca.Function:
+    def _resolve(self, name: str, called: str) -> ca.Function:
         """The Function `name`: one of the package's, or a derivative of one that no law calls directly."""
         if name not in self._known:
             derived = _DERIVED_NAME.match(name)
             if not derived:
-                raise UnsupportedExpression(f"a call of {name}, which is neither a Function of the package "
-                                            "nor a derivative of one")
+                raise UnsupportedExpression(f"the laws call {called}, a derivative of {name}, which is neither "
+                                            "a Function of the package nor a derivative of one")
             prefix, order, parent = derived.groups()
-            self._known[name] = getattr(self._resolve(parent), _DERIVATIVES[prefix])(int(order))
+            self._known[name] = getattr(self._resolve(parent, called), _DERIVATIVES[prefix])(int(order))
         return self._known[name]
 
     @staticmethod
