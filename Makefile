@@ -43,6 +43,7 @@ generate: $(STAMP)
 bench: $(TEST_STAMP)
 	$(PY) bench/bench_derivation.py
 	$(PY) bench/bench_functions.py
+	$(PY) bench/bench_package_load.py
 	$(PY) bench/bench_runtime.py
 	$(PY) bench/bench_sweep.py
 

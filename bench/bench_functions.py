@@ -271,7 +271,8 @@ def main(argv: list[str] | None = None) -> None:
         tmp = Path(tmp_name)
         plain = run_child(tmp / "plain", with_c=False)
         gen = run_child(tmp / "O1", with_c=True)  # generate --c in a fresh process; its library is the -O1 build
-        functions = build_functions(law_context(generate(TOML).model))
+        # the flat form (sub-Function calls expanded), as the C export and the runtime use
+        functions = build_functions(law_context(generate(TOML).model).with_inline(True))
         names = [f"{ROBOT}_{q}" for q in QUANTITIES]
         builds, o2_seconds = build_libraries(functions, names, gen, tmp, not args.skip_O2)
         table = function_table(functions, builds, tmp)
