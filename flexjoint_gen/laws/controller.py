@@ -81,9 +81,9 @@ class _Sample:
 def _two_stage_torques(sample: _Sample, sig: Signals, first: SX, kl: SX, km: SX) -> tuple[SX, SX]:
     z, th = sample.z, sample.theta
     norm2 = ca.dot(sig.sm, sig.sm)
-    tau1 = stage1_torque(sig, z["xi"], z["P_hat"], kl, km, th["Dm"], th["Bm"], th["kd1"], th["kd2"],
+    tau1 = stage1_torque(sig, z["xi"], kl, km, th["Dm"], th["Bm"], th["kd1"], th["kd2"],
                          ca.if_else(first, norm2, 1.0))
-    tau2 = stage2_torque(sig, z["P_hat"], th["Dm"], th["Bm"], th["kD"], th["mu_min"], th["mu_max"])
+    tau2 = stage2_torque(sig, th["Dm"], th["Bm"], th["kD"], th["mu_min"], th["mu_max"])
     return tau1, tau2
 
 
@@ -138,7 +138,7 @@ def pd_gravity_step(ctx: LawContext) -> ca.Function:
     qmd = qd + gd / z["Kl_hat"]
     tau = gd + th["pd_kp"] * (qmd - qm) + th["pd_kd"] * (dqd - dqm)
     sig = Signals(q, dq, qm, dqm, (dqd - dq) + th["kv1"] * (qd - q), (dqd - dqm) + th["kv2"] * (qmd - qm),
-                  SX.zeros(n), SX.zeros(n), SX.zeros(n, ctx.r), qmd)
+                  SX.zeros(n), SX.zeros(n), SX.zeros(n, ctx.r), SX.zeros(n), qmd)
     estimates = [z["P_hat"], z["Kl_hat"], z["Km_hat"]]
     return ctx.fn("pd_gravity_step", sample.inputs, sample.outputs(tau, sig, estimates, SX(0), qmd))
 
