@@ -1,7 +1,7 @@
 """Stage 4 (codegen): Functions and the regressor model -> the files of `generated/<robot>/`.
 
 `render_package` renders the Jinja2 templates (`__init__.py`, `functions.py`,
-`README.md`) and writes `model.json` and `MANIFEST.json`, all as a
+`compiled.py`, `README.md`) and writes `model.json` and `MANIFEST.json`, all as a
 `dict[relative path, text]`: nothing is written here (writer.py does that).
 """
 
@@ -73,7 +73,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function],
         "n_base": len(model.base.names),
     }
     files = {}
-    for template in ("__init__.py", "functions.py", "README.md"):
+    for template in ("__init__.py", "functions.py", "compiled.py", "README.md"):
         files[template] = env.get_template(template + ".j2").render(template=template + ".j2", **context)
     files["model.json"] = json.dumps(model_description(model, sources), indent=2) + "\n"
     files.update(extra or {})
