@@ -45,6 +45,7 @@ bench: $(TEST_STAMP)
 	$(PY) bench/bench_functions.py
 	$(PY) bench/bench_runtime.py
 	$(PY) bench/bench_sweep.py
+	$(PY) bench/bench_compiled.py
 
 clean:
 	rm -rf out build dist *.egg-info

@@ -165,6 +165,9 @@ def test_cached_library_is_reused_without_a_compiler(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     monkeypatch.delenv("FLEXJOINT_GEN_CACHE")
     assert pkg.compiled("gravity").library.parent == tmp_path / "xdg" / "flexjoint_gen" / "compiled"
+    module = sys.modules[pkg.compiled.__module__]
+    monkeypatch.setenv("FLEXJOINT_GEN_CFLAGS", "-O1")
+    assert module.library_path(("gravity",)) != first.library  # other flags, another library
 
 
 STANDALONE = textwrap.dedent("""
