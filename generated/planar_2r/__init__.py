@@ -6,7 +6,8 @@ Do NOT modify by hand: regenerate with `flexjoint-gen generate`.
 Needs only casadi and numpy.  `Controller()` is the whole sampled controller, ready
 to run (`ctl.step(q, dq, qm, dqm, ref) -> tau`, settings from model.json);
 `functions()` returns the CasADi Functions `planar_2r_<quantity>` (see
-README.md and model.json for every signature).
+README.md and model.json for every signature); `compiled()` the same quantities as
+plain callables on numpy arrays, backed by C (compiled.py).
 """
 
 import json
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .compiled import compiled
 from .controller import Controller
 from .functions import functions
 
@@ -29,4 +31,4 @@ LINK_DAMPING = np.array([0.1, 0.1])
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
 __all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "BASE_PARAMETER_NAMES", "BASE_PARAMETER_VALUES", "STIFFNESS",
-           "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "MODEL", "Controller", "functions"]
+           "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "MODEL", "Controller", "functions", "compiled"]
