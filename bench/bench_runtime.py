@@ -54,7 +54,7 @@ def main() -> None:
         for substeps in sorted({default_substeps(pkg, ts), 10}, reverse=True):
             for controller in ("adaptive", "pd_gravity"):
                 start = time.perf_counter()
-                chunk_function(pkg, controller, "literal", substeps, compiled=True)
+                chunk_function(pkg, controller, substeps, compiled=True)
                 build = time.perf_counter() - start
                 engines = ["compiled"] if name == "panda" and (args.quick or substeps > 10) else \
                     ["compiled", "vm", "python"]
@@ -74,7 +74,7 @@ def paper_rate_row() -> None:
     pkg = load_package(cached_package_dir(robots_dir() / "panda.toml"))
     gains = {"pd_kp": 400.0, "pd_kd": list(5.0 * pkg.MOTOR_INERTIA / 0.2)}  # stable at 100 Hz (kd Ts / J_m = 0.25)
     start = time.perf_counter()
-    chunk_function(pkg, "pd_gravity", "literal", 10, compiled=True)
+    chunk_function(pkg, "pd_gravity", 10, compiled=True)
     build = time.perf_counter() - start
     start = time.perf_counter()
     try:

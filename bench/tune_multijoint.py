@@ -144,7 +144,7 @@ class Robot:
         self.jm = np.asarray(pkg.MOTOR_INERTIA, dtype=float)
         self.k = np.asarray(pkg.STIFFNESS, dtype=float)
         self.p = np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
-        d0 = np.array(pkg.functions()[f"{pkg.NAME}_inertia"](np.zeros(self.n)))
+        d0 = np.array(pkg.functions()[f"{pkg.NAME}_inertia"](q=np.zeros(self.n), P=pkg.BASE_PARAMETER_VALUES)["D"])
         self.inertia = np.diag(d0) + self.jm
         p0 = INITIAL_ESTIMATES["P_scale"] * np.abs(self.p)
         w = np.maximum(p0, 0.1 * p0.max())

@@ -95,14 +95,13 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
 def law_context(model: RegressorModel) -> LawContext:
     """What the laws need from the symbolic stage: the SX regressor and the dimensions."""
     robot = model.robot
-    return LawContext(robot.name, regressor_function(model), robot.n_joints, len(model.base.names),
-                      model.base.values, robot.flexibility("link_damping"))
+    return LawContext(robot.name, regressor_function(model), robot.n_joints, len(model.base.names))
 
 
 def resolve_controller_table(robot: Robot, model: RegressorModel,
                              functions: dict[str, ca.Function]) -> ControllerConfig:
     """The description's [controller] table resolved against the derived arm (a bad table: exit 2 now)."""
-    inertia = np.array(functions[f"{robot.name}_inertia"](q=np.zeros(robot.n_joints))["D"])
+    inertia = np.array(functions[f"{robot.name}_inertia"](q=np.zeros(robot.n_joints), P=model.base.values)["D"])
     arm = ArmData(robot.name, robot.n_joints, model.base.names, model.base.values, robot.flexibility("stiffness"),
                   robot.flexibility("motor_inertia"), inertia)
     return controller_config(arm, robot.controller, source=f"{robot.source}: controller")

@@ -133,7 +133,9 @@ def test_makefile_builds_the_library(tmp_path):
     c_dir = write_files(c_export_files(package_functions("single_link"), "single_link"), tmp_path)
     subprocess.run(["make", "-s", "-C", str(c_dir)], check=True, capture_output=True)
     compiled = ca.external("single_link_gravity", str(c_dir / "libsingle_link.so"))
-    assert abs(float(compiled(0.3)) - float(package_functions("single_link")["single_link_gravity"](0.3))) < 1e-12
+    p = generate(ROBOTS / "single_link.toml").model.base.values
+    expected = package_functions("single_link")["single_link_gravity"](q=0.3, P=p)["G"]
+    assert abs(float(compiled(q=0.3, P=p)["G"]) - float(expected)) < 1e-12
 
 
 def test_missing_compiler_is_a_clear_error(tmp_path, monkeypatch):

@@ -126,3 +126,33 @@ def test_check_extra_binary_file(planar, capsys):
     assert main(["check", PLANAR, "-o", str(planar.parent)]) == 1
     out, _ = capsys.readouterr()
     assert "planar_2r/blob.bin" in out
+
+
+def test_stale_message_names_the_real_command_and_no_double_slash(planar, capsys):
+    (planar / "README.md").write_text("edited\n")
+    assert main(["check", PLANAR, "-o", str(planar.parent) + "/"]) == 1
+    err = capsys.readouterr().err
+    assert f"flexjoint-gen generate {PLANAR} -o {planar.parent}" in err and "make generate" not in err
+    assert "//" not in err
+
+
+def test_generate_says_how_ts_was_chosen(tmp_path, capsys):
+    assert main(["generate", PLANAR, "-o", str(tmp_path)]) == 0
+    assert "controller: Ts = 0.01 s (from the description)" in capsys.readouterr().err
+
+
+def test_sweep_into_a_file_is_a_clear_error(tmp_path, capsys):
+    target = tmp_path / "a_file"
+    target.write_text("x")
+    code = main(["sweep", PLANAR, "--spec", "sweeps/small.toml", "-o", str(target), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "is a file, not a directory" in err and "Traceback" not in err
+    assert target.read_text() == "x"
+
+
+def test_log_every_decimates_log_csv(tmp_path, capsys):
+    args = ["simulate", "robots/single_link.toml", "--t-end", "1", "--quiet", "--log-every", "10"]
+    assert main([*args, "-o", str(tmp_path / "sim")]) == 0
+    assert len((tmp_path / "sim" / "log.csv").read_text().splitlines()) == 1 + 10  # header + 100 samples / 10
+    assert main([*args[:-1], "0", "-o", str(tmp_path / "bad")]) == 2
+    assert "--log-every" in capsys.readouterr().err and not (tmp_path / "bad").exists()

@@ -106,7 +106,8 @@ def test_keywords_named_outputs_lists_and_out(single_link):
     c.stage1_control(*random_inputs(f, rng))
     np.testing.assert_array_equal(positional.tau, kept)
     # a scalar is one sample of a size-1 input
-    np.testing.assert_array_equal(c.gravity(0.3), c.gravity(np.array([0.3])))
+    P = pkg.BASE_PARAMETER_VALUES
+    np.testing.assert_array_equal(c.gravity(0.3, P), c.gravity(np.array([0.3]), P))
 
     batch = random_inputs(f, rng, (4,))
     out = tuple(np.empty((4, 1)) for _ in range(3))
@@ -115,7 +116,7 @@ def test_keywords_named_outputs_lists_and_out(single_link):
     np.testing.assert_array_equal(result.tau, c.stage1_control(*batch).tau)
     Y = np.empty((4, 1, 3))
     assert c.regressor(*random_inputs(pkg.functions()["single_link_regressor"], rng, (4,)), out=Y) is Y
-    empty = c.gravity(np.empty((0, 1)))
+    empty = c.gravity(np.empty((0, 1)), P)
     assert empty.shape == (0, 1)
 
 
@@ -129,7 +130,7 @@ def test_shapes_are_validated_by_input_name(single_link):
     with pytest.raises(ValueError, match=r"input 'dq' has shape \(4, 1\).*N=3"):
         c.regressor(np.zeros((3, 1)), np.zeros((4, 1)), ok, ok)
     with pytest.raises(ValueError, match="input 'q' is not numeric"):
-        c.gravity("abc")
+        c.gravity("abc", pkg.BASE_PARAMETER_VALUES)
     with pytest.raises(ValueError, match="out= array for 'Y'"):
         c.regressor(np.zeros((3, 1)), ok, ok, ok, out=np.empty((3, 3)))
     with pytest.raises(ValueError, match="out= needs 3 arrays"):
@@ -159,7 +160,8 @@ def test_cached_library_is_reused_without_a_compiler(monkeypatch, tmp_path):
     second = pkg.compiled("gravity")
     assert second.library == first.library
     assert (second.library.stat().st_mtime_ns, second.library.stat().st_ino) == (stat.st_mtime_ns, stat.st_ino)
-    np.testing.assert_array_equal(second.gravity(np.array([0.4])), first.gravity(np.array([0.4])))
+    P = pkg.BASE_PARAMETER_VALUES
+    np.testing.assert_array_equal(second.gravity(np.array([0.4]), P), first.gravity(np.array([0.4]), P))
     assert second.gravity is not first.gravity  # each object has its own buffers
     monkeypatch.delenv("CC")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
@@ -177,7 +179,7 @@ STANDALONE = textwrap.dedent("""
     spec = importlib.util.spec_from_file_location("sl", path + "/__init__.py", submodule_search_locations=[path])
     pkg = importlib.util.module_from_spec(spec); sys.modules["sl"] = pkg; spec.loader.exec_module(pkg)
     c = pkg.compiled(["gravity", "regressor"])
-    print(float(c.gravity(np.array([0.2]))[0]))
+    print(float(c.gravity(np.array([0.2]), pkg.BASE_PARAMETER_VALUES)[0]))
     assert not any(m.startswith(("flexjoint_gen", "sympy")) for m in sys.modules), "flexjoint_gen or sympy imported"
 """)
 
@@ -188,4 +190,4 @@ def test_compiled_needs_only_the_package(single_link):
                           env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"), capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr
-    assert float(proc.stdout) == float(c.gravity(np.array([0.2]))[0])
+    assert float(proc.stdout) == float(c.gravity(np.array([0.2]), pkg.BASE_PARAMETER_VALUES)[0])

@@ -43,13 +43,13 @@ def test_generated_dynamics_match_pinocchio(case, seed):
     rng = np.random.default_rng(seed)
     for _ in range(N_STATES):
         q, v, a = rng.uniform(-math.pi, math.pi, n), rng.normal(size=n), rng.normal(size=n)
-        d = np.array(f[f"{name}_inertia"](q))
+        d = np.array(f[f"{name}_inertia"](q=q, P=p)["D"])
         assert_close(d, pin.crba(model, data, q), RTOL, "D vs crba", seed)
-        g = np.array(f[f"{name}_gravity"](q)).ravel()
+        g = np.array(f[f"{name}_gravity"](q=q, P=p)["G"]).ravel()
         assert_close(g, pin.computeGeneralizedGravity(model, data, q), RTOL, "G vs gravity", seed)
-        cv = np.array(f[f"{name}_coriolis"](q, v)) @ v
+        cv = np.array(f[f"{name}_coriolis"](q=q, dq=v, P=p)["C"]) @ v
         assert_close(cv, pin.nonLinearEffects(model, data, q, v) - g, RTOL, "C q' vs nle - G", seed)
-        y = np.array(f[f"{name}_regressor"](q, v, v, a))
+        y = np.array(f[f"{name}_regressor"](q=q, dq=v, dq_ref=v, ddq_ref=a)["Y"])
         assert_close(y @ p, pin.rnea(model, data, q, v, a) + fl * v, RTOL, "Y P vs rnea + F_l q'", seed)
 
 
@@ -102,15 +102,16 @@ def test_inertia_spd_and_p2_skew(case, seed):
     f = pkg.functions()
     n = robot.n_joints
     q_sym, dq_sym = ca.SX.sym("q", n), ca.SX.sym("dq", n)
-    d_sym = f[f"{robot.name}_inertia"](q_sym)
+    p = pkg.BASE_PARAMETER_VALUES
+    d_sym = f[f"{robot.name}_inertia"](q=q_sym, P=p)["D"]
     d_dot = ca.Function("d_dot", [q_sym, dq_sym], [ca.jtimes(d_sym, q_sym, dq_sym)])
     rng = np.random.default_rng(seed)
     for _ in range(N_STATES):
         q, v, x = rng.uniform(-math.pi, math.pi, n), rng.normal(size=n), rng.normal(size=n)
-        d = np.array(f[f"{robot.name}_inertia"](q))
+        d = np.array(f[f"{robot.name}_inertia"](q=q, P=p)["D"])
         assert_close(d, d.T, 1e-14, "D symmetric", seed)
         assert np.linalg.eigvalsh(d).min() > 0, f"D not positive definite (seed={seed})"
-        n_mat = np.array(d_dot(q, v)) - 2 * np.array(f[f"{robot.name}_coriolis"](q, v))
+        n_mat = np.array(d_dot(q, v)) - 2 * np.array(f[f"{robot.name}_coriolis"](q=q, dq=v, P=p)["C"])
         assert_close(n_mat + n_mat.T, np.zeros((n, n)), RTOL, "D' - 2C skew", seed)
         assert abs(x @ n_mat @ x) <= RTOL * max(1.0, np.abs(n_mat).max()) * (x @ x)
 
@@ -124,9 +125,10 @@ def test_single_link_closed_form(seed):
     rng = np.random.default_rng(seed)
     for _ in range(N_STATES):
         q, v, a = rng.normal(size=3)
-        y = np.array(f["single_link_regressor"]([q], [v], [v], [a]))
+        y = np.array(f["single_link_regressor"](q=q, dq=v, dq_ref=v, ddq_ref=a)["Y"])
         assert_close(y, [[a, 9.8 * math.sin(q), v]], 1e-14, "Y", seed)
-        assert_close(float(f["single_link_gravity"]([q])), 6.125 * math.sin(q), 1e-14, "G = h sin q", seed)
+        g = float(f["single_link_gravity"](q=q, P=pkg.BASE_PARAMETER_VALUES)["G"])
+        assert_close(g, 6.125 * math.sin(q), 1e-14, "G = h sin q", seed)
 
 
 def test_planar_2r_closed_form(seed):
@@ -147,9 +149,10 @@ def test_planar_2r_closed_form(seed):
         c = [[h * v[1], h * (v[0] + v[1])], [-h * v[0], 0.0]]
         grav = [(m1 * c1 + m2 * l1) * g * math.cos(q[0]) + m2 * c2 * g * math.cos(q[0] + q[1]),
                 m2 * c2 * g * math.cos(q[0] + q[1])]
-        assert_close(np.array(f["planar_2r_inertia"](q)), d, 1e-12, "D", seed)
-        assert_close(np.array(f["planar_2r_coriolis"](q, v)), c, 1e-12, "C (Christoffel)", seed)
-        assert_close(np.array(f["planar_2r_gravity"](q)).ravel(), grav, 1e-12, "G", seed)
+        p = pkg.BASE_PARAMETER_VALUES
+        assert_close(np.array(f["planar_2r_inertia"](q=q, P=p)["D"]), d, 1e-12, "D", seed)
+        assert_close(np.array(f["planar_2r_coriolis"](q=q, dq=v, P=p)["C"]), c, 1e-12, "C (Christoffel)", seed)
+        assert_close(np.array(f["planar_2r_gravity"](q=q, P=p)["G"]).ravel(), grav, 1e-12, "G", seed)
 
 
 def _planar_data(robot):

@@ -36,9 +36,9 @@ _REF = ("qd", "dqd", "ddqd", "d3qd", "d4qd")
 _STAGE1 = ("x", "xi", *_REF, "P_hat", "Kl_hat", "Km_hat", "Dm", "Bm", "kv1", "kv2", "kd1", "kd2")
 _STAGE2 = ("x", *_REF, "P_hat", "Kl_hat", "Dm", "Bm", "kv1", "kv2", "kD", "mu_min", "mu_max")
 CONTRACT = {
-    "inertia": (("q",), ("D",)),
-    "coriolis": (("q", "dq"), ("C",)),
-    "gravity": (("q",), ("G",)),
+    "inertia": (("q", "P"), ("D",)),
+    "coriolis": (("q", "dq", "P"), ("C",)),
+    "gravity": (("q", "P"), ("G",)),
     "regressor": (("q", "dq", "dq_ref", "ddq_ref"), ("Y",)),
     "plant": (("x", "tau", "P", "K", "Dm", "Bm"), ("dx",)),
     "motor_reference": ((*_REF, "P_hat", "Kl_hat"), ("qmd", "dqmd", "ddqmd")),

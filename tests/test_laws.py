@@ -28,17 +28,16 @@ class Laws:
         self.n = self.pkg.N_JOINTS
         self.r = len(self.pkg.BASE_PARAMETER_NAMES)
         q, dq = ca.SX.sym("q", self.n), ca.SX.sym("dq", self.n)
-        self.d_dot = ca.Function("d_dot", [q, dq], [ca.jtimes(self.call_sx("inertia", q), q, dq)])
-
-    def call_sx(self, quantity, *args):
-        return self.f[f"{self.name}_{quantity}"](*args)
+        d = self.f[f"{name}_inertia"](q=q, P=self.pkg.BASE_PARAMETER_VALUES)["D"]
+        self.d_dot = ca.Function("d_dot", [q, dq], [ca.jtimes(d, q, dq)])
 
     def __call__(self, quantity, *args):
-        """numpy outputs: column vectors as 1-D arrays, matrices as 2-D."""
+        """Call by input name (args in the contract's order, which test_generated.py asserts);
+        numpy outputs in output order: column vectors as 1-D arrays, matrices as 2-D."""
         f = self.f[f"{self.name}_{quantity}"]
-        out = f(*args)
-        out = out if isinstance(out, (tuple, list)) else [out]
-        arrays = [o.full() if f.name_out(k) in ("D", "C", "Y") else o.full().ravel() for k, o in enumerate(out)]
+        assert len(args) == f.n_in(), f"{f.name()}: {len(args)} arguments for inputs {f.name_in()}"
+        out = f(**dict(zip(f.name_in(), args)))
+        arrays = [out[k].full() if k in ("D", "C", "Y") else out[k].full().ravel() for k in f.name_out()]
         return arrays if len(arrays) > 1 else arrays[0]
 
 
@@ -79,7 +78,7 @@ def test_stage1_lyapunov_identity_eq49(laws, seed):
         _, dqmd, ddqmd = laws("motor_reference", *c["ref"], c["P_hat"], c["Kl_hat"])
         ds = (ddqd - ddq) + c["kv1"] * (dqd - dq)
         dsm = (ddqmd - ddqm) + c["kv2"] * (dqmd - dqm)
-        d = laws("inertia", q)
+        d = laws("inertia", q, laws.pkg.BASE_PARAMETER_VALUES)
         phi = np.concatenate([c["P"], c["K"], c["K"]]) - np.concatenate([c["P_hat"], c["Kl_hat"], c["Km_hat"]])
         terms = [s @ d @ ds, 0.5 * s @ laws.d_dot(q, dq).full() @ s, sm @ (c["Dm"] * dsm),
                  (s - sm) @ (c["K"] * c["xi"]), -dpe @ (phi / c["Gamma"])]
@@ -100,8 +99,9 @@ def test_stage2_lyapunov_identity_eq54(laws, seed):
         dp = laws("stage2_adaptation", *ins, c["Lambda"])
         q, dq, qm, dqm = np.split(c["x"], 4)
         ddqm = rng.normal(size=n)
-        d = laws("inertia", q)
-        h = laws("coriolis", q, dq) @ dq + laws("gravity", q) + laws.pkg.LINK_DAMPING * dq
+        d = laws("inertia", q, laws.pkg.BASE_PARAMETER_VALUES)
+        p = laws.pkg.BASE_PARAMETER_VALUES
+        h = laws("coriolis", q, dq, p) @ dq + laws("gravity", q, p) + laws.pkg.LINK_DAMPING * dq
         ddq = np.linalg.solve(d, tau - h - c["Dm"] * ddqm - c["Bm"] * dqm)  # eq 22
         _, _, ddqmd = laws("motor_reference", *c["ref"], c["P_hat"], c["Kl_hat"])
         ds = (c["ref"][2] - ddq) + c["kv1"] * (c["ref"][1] - dq)

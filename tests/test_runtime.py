@@ -61,7 +61,8 @@ def test_rk4_conserves_energy_without_torque_and_damping(planar):
 
     def energy(x):
         q, dq, qm, dqm = np.split(x, 4)
-        kinetic = 0.5 * dq @ np.array(inertia(q)) @ dq + 0.5 * pkg.MOTOR_INERTIA @ dqm**2
+        d = np.array(inertia(q=q, P=pkg.BASE_PARAMETER_VALUES)["D"])
+        kinetic = 0.5 * dq @ d @ dq + 0.5 * pkg.MOTOR_INERTIA @ dqm**2
         return kinetic + 0.5 * pkg.STIFFNESS @ (q - qm) ** 2 + pin.computePotentialEnergy(model, data, q)
 
     x = np.array([0.4, -0.3, 0.5, 0.2, 0.0, 0.1, 0.0, 0.0])

@@ -16,7 +16,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
-import numpy as np
 
 SX = ca.SX
 
@@ -33,8 +32,6 @@ class LawContext:
     regressor: ca.Function  # (q, dq, dq_ref, ddq_ref) -> Y, n x r, from the symbolic stage
     n: int
     r: int
-    base_values: np.ndarray
-    link_damping: np.ndarray
     inline: bool = False  # True: shared sub-Functions expand into every law (for compiled C)
     _shared: dict[str, ca.Function] = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -54,7 +51,7 @@ class LawContext:
 
     def with_inline(self, inline: bool) -> LawContext:
         """The same robot with its own, empty set of shared sub-Functions."""
-        return LawContext(self.name, self.regressor, self.n, self.r, self.base_values, self.link_damping, inline)
+        return LawContext(self.name, self.regressor, self.n, self.r, inline)
 
     def vec(self, name: str, size: int | None = None) -> SX:
         return SX.sym(name, self.n if size is None else size)

@@ -2,7 +2,10 @@
 
 D = d(YP)/dq''_ref, C = d(YP)/dq'_ref - F_l, G = YP at zero velocities and
 accelerations; exact, since YP is linear in q''_ref and q'_ref
-(symbolic/newton_euler.py).  x = [q, q', q_m, q_m'].
+(symbolic/newton_euler.py); F_l = d(YP)/dq'_ref at q' = 0, since C is linear in
+q'.  Every one takes the base parameters P as an input (the description's
+values are the package's BASE_PARAMETER_VALUES), so perturbed arms need no new
+package.  x = [q, q', q_m, q_m'].
 
 The regressor and the torque Y P are the shared sub-Functions of every law (context.py).
 """
@@ -72,16 +75,18 @@ def plant(ctx: LawContext) -> ca.Function:
 
 
 def inertia(ctx: LawContext) -> ca.Function:
-    q = ctx.vec("q")
-    d, _ = rigid_terms(ctx, q, SX.zeros(ctx.n), SX(ctx.base_values))
-    return ctx.fn("inertia", {"q": q}, {"D": d})
+    """D(q) for base parameters P."""
+    i = {"q": ctx.vec("q"), "P": ctx.vec("P", ctx.r)}
+    d, _ = rigid_terms(ctx, i["q"], SX.zeros(ctx.n), i["P"])
+    return ctx.fn("inertia", i, {"D": d})
 
 
 def coriolis(ctx: LawContext) -> ca.Function:
     """C(q, q') with property P2 (ERRATA 1): d(Y P)/dq'_ref - F_l; G and D q''_ref do not depend on q'_ref."""
-    q, dq = ctx.vec("q"), ctx.vec("dq")
-    c = linear_part(ctx, q, dq, SX(ctx.base_values), "dq_ref")
-    return ctx.fn("coriolis", {"q": q, "dq": dq}, {"C": c - ca.diag(SX(ctx.link_damping))})
+    i = {"q": ctx.vec("q"), "dq": ctx.vec("dq"), "P": ctx.vec("P", ctx.r)}
+    c = linear_part(ctx, i["q"], i["dq"], i["P"], "dq_ref")
+    friction = linear_part(ctx, i["q"], SX.zeros(ctx.n), i["P"], "dq_ref")  # F_l: C(q, 0) = 0
+    return ctx.fn("coriolis", i, {"C": c - friction})
 
 
 def gravity_terms(ctx: LawContext, q: SX, p: SX) -> SX:
@@ -91,5 +96,6 @@ def gravity_terms(ctx: LawContext, q: SX, p: SX) -> SX:
 
 
 def gravity(ctx: LawContext) -> ca.Function:
-    q = ctx.vec("q")
-    return ctx.fn("gravity", {"q": q}, {"G": gravity_terms(ctx, q, SX(ctx.base_values))})
+    """G(q) for base parameters P."""
+    i = {"q": ctx.vec("q"), "P": ctx.vec("P", ctx.r)}
+    return ctx.fn("gravity", i, {"G": gravity_terms(ctx, i["q"], i["P"])})

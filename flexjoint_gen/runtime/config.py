@@ -16,7 +16,7 @@ from ..description.controller_table import controller_config as resolve_table
 def arm_data(pkg) -> ArmData:
     """The numbers the controller defaults depend on, read off a generated package."""
     n = pkg.N_JOINTS
-    inertia = np.array(pkg.functions()[f"{pkg.NAME}_inertia"](q=np.zeros(n))["D"])
+    inertia = np.array(pkg.functions()[f"{pkg.NAME}_inertia"](q=np.zeros(n), P=pkg.BASE_PARAMETER_VALUES)["D"])
     return ArmData(pkg.NAME, n, tuple(pkg.BASE_PARAMETER_NAMES), np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float),
                    np.asarray(pkg.STIFFNESS, dtype=float), np.asarray(pkg.MOTOR_INERTIA, dtype=float), inertia)
 

@@ -38,11 +38,11 @@ _WRAPPER_VERSION = "2"  # part of the cache key: bump when the wrapper C below c
 
 # quantity -> (Function name, input names, input sizes, output names, output shapes)
 SPECS = {
-    "inertia": ("panda_inertia", ['q'], [7],
+    "inertia": ("panda_inertia", ['q', 'P'], [7, 50],
         ['D'], [[7, 7]]),
-    "coriolis": ("panda_coriolis", ['q', 'dq'], [7, 7],
+    "coriolis": ("panda_coriolis", ['q', 'dq', 'P'], [7, 7, 50],
         ['C'], [[7, 7]]),
-    "gravity": ("panda_gravity", ['q'], [7],
+    "gravity": ("panda_gravity", ['q', 'P'], [7, 50],
         ['G'], [[7, 1]]),
     "regressor": ("panda_regressor", ['q', 'dq', 'dq_ref', 'ddq_ref'], [7, 7, 7, 7],
         ['Y'], [[7, 50]]),
@@ -293,71 +293,74 @@ class _Kernel:
 
 
 def _bind_inertia(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def inertia(q, *, out=None):
-        """panda_inertia(q[7]) -> D (7, 7).
+    def inertia(q, P, *, out=None):
+        """panda_inertia(q[7], P[50]) -> D (7, 7).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return inertia
 
 
 def _bind_coriolis(k):
-    m0, m1 = k.inputs
+    m0, m1, m2 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def coriolis(q, dq, *, out=None):
-        """panda_coriolis(q[7], dq[7]) -> C (7, 7).
+    def coriolis(q, dq, P, *, out=None):
+        """panda_coriolis(q[7], dq[7], P[50]) -> C (7, 7).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
                 m1[:] = dq
+                m2[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q, dq), out)
+        return general((q, dq, P), out)
 
     return coriolis
 
 
 def _bind_gravity(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def gravity(q, *, out=None):
-        """panda_gravity(q[7]) -> G (7,).
+    def gravity(q, P, *, out=None):
+        """panda_gravity(q[7], P[50]) -> G (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return gravity
 

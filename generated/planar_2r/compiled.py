@@ -38,11 +38,11 @@ _WRAPPER_VERSION = "2"  # part of the cache key: bump when the wrapper C below c
 
 # quantity -> (Function name, input names, input sizes, output names, output shapes)
 SPECS = {
-    "inertia": ("planar_2r_inertia", ['q'], [2],
+    "inertia": ("planar_2r_inertia", ['q', 'P'], [2, 8],
         ['D'], [[2, 2]]),
-    "coriolis": ("planar_2r_coriolis", ['q', 'dq'], [2, 2],
+    "coriolis": ("planar_2r_coriolis", ['q', 'dq', 'P'], [2, 2, 8],
         ['C'], [[2, 2]]),
-    "gravity": ("planar_2r_gravity", ['q'], [2],
+    "gravity": ("planar_2r_gravity", ['q', 'P'], [2, 8],
         ['G'], [[2, 1]]),
     "regressor": ("planar_2r_regressor", ['q', 'dq', 'dq_ref', 'ddq_ref'], [2, 2, 2, 2],
         ['Y'], [[2, 8]]),
@@ -293,71 +293,74 @@ class _Kernel:
 
 
 def _bind_inertia(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def inertia(q, *, out=None):
-        """planar_2r_inertia(q[2]) -> D (2, 2).
+    def inertia(q, P, *, out=None):
+        """planar_2r_inertia(q[2], P[8]) -> D (2, 2).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return inertia
 
 
 def _bind_coriolis(k):
-    m0, m1 = k.inputs
+    m0, m1, m2 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def coriolis(q, dq, *, out=None):
-        """planar_2r_coriolis(q[2], dq[2]) -> C (2, 2).
+    def coriolis(q, dq, P, *, out=None):
+        """planar_2r_coriolis(q[2], dq[2], P[8]) -> C (2, 2).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
                 m1[:] = dq
+                m2[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q, dq), out)
+        return general((q, dq, P), out)
 
     return coriolis
 
 
 def _bind_gravity(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def gravity(q, *, out=None):
-        """planar_2r_gravity(q[2]) -> G (2,).
+    def gravity(q, P, *, out=None):
+        """planar_2r_gravity(q[2], P[8]) -> G (2,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return gravity
 

@@ -214,74 +214,90 @@ def _build_planar_2r_torque(fns, q, dq, dq_ref, ddq_ref, P):
     return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
 
 
-def _build_planar_2r_inertia(fns, q):
-    """planar_2r_inertia: 14 SX instructions (generated)."""
+def _build_planar_2r_inertia(fns, q, P):
+    """planar_2r_inertia: 17 SX instructions (generated)."""
     out0 = [0.0] * 4
     w0 = q[0]
     w1 = q[1]
     w2 = ca.SX(0.0)
-    w3 = ca.SX(0.5416666666666666)
-    w4 = ca.SX(1.25)
-    w5 = ca.SX(0.1)
-    w6 = ca.SX(0.08000000000000002)
-    w7 = ca.SX(0.30000000000000004)
-    w8 = ca.SX(1.0)
-    call9 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w2, w5, w6, w7, w2, w5), ca.SX(2, 1), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w8, w2, w2, w8), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2), 8, 2)])]
-    w9 = call9[0][0]
-    w10 = call9[0][1]
-    w11 = call9[0][2]
-    w12 = call9[0][3]
-    out0[0] = w9
-    out0[1] = w10
-    out0[2] = w11
-    out0[3] = w12
+    w3 = P[0]
+    w4 = P[1]
+    w5 = P[2]
+    w6 = P[3]
+    w7 = P[4]
+    w8 = P[5]
+    w9 = P[6]
+    w10 = P[7]
+    w11 = ca.SX(1.0)
+    call12 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w5, w6, w7, w8, w9, w10), ca.SX(2, 1), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w11, w2, w2, w11), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2), 8, 2)])]
+    w12 = call12[0][0]
+    w13 = call12[0][1]
+    w14 = call12[0][2]
+    w15 = call12[0][3]
+    out0[0] = w12
+    out0[1] = w13
+    out0[2] = w14
+    out0[3] = w15
     return [ca.SX(ca.Sparsity(2, 2, [0, 2, 4], [0, 1, 0, 1]), ca.vertcat(*out0))]
 
 
-def _build_planar_2r_coriolis(fns, q, dq):
-    """planar_2r_coriolis: 18 SX instructions (generated)."""
+def _build_planar_2r_coriolis(fns, q, dq, P):
+    """planar_2r_coriolis: 24 SX instructions (generated)."""
     out0 = [0.0] * 4
     w0 = q[0]
     w1 = q[1]
     w2 = dq[0]
     w3 = dq[1]
     w4 = ca.SX(0.0)
-    w5 = ca.SX(0.5416666666666666)
-    w6 = ca.SX(1.25)
-    w7 = ca.SX(0.1)
-    w8 = ca.SX(0.08000000000000002)
-    w9 = ca.SX(0.30000000000000004)
-    w10 = ca.SX(1.0)
-    call11 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w5, w6, w4, w7, w8, w9, w4, w7), ca.SX(2, 1), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w10, w4, w4, w10), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 8, 2)])]
-    w11 = call11[0][0]
-    w12 = call11[0][1]
-    w13 = call11[0][2]
-    w14 = call11[0][3]
-    w15 = sub(w11, w7)
-    out0[0] = w15
-    out0[1] = w12
-    out0[2] = w13
-    w16 = sub(w14, w7)
-    out0[3] = w16
+    w5 = P[0]
+    w6 = P[1]
+    w7 = P[2]
+    w8 = P[3]
+    w9 = P[4]
+    w10 = P[5]
+    w11 = P[6]
+    w12 = P[7]
+    w13 = ca.SX(1.0)
+    call14 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12), ca.SX(2, 1), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w13, w4, w4, w13), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 8, 2)])]
+    w14 = call14[0][0]
+    w15 = call14[0][1]
+    w16 = call14[0][2]
+    w17 = call14[0][3]
+    call15 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12), ca.SX(2, 1), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w13, w4, w4, w13), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 8, 2)])]
+    w18 = call15[0][0]
+    w19 = call15[0][1]
+    w20 = call15[0][2]
+    w21 = call15[0][3]
+    w22 = sub(w14, w18)
+    out0[0] = w22
+    w23 = sub(w15, w19)
+    out0[1] = w23
+    w24 = sub(w16, w20)
+    out0[2] = w24
+    w25 = sub(w17, w21)
+    out0[3] = w25
     return [ca.SX(ca.Sparsity(2, 2, [0, 2, 4], [0, 1, 0, 1]), ca.vertcat(*out0))]
 
 
-def _build_planar_2r_gravity(fns, q):
-    """planar_2r_gravity: 11 SX instructions (generated)."""
+def _build_planar_2r_gravity(fns, q, P):
+    """planar_2r_gravity: 14 SX instructions (generated)."""
     out0 = [0.0] * 2
     w0 = q[0]
     w1 = q[1]
     w2 = ca.SX(0.0)
-    w3 = ca.SX(0.5416666666666666)
-    w4 = ca.SX(1.25)
-    w5 = ca.SX(0.1)
-    w6 = ca.SX(0.08000000000000002)
-    w7 = ca.SX(0.30000000000000004)
-    call8 = [y.nonzeros() for y in fns["planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w2, w5, w6, w7, w2, w5)])]
-    w8 = call8[0][0]
-    w9 = call8[0][1]
-    out0[0] = w8
-    out0[1] = w9
+    w3 = P[0]
+    w4 = P[1]
+    w5 = P[2]
+    w6 = P[3]
+    w7 = P[4]
+    w8 = P[5]
+    w9 = P[6]
+    w10 = P[7]
+    call11 = [y.nonzeros() for y in fns["planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w5, w6, w7, w8, w9, w10)])]
+    w11 = call11[0][0]
+    w12 = call11[0][1]
+    out0[0] = w11
+    out0[1] = w12
     return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
 
 
@@ -1907,9 +1923,9 @@ def _build_planar_2r_pd_gravity_step(fns, y, ref, z, theta):
 _BUILT = {
     "planar_2r_regressor": (_build_planar_2r_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [2, 2, 2, 2], ['Y']),
     "planar_2r_torque": (_build_planar_2r_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [2, 2, 2, 2, 8], ['tau']),
-    "planar_2r_inertia": (_build_planar_2r_inertia, ['q'], [2], ['D']),
-    "planar_2r_coriolis": (_build_planar_2r_coriolis, ['q', 'dq'], [2, 2], ['C']),
-    "planar_2r_gravity": (_build_planar_2r_gravity, ['q'], [2], ['G']),
+    "planar_2r_inertia": (_build_planar_2r_inertia, ['q', 'P'], [2, 8], ['D']),
+    "planar_2r_coriolis": (_build_planar_2r_coriolis, ['q', 'dq', 'P'], [2, 2, 8], ['C']),
+    "planar_2r_gravity": (_build_planar_2r_gravity, ['q', 'P'], [2, 8], ['G']),
     "planar_2r_plant": (_build_planar_2r_plant, ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [8, 2, 8, 2, 2, 2], ['dx']),
     "planar_2r_motor_reference": (_build_planar_2r_motor_reference, ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [2, 2, 2, 2, 2, 8, 2], ['qmd', 'dqmd', 'ddqmd']),
     "planar_2r_stage1_control": (_build_planar_2r_stage1_control, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [8, 2, 2, 2, 2, 2, 2, 8, 2, 2, 2, 2, 2, 2, 2, 2], ['tau', 's', 'sm']),

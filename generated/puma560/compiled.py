@@ -38,11 +38,11 @@ _WRAPPER_VERSION = "2"  # part of the cache key: bump when the wrapper C below c
 
 # quantity -> (Function name, input names, input sizes, output names, output shapes)
 SPECS = {
-    "inertia": ("puma560_inertia", ['q'], [6],
+    "inertia": ("puma560_inertia", ['q', 'P'], [6, 42],
         ['D'], [[6, 6]]),
-    "coriolis": ("puma560_coriolis", ['q', 'dq'], [6, 6],
+    "coriolis": ("puma560_coriolis", ['q', 'dq', 'P'], [6, 6, 42],
         ['C'], [[6, 6]]),
-    "gravity": ("puma560_gravity", ['q'], [6],
+    "gravity": ("puma560_gravity", ['q', 'P'], [6, 42],
         ['G'], [[6, 1]]),
     "regressor": ("puma560_regressor", ['q', 'dq', 'dq_ref', 'ddq_ref'], [6, 6, 6, 6],
         ['Y'], [[6, 42]]),
@@ -293,71 +293,74 @@ class _Kernel:
 
 
 def _bind_inertia(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def inertia(q, *, out=None):
-        """puma560_inertia(q[6]) -> D (6, 6).
+    def inertia(q, P, *, out=None):
+        """puma560_inertia(q[6], P[42]) -> D (6, 6).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return inertia
 
 
 def _bind_coriolis(k):
-    m0, m1 = k.inputs
+    m0, m1, m2 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def coriolis(q, dq, *, out=None):
-        """puma560_coriolis(q[6], dq[6]) -> C (6, 6).
+    def coriolis(q, dq, P, *, out=None):
+        """puma560_coriolis(q[6], dq[6], P[42]) -> C (6, 6).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
                 m1[:] = dq
+                m2[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q, dq), out)
+        return general((q, dq, P), out)
 
     return coriolis
 
 
 def _bind_gravity(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def gravity(q, *, out=None):
-        """puma560_gravity(q[6]) -> G (6,).
+    def gravity(q, P, *, out=None):
+        """puma560_gravity(q[6], P[42]) -> G (6,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return gravity
 

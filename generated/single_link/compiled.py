@@ -38,11 +38,11 @@ _WRAPPER_VERSION = "2"  # part of the cache key: bump when the wrapper C below c
 
 # quantity -> (Function name, input names, input sizes, output names, output shapes)
 SPECS = {
-    "inertia": ("single_link_inertia", ['q'], [1],
+    "inertia": ("single_link_inertia", ['q', 'P'], [1, 3],
         ['D'], [[1, 1]]),
-    "coriolis": ("single_link_coriolis", ['q', 'dq'], [1, 1],
+    "coriolis": ("single_link_coriolis", ['q', 'dq', 'P'], [1, 1, 3],
         ['C'], [[1, 1]]),
-    "gravity": ("single_link_gravity", ['q'], [1],
+    "gravity": ("single_link_gravity", ['q', 'P'], [1, 3],
         ['G'], [[1, 1]]),
     "regressor": ("single_link_regressor", ['q', 'dq', 'dq_ref', 'ddq_ref'], [1, 1, 1, 1],
         ['Y'], [[1, 3]]),
@@ -293,71 +293,74 @@ class _Kernel:
 
 
 def _bind_inertia(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def inertia(q, *, out=None):
-        """single_link_inertia(q[1]) -> D (1, 1).
+    def inertia(q, P, *, out=None):
+        """single_link_inertia(q[1], P[3]) -> D (1, 1).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return inertia
 
 
 def _bind_coriolis(k):
-    m0, m1 = k.inputs
+    m0, m1, m2 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def coriolis(q, dq, *, out=None):
-        """single_link_coriolis(q[1], dq[1]) -> C (1, 1).
+    def coriolis(q, dq, P, *, out=None):
+        """single_link_coriolis(q[1], dq[1], P[3]) -> C (1, 1).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
                 m1[:] = dq
+                m2[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q, dq), out)
+        return general((q, dq, P), out)
 
     return coriolis
 
 
 def _bind_gravity(k):
-    m0, = k.inputs
+    m0, m1 = k.inputs
     y0, = k.outputs
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
-    def gravity(q, *, out=None):
-        """single_link_gravity(q[1]) -> G (1,).
+    def gravity(q, P, *, out=None):
+        """single_link_gravity(q[1], P[3]) -> G (1,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
             try:
                 m0[:] = q
+                m1[:] = P
             except (TypeError, ValueError):
                 pass
             else:
                 if call(ctx):
                     fail()
                 return array(y0)
-        return general((q,), out)
+        return general((q, P), out)
 
     return gravity
 

@@ -88,14 +88,14 @@ def _build_single_link_torque(fns, q, dq, dq_ref, ddq_ref, P):
     return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
 
 
-def _build_single_link_inertia(fns, q):
+def _build_single_link_inertia(fns, q, P):
     """single_link_inertia: 8 SX instructions (generated)."""
     out0 = [0.0] * 1
     w0 = q[0]
     w1 = ca.SX(0.0)
-    w2 = ca.SX(0.2)
-    w3 = ca.SX(0.625)
-    w4 = ca.SX(0.5)
+    w2 = P[0]
+    w3 = P[1]
+    w4 = P[2]
     w5 = ca.SX(1.0)
     call6 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2, w3, w4), ca.SX(1, 1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w5), ca.vertcat(w1, w1, w1)])]
     w6 = call6[0][0]
@@ -103,31 +103,33 @@ def _build_single_link_inertia(fns, q):
     return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
 
 
-def _build_single_link_coriolis(fns, q, dq):
-    """single_link_coriolis: 10 SX instructions (generated)."""
+def _build_single_link_coriolis(fns, q, dq, P):
+    """single_link_coriolis: 11 SX instructions (generated)."""
     out0 = [0.0] * 1
     w0 = q[0]
     w1 = dq[0]
     w2 = ca.SX(0.0)
-    w3 = ca.SX(0.2)
-    w4 = ca.SX(0.625)
-    w5 = ca.SX(0.5)
+    w3 = P[0]
+    w4 = P[1]
+    w5 = P[2]
     w6 = ca.SX(1.0)
     call7 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w6), ca.vertcat(w2), ca.vertcat(w2, w2, w2)])]
     w7 = call7[0][0]
-    w8 = sub(w7, w5)
-    out0[0] = w8
+    call8 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w6), ca.vertcat(w2), ca.vertcat(w2, w2, w2)])]
+    w8 = call8[0][0]
+    w9 = sub(w7, w8)
+    out0[0] = w9
     return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
 
 
-def _build_single_link_gravity(fns, q):
+def _build_single_link_gravity(fns, q, P):
     """single_link_gravity: 7 SX instructions (generated)."""
     out0 = [0.0] * 1
     w0 = q[0]
     w1 = ca.SX(0.0)
-    w2 = ca.SX(0.2)
-    w3 = ca.SX(0.625)
-    w4 = ca.SX(0.5)
+    w2 = P[0]
+    w3 = P[1]
+    w4 = P[2]
     call5 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2, w3, w4)])]
     w5 = call5[0][0]
     out0[0] = w5
@@ -951,9 +953,9 @@ def _build_single_link_pd_gravity_step(fns, y, ref, z, theta):
 _BUILT = {
     "single_link_regressor": (_build_single_link_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [1, 1, 1, 1], ['Y']),
     "single_link_torque": (_build_single_link_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [1, 1, 1, 1, 3], ['tau']),
-    "single_link_inertia": (_build_single_link_inertia, ['q'], [1], ['D']),
-    "single_link_coriolis": (_build_single_link_coriolis, ['q', 'dq'], [1, 1], ['C']),
-    "single_link_gravity": (_build_single_link_gravity, ['q'], [1], ['G']),
+    "single_link_inertia": (_build_single_link_inertia, ['q', 'P'], [1, 3], ['D']),
+    "single_link_coriolis": (_build_single_link_coriolis, ['q', 'dq', 'P'], [1, 1, 3], ['C']),
+    "single_link_gravity": (_build_single_link_gravity, ['q', 'P'], [1, 3], ['G']),
     "single_link_plant": (_build_single_link_plant, ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [4, 1, 3, 1, 1, 1], ['dx']),
     "single_link_motor_reference": (_build_single_link_motor_reference, ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [1, 1, 1, 1, 1, 3, 1], ['qmd', 'dqmd', 'ddqmd']),
     "single_link_stage1_control": (_build_single_link_stage1_control, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [4, 1, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1], ['tau', 's', 'sm']),
