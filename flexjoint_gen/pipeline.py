@@ -54,10 +54,12 @@ class GeneratedPackage:
         return self.robot.name
 
 
-def generate(path: str | Path, report: Report | None = None, c_export: bool = False) -> GeneratedPackage:
+def generate(path: str | Path, report: Report | None = None, c_export: bool = False,
+             strict: bool = False) -> GeneratedPackage:
     """Run every stage on one description; `report(stage, seconds)` after each.
 
-    `c_export` adds the package's `c/` directory (CasADi C of every Function and a build recipe).
+    `c_export` adds the package's `c/` directory (CasADi C of every Function and a build recipe);
+    `strict` makes the description's warnings (`Robot.warnings`) errors.
     """
     timings: dict[str, float] = {}
 
@@ -70,7 +72,7 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
             report(name, timings[name])
 
     with stage("description"):
-        robot = load_robot(path)
+        robot = load_robot(path, strict)
     with stage("kinematics"):
         symbols = JointSymbols.make(robot.n_joints)
         names = Intermediates()

@@ -100,13 +100,13 @@ def small_urdf(tmp_path):
 def test_inspect_panda_lists_tree_and_chains(capsys):
     assert run(["inspect", str(ROBOTS / "panda.urdf")]) == 0
     out = capsys.readouterr().out
-    assert "panda_joint4 (revolute, axis [0, 0, 1], limits [-3.0718, -0.0698] rad) -> panda_link4" in out
+    assert "panda_joint4 (revolute, axis [0, 0, 1], limits [-3.0718, -0.0698] rad, effort 87 N m) -> panda_link4" in out
     assert "panda_hand_joint (fixed) -> panda_hand  (0.73 kg)" in out
-    assert "panda_finger_joint1 (prismatic, axis [0, 1, 0], limits [0, 0.04] m)" in out
+    assert "panda_finger_joint1 (prismatic, axis [0, 1, 0], limits [0, 0.04] m, effort 100 N)" in out
     assert "-> panda_link8  (massless, no <inertial>)" in out
-    assert "panda_link0 -> panda_hand_tcp: 7 revolute (panda_joint1..7)\n" in out
-    assert "panda_link0 -> panda_leftfinger: 7 revolute, 1 prismatic (panda_joint1..7, panda_finger_joint1)" in out
-    assert "not usable as a chain yet: prismatic" in out
+    assert "panda_link0 -> panda_hand_tcp: 7 revolute (panda_joint1..7)\n    generates\n" in out
+    assert ("panda_link0 -> panda_leftfinger: 7 revolute, 1 prismatic (panda_joint1..7, panda_finger_joint1)\n"
+            "    generates\n") in out
     assert "[flexibility]" not in out  # no --tip: no description
 
 
@@ -190,8 +190,7 @@ def test_inspect_refuses_to_overwrite(small_urdf, tmp_path, capsys):
     (("<robot name='x'><link name='a'/><link name='b'/>"
       "<joint name='j' type='fixed'><parent link='a'/><child link='b'/></joint>"
       "<joint name='k' type='fixed'><parent link='b'/><child link='a'/></joint></robot>"), "every link has a parent"),
-    ("<robot name='x'><link name='a'><inertial><mass value='-1'/></inertial></link></robot>", "must be >= 0"),
-], ids=["xml", "root", "undefined-link", "loop", "mass"])
+], ids=["xml", "root", "undefined-link", "loop"])
 def test_inspect_bad_urdf_exits_2(tmp_path, capsys, xml, message):
     path = tmp_path / "bad.urdf"
     path.write_text(xml)
@@ -200,13 +199,55 @@ def test_inspect_bad_urdf_exits_2(tmp_path, capsys, xml, message):
     assert message in err and err.startswith("error: bad.urdf")
 
 
+def test_inspect_shows_tree_and_verdicts_of_inconsistent_bodies(small_urdf, capsys):
+    """A bad body does not hide the tree: each chain says whether it generates, and why not."""
+    text = small_urdf.read_text()
+    text = text.replace('<mass value="0.8"/>', '<mass value="-0.8"/>')  # fore: on the flange chain only
+    text = text.replace('ixx="0.02" iyy="0.02" izz="0.01"', 'ixx="0.02" iyy="0.02" izz="0.05"')  # torso: static
+    text = text.replace('ixx="4e-4" iyy="4e-4" izz="1e-4"', 'ixx="1e-4" iyy="1e-4" izz="4e-4"')  # mast: triangle
+    small_urdf.write_text(text)
+    assert run(["inspect", str(small_urdf)]) == 0
+    out = capsys.readouterr().out
+    assert "-> fore  (-0.8 kg)" in out
+    chains = out.split("movable-joint chains")[1]
+    flange, camera, mast = chains.split("\n  world -> ")[1:]
+    assert "will not generate (1 problem):" in flange and "link 'fore' mass: must be >= 0, got -0.8" in flange
+    assert "link 'fore' mass" in camera  # fore hangs from upper, locked: it moves with the camera chain too
+    assert "torso" not in flange + camera + mast  # torso is merged into the static base: ignored
+    assert "generates with 1 warning" in mast and "body of joint 'pan' (links mast)" in mast
+    assert "triangle inequality" in mast
+
+
+def test_inspect_write_to_a_directory_exits_2(small_urdf, tmp_path, capsys):
+    assert run(["inspect", str(small_urdf), "--tip", "fore", "--write", str(tmp_path), "--force"]) == 2
+    assert "is a directory" in capsys.readouterr().err
+
+
+def test_inspect_write_keeps_any_joint_name(tmp_path, capsys):
+    """`joint_7.0` and a robot called `my-arm.v2`: a quoted [joints."..."] key and a valid package name."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(SMALL_URDF.replace('"Bench-Arm 2"', '"my-arm.v2"').replace('"elbow"', '"joint_7.0"'))
+    target = tmp_path / "arm.toml"
+    assert run(["inspect", str(urdf), "--tip", "flange", "--write", str(target)]) == 0
+    text = target.read_text()
+    assert '# [joints."joint_7.0"]' in text and 'name = "my_arm_v2"' in text
+    assert "# torque_limit = 40.0" in text  # the shoulder's <limit effort>
+    head, block = text.split('# [joints."joint_7.0"]')
+    target.write_text(head + '[joints."joint_7.0"]' + block.replace("# stiffness = 1000.0", "stiffness = 600.0", 1))
+    robot = load_robot(target)
+    assert [j.name for j in robot.joints] == ["shoulder", "joint_7.0"]
+    assert [j.identifier for j in robot.joints] == ["shoulder", "joint_7_0"]
+    assert [j.stiffness for j in robot.joints] == [1000.0, 600.0]
+    assert [j.torque_limit for j in robot.joints] == [40.0, None]
+
+
 def test_inspect_read_urdf_raises():
     with pytest.raises(DescriptionError, match="cannot read file"):
         urdf_reader.read_urdf(ROBOTS / "no_such.urdf")
 
 
 @pytest.mark.parametrize("text, name", [("Bench-Arm 2", "bench_arm_2"), ("2dof", "robot_2dof"), ("class", "class_"),
-                                        ("", "robot"), ("panda", "panda")])
+                                        ("", "robot"), ("panda", "panda"), ("my-arm.v2", "my_arm_v2")])
 def test_python_name(text, name):
     assert urdf_inspect.python_name(text) == name
 
@@ -220,7 +261,8 @@ def test_new_loads_and_generates(tmp_path, capsys, convention):
     assert run(["new", f"arm_{convention}", f"--{convention}", "--joints", "3", "-o", str(target)]) == 0
     text = target.read_text()
     for key in LINK_FIELDS + ("name",):
-        assert sum(line.startswith(f"{key} = ") for line in text.splitlines()) >= 3, key
+        prefix = "# " if key == "torque_limit" else ""  # optional: a placeholder limit would saturate tau
+        assert sum(line.startswith(f"{prefix}{key} = ") for line in text.splitlines()) >= 3, key
     assert "Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)" in text and "Rx(alpha_{i-1}) Tx(a_{i-1})" in text
     robot = load_robot(target)
     assert robot.n_joints == 3 and robot.name == f"arm_{convention}"

@@ -7,6 +7,7 @@ nothing.  The bad files are the bundled descriptions with one value edited.
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -76,15 +77,18 @@ TABLE_CASES = [
     ("string_mass", LINK1_MASS, 'mass = "2.0" ', ["links[0].mass", "must be a number", "'2.0'"]),
     ("bool_stiffness", "stiffness = 100.0", "stiffness = true", ["links[0].stiffness", "must be a number"]),
     ("string_in_com", "com = [0.25, 0.0, 0.0]", 'com = [0.25, "0", 0.0]', ["links[0].com", "list of 3 numbers"]),
-    ("zero_mass", LINK1_MASS, "mass = 0.0 ", ["links[0].mass", "must be > 0"]),
-    ("negative_mass", "mass = 1.5", "mass = -1.5", ["links[1].mass", "must be > 0", "-1.5"]),
-    ("inertia_not_positive_definite", "inertia = [4.1666666666666665e-05, 0.041666666666666664, "
+    ("negative_mass", "mass = 1.5", "mass = -1.5", ["links[1].mass", "must be >= 0", "-1.5"]),
+    ("inertia_negative_off_diagonal", "inertia = [4.1666666666666665e-05, 0.041666666666666664, "
      "0.041666666666666664, 0.0, 0.0, 0.0]", "inertia = [0.01, 0.01, 0.01, 0.02, 0.0, 0.0]",
-     ["links[0].inertia", "positive definite"]),
+     ["links[0].inertia", "negative principal moment"]),
     ("inertia_negative_moment", "inertia = [2.0e-05,", "inertia = [-2.0e-05,",
-     ["links[1].inertia", "positive definite"]),
-    ("inertia_triangle_inequality", "inertia = [2.0e-05, 0.02, 0.02,", "inertia = [1.0e-05, 0.01, 0.05,",
-     ["links[1].inertia", "triangle inequality"]),
+     ["links[1].inertia", "negative principal moment"]),
+    ("link_massless_and_no_inertia", "mass = 1.5\ncom = [0.2, 0.0, 0.0]              # m, middle of link 2\n"
+     "inertia = [2.0e-05, 0.02, 0.02,", "mass = 0.0\ncom = [0.2, 0.0, 0.0]\ninertia = [0.0, 0.0, 0.0,",
+     ["joint 'joint2'", "D(q) is singular", "moves no mass"]),
+    ("bad_joint_type", LINK1_MASS, 'type = "helical"\nmass = 2.0 ', ["links[0].type", "helical"]),
+    ("torque_limit_zero", LINK1_MASS, "torque_limit = 0.0\nmass = 2.0 ", ["links[0].torque_limit", "must be > 0"]),
+    ("strict_not_a_bool", 'name = "planar_2r"', 'name = "planar_2r"\nstrict = "yes"', ["strict", "true or false"]),
     ("inertia_wrong_length", "inertia = [2.0e-05, 0.02, 0.02, 0.0, 0.0, 0.0]", "inertia = [2.0e-05, 0.02, 0.02]",
      ["links[1].inertia", "list of 6 numbers"]),
     ("zero_stiffness", "stiffness = 100.0", "stiffness = 0.0", ["links[0].stiffness", "must be > 0"]),
@@ -99,7 +103,7 @@ TABLE_CASES = [
      ["name", "Python identifier", "my-robot"]),
     ("robot_name_keyword", 'name = "planar_2r"', 'name = "class"', ["name", "Python identifier", "class"]),
     ("robot_name_missing", 'name = "planar_2r"', "", ["name", "Python identifier"]),
-    ("link_name_not_identifier", 'name = "joint1"', 'name = "1st"', ["links[0].name", "Python identifier", "1st"]),
+    ("link_name_not_a_string", 'name = "joint1"', 'name = 1', ["links[0].name", "non-empty string"]),
     ("duplicate_joint_name", 'name = "joint2"', 'name = "joint1"', ["joints", "joint1", "used twice"]),
     ("bad_convention", 'convention = "mdh"', 'convention = "craig"', ["convention", '"dh" or "mdh"', "craig"]),
     ("gravity_wrong_length", "gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, -9.81]",
@@ -146,7 +150,7 @@ def test_missing_description_file_is_rejected(tmp_path, capsys):
 
 def test_several_problems_are_all_reported_one_line_each(tmp_path, capsys):
     text = PLANAR
-    for old, new in ((LINK1_MASS, "mass = 0.0 "), ("stiffness = 80.0", "stiffness = -1.0"),
+    for old, new in ((LINK1_MASS, "mass = -1.0 "), ("stiffness = 80.0", "stiffness = -1.0"),
                      ('convention = "mdh"', 'convention = "craig"'),
                      ('name = "joint1"', 'name = "joint1"\ncolour = "red"'),
                      ("motor_damping = 0.05", "motor_damping = nan")):
@@ -158,7 +162,7 @@ def test_several_problems_are_all_reported_one_line_each(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2, err
     lines = error_lines(err)
-    expected = [("links[0].mass", "> 0"), ("links[1].stiffness", "> 0"), ("convention", "craig"),
+    expected = [("links[0].mass", ">= 0"), ("links[1].stiffness", "> 0"), ("convention", "craig"),
                 ("links[0].colour", "unknown field"), ("links[0].motor_damping", "finite")]
     assert len(lines) == len(expected), err
     for words in expected:
@@ -244,8 +248,6 @@ PANDA_CASES = [
      ["panda.urdf", "base_link", "panda_link00", "no link named"]),
     ("tip_link_not_in_urdf", ('tip_link = "panda_hand"', 'tip_link = "panda_gripper"'), None,
      ["panda.urdf", "tip_link", "panda_gripper", "no link named"]),
-    ("prismatic_on_path", ('tip_link = "panda_hand"', 'tip_link = "panda_leftfinger"'), None,
-     ["panda.urdf", "panda_finger_joint1", "prismatic", "not supported yet"]),
     ("override_joint_off_chain", ("[joints.panda_joint5]", "[joints.panda_finger_joint1]\nstiffness = 1.0\n\n"
                                                            "[joints.panda_joint5]"), None,
      ["joints.panda_finger_joint1", "not a movable joint on the base-to-tip path", "panda_joint7"]),
@@ -274,8 +276,19 @@ PANDA_CASES = [
      ["panda.urdf", "panda_link1", "mass", "finite"]),
     ("inertial_without_mass", None, ('<mass value="4.970684"/>', ""),
      ["panda.urdf", "panda_link1", "mass", "missing"]),
-    ("link_inertia_not_positive_definite", None, ('ixx="0.70337"', 'ixx="-0.70337"'),
-     ["panda.urdf", "panda_link1", "inertia", "positive definite"]),
+    ("link_inertia_negative_moment", None, ('ixx="0.70337"', 'ixx="-0.70337"'),
+     ["panda.urdf", "panda_link1", "inertia", "negative principal moment"]),
+    ("merged_link_negative_mass", None, ('<mass value="0.015"/>', '<mass value="-0.015"/>'),
+     ["panda.urdf", "panda_leftfinger", "mass", "must be >= 0"]),
+    ("mimic_on_path", ('tip_link = "panda_hand"', 'tip_link = "panda_rightfinger"'),
+     ('<axis xyz="0 -1 0"/>', '<axis xyz="0 -1 0"/><mimic joint="panda_finger_joint1"/>'),
+     ["panda.urdf", "panda_finger_joint2", "mimic", "not supported"]),
+    ("dynamics_damping_negative", None, ('<limit lower="-2.8973" upper="2.8973" velocity="2.175" effort="87"/>',
+                                         '<limit lower="-2.8973" upper="2.8973" velocity="2.175" effort="87"/>'
+                                         '<dynamics damping="-1"/>'),
+     ["panda.urdf", "panda_joint1", "dynamics damping", "must be >= 0"]),
+    ("torque_limit_negative", ("stiffness = 3000.0", "stiffness = 3000.0\ntorque_limit = -5.0"), None,
+     ["joints.panda_joint5.torque_limit", "must be > 0"]),
     ("joint_origin_not_numbers", None, ('<origin xyz="0 0 0.333" rpy="0 0 0"/>', '<origin xyz="0 0" rpy="0 0 0"/>'),
      ["panda.urdf", "panda_joint1", "origin xyz", "3 finite numbers"]),
     ("joint_limit_not_a_number", None, ('<limit lower="-2.8973"', '<limit lower="low"'),
@@ -340,10 +353,103 @@ def test_unsupported_joint_type_on_path_is_rejected(tmp_path, capsys):
                     "not supported")
 
 
-def test_urdf_joint_name_must_be_identifier(tmp_path, capsys):
-    path = write_small(tmp_path, urdf=small_urdf().replace('name="elbow"', 'name="elbow-joint"'))
-    assert_rejected(capsys, path, tmp_path / "out", "two_link", "two_link.toml", "elbow-joint",
-                    "Python identifier")
+def test_any_urdf_joint_name_is_accepted(tmp_path, capsys):
+    """Names stay as they are (JOINT_NAMES, model.json); identifiers are derived, collisions resolved."""
+    urdf = small_urdf().replace('name="elbow"', 'name="joint_7.0"').replace('name="shoulder"', 'name="joint_7-0"')
+    path = write_small(tmp_path, urdf=urdf)
+    out = tmp_path / "out"
+    assert generate(path, out) == 0, capsys.readouterr().err
+    model = json.loads((out / "two_link" / "model.json").read_text(encoding="utf-8"))
+    assert model["joint_names"] == ["joint_7-0", "joint_7.0"]
+    assert model["joint_identifiers"] == ["joint_7_0", "joint_7_0_2"]
+    init = (out / "two_link" / "__init__.py").read_text(encoding="utf-8")
+    assert "JOINT_NAMES = ('joint_7-0', 'joint_7.0',)" in init
+    assert model["torque_limit"] == [10.0, None]  # the shoulder's <limit effort="10">
+
+
+def test_mimic_and_zero_axis_off_the_chain_are_fine(tmp_path, capsys):
+    """A mimic joint off the path is locked like any other; a fixed joint's axis is never read."""
+    extra_links = ('<link name="finger"><inertial><mass value="0.1"/>'
+                   '<inertia ixx="1e-5" iyy="1e-5" izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    extra_joints = ('<joint name="grip" type="prismatic"><parent link="fore"/><child link="finger"/>'
+                    '<axis xyz="0 1 0"/><mimic joint="elbow"/><limit lower="0" upper="0.1" effort="5" velocity="1"/>'
+                    '</joint>')
+    urdf = small_urdf(extra_links, extra_joints).replace('<origin xyz="0.4 0 0"/>',
+                                                         '<origin xyz="0.4 0 0"/><axis xyz="0 0 0"/>')
+    robot = load_robot(write_small(tmp_path, urdf=urdf))
+    assert [j.name for j in robot.joints] == ["shoulder", "elbow"]
+    assert any("grip (prismatic, mimic)" in note for note in robot.notes)
+
+
+def test_bodies_above_or_on_the_base_are_ignored(tmp_path, capsys):
+    """Whatever the links above base_link, or merged into it, hold: they do not move, they are not read."""
+    extra_links = ('<link name="world"><inertial><mass value="nan"/></inertial></link>'
+                   '<link name="plate"><inertial><mass value="-3"/>'
+                   '<inertia ixx="-1" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    extra_joints = ('<joint name="to_base" type="fixed"><parent link="world"/><child link="base"/>'
+                    '<axis xyz="0 0 0"/></joint>'
+                    '<joint name="to_plate" type="fixed"><parent link="base"/><child link="plate"/>'
+                    '<origin xyz="a b c"/></joint>')
+    path = write_small(tmp_path, urdf=small_urdf(extra_links, extra_joints))
+    assert generate(path, tmp_path / "out") == 0, capsys.readouterr().err
+
+
+def test_urdf_where_a_toml_is_expected(tmp_path, capsys):
+    path = tmp_path / "arm.urdf"
+    path.write_text(small_urdf(), encoding="utf-8")
+    rc = generate(path, tmp_path / "out")
+    line = assert_reported(capsys.readouterr().err, "arm.urdf", "looks like a URDF", "flexjoint-gen inspect",
+                           "--write ROBOT.toml")
+    assert rc == 2 and len(error_lines(line)) == 1 and not (tmp_path / "out").exists()
+
+
+def test_missing_urdf_names_the_path_it_looked_in(tmp_path, capsys):
+    path = write_small(tmp_path, toml=SMALL_TOML.replace('"two_link.urdf"', '"sub/none.urdf"'))
+    assert generate(path, tmp_path / "out") == 2
+    assert_reported(capsys.readouterr().err, "none.urdf", "cannot read file", str(tmp_path / "sub" / "none.urdf"))
+
+
+# ------------------------------------------------------------- warnings and --strict
+
+WARNING_CASES = [
+    # id, table edit (old, new), words of the one warning line
+    ("triangle_inequality", ("inertia = [2.0e-05, 0.02, 0.02,", "inertia = [1.0e-05, 0.01, 0.05,"),
+     ["links[1] (joint2)", "triangle inequality"]),
+    ("massless_with_inertia", (LINK1_MASS, "mass = 0.0 "), ["links[0] (joint1)", "massless body with rotational"]),
+    ("zero_principal_moment", ("inertia = [2.0e-05, 0.02, 0.02,", "inertia = [0.0, 0.02, 0.02,"),
+     ["links[1] (joint2)", "zero principal moment"]),
+]
+
+
+@pytest.mark.parametrize("toml_edit, words", [c[1:] for c in WARNING_CASES], ids=[c[0] for c in WARNING_CASES])
+def test_warnings_never_block_and_strict_makes_them_errors(tmp_path, capsys, toml_edit, words):
+    text = edit(PLANAR, *toml_edit)
+    path = tmp_path / "odd_robot.toml"
+    path.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    assert generate(path, out) == 0  # --quiet, and still the warning
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("warning: odd_robot.toml: "), err
+    assert all(w.lower() in lines[0].lower() for w in words), err
+    notes = json.loads((out / "planar_2r" / "model.json").read_text(encoding="utf-8"))["notes"]
+    assert notes == [lines[0]]
+    strict_out = tmp_path / "strict_out"
+    assert main(["generate", str(path), "-o", str(strict_out), "--quiet", "--strict"]) == 2
+    assert_reported(capsys.readouterr().err, "odd_robot.toml", *words, "--strict")
+    assert not strict_out.exists()
+    path.write_text(edit(text, 'name = "planar_2r"', 'name = "planar_2r"\nstrict = true'), encoding="utf-8")
+    assert_rejected(capsys, path, strict_out, "planar_2r", *words)
+
+
+def test_every_body_massless_is_an_error(tmp_path, capsys):
+    text = PLANAR.replace("mass = 2.0", "mass = 0.0").replace("mass = 1.5", "mass = 0.0")
+    text = text.replace("inertia = [4.1666666666666665e-05, 0.041666666666666664, 0.041666666666666664,",
+                        "inertia = [0.0, 0.0, 0.0,")
+    text = edit(text, "inertia = [2.0e-05, 0.02, 0.02,", "inertia = [0.0, 0.0, 0.0,")
+    path = tmp_path / "bad_robot.toml"
+    path.write_text(text, encoding="utf-8")
+    assert_rejected(capsys, path, tmp_path / "out", "planar_2r", "D(q) is zero", "massless")
 
 
 def test_panda_links_without_inertial_are_accepted():

@@ -33,7 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="generated", help="output directory (default: generated/)")
     p.add_argument("--c", action="store_true", help="also write c/: CasADi C of every Function and a Makefile")
     p.add_argument("--force", action="store_true", help="overwrite a package generated from another file")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="no progress output (warnings are still printed)")
+    p.add_argument("--strict", action="store_true", help="make every description warning an error")
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("check", help="fail with a diff if generated packages are stale",
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("robots", nargs="*", help="descriptions (default: every bundled robot)")
     p.add_argument("-o", "--output", default="generated", help="directory holding the packages")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--strict", action="store_true", help="make every description warning an error")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("simulate", help="simulate a robot's closed loop and write metrics, log and figures",

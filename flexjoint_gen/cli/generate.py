@@ -33,7 +33,8 @@ def cmd_generate(args) -> int:
     for description in args.robots:
         if not args.quiet:
             print(f"generating {description}", file=sys.stderr)
-        package = generate(description, stage_printer(args.quiet), c_export=args.c)
+        package = generate(description, stage_printer(args.quiet), c_export=args.c, strict=args.strict)
+        print_warnings(package.robot)
         target = write_package(package.files, out / package.name, package.robot.source, force=args.force,
                                source=Path(description))
         if not args.quiet:
@@ -43,6 +44,12 @@ def cmd_generate(args) -> int:
             print(f"wrote {target}/ ({_plural(package.robot.n_joints, 'joint')}, {len(package.model.base.names)} base "
                   f"parameters) in {total:.2f} s", file=sys.stderr)
     return 0
+
+
+def print_warnings(robot) -> None:
+    """The description's warnings, one line each, always (even with --quiet): they change nothing but matter."""
+    for line in robot.warnings:
+        print(f"warning: {line}", file=sys.stderr)
 
 
 def _plural(count: int, noun: str) -> str:
@@ -79,10 +86,10 @@ def cmd_check(args) -> int:
     descriptions = args.robots or bundled_robots()
     stale = 0
     for description in descriptions:
-        package = generate(description)
+        package = generate(description, strict=args.strict)
         target = Path(args.output) / package.name
         if (target / "c").is_dir():  # a package generated with --c is checked with its C export
-            package = generate(description, c_export=True)
+            package = generate(description, c_export=True, strict=args.strict)
         diff = stale_diff(package.files, target)
         if diff:
             stale += 1

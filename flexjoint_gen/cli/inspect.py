@@ -18,10 +18,17 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ..description.chain import DEFAULT_URDF_GRAVITY, build_urdf_chain
+from ..description.chain import DEFAULT_URDF_GRAVITY, build_urdf_chain, chain_report
 from ..description.model import Body
 from ..description.problems import Problems
-from ..description.scaffold import CONTROLLER_EXAMPLE, FLEX_COMMENTS, comment_line, write_description
+from ..description.scaffold import (
+    CONTROLLER_EXAMPLE,
+    FLEX_COMMENTS,
+    PRISMATIC_UNITS,
+    TORQUE_LIMIT_COMMENT,
+    comment_line,
+    write_description,
+)
 from ..description.urdf import UrdfJoint, UrdfTree, read_urdf
 from ..errors import DescriptionError
 
@@ -48,15 +55,20 @@ def _mass(body: Body | None) -> str:
 
 
 def joint_summary(tree: UrdfTree, joint: UrdfJoint) -> str:
-    """`revolute, axis [0, 0, 1], limits [-2.9, 2.9] rad` (axis in the joint frame)."""
+    """`revolute, axis [0, 0, 1], limits [-2.9, 2.9] rad, effort 87 N m` (axis in the joint frame)."""
     if joint.kind == "fixed":
         return "fixed"
-    text = f"{joint.kind}, axis {_vector(joint.axis)}"
-    if joint.name in tree.limits:
-        lower, upper = tree.limits[joint.name]
-        text += f", limits [{_number(lower)}, {_number(upper)}] {LIMIT_UNITS[joint.kind]}"
+    text = f"{joint.kind}{' (mimic)' if joint.mimic else ''}, axis {_vector(joint.axis)}"
+    if joint.limits is not None:
+        lower, upper = joint.limits
+        text += f", limits [{_number(lower)}, {_number(upper)}] {LIMIT_UNITS.get(joint.kind, '')}".rstrip()
     elif joint.kind == "continuous":
         text += ", no limits"
+    prismatic = joint.kind == "prismatic"
+    if joint.effort is not None:
+        text += f", effort {_number(joint.effort)} {'N' if prismatic else 'N m'}"
+    if joint.damping is not None:
+        text += f", damping {_number(joint.damping)} {'N s/m' if prismatic else 'N m s/rad'}"
     return text
 
 
@@ -106,10 +118,18 @@ def chain_line(tree: UrdfTree, base: str, tip: str) -> str:
     line = f"{base} -> {tip}: {kinds}"
     if movable:
         line += f" ({compact_names([j.name for j in movable])})"
-    unsupported = sorted({j.kind for j in movable} - {"revolute", "continuous"})
-    if unsupported:
-        line += f"  [not usable as a chain yet: {', '.join(unsupported)} joints]"
     return line
+
+
+def verdict_lines(tree: UrdfTree, base: str, tip: str) -> list[str]:
+    """Whether `generate` accepts the chain, and the errors or warnings it would print (indented)."""
+    errors, warnings = chain_report(tree, base, tip)
+    label = f"{tree.label or tree.path.name}: "
+    if errors:
+        head = [f"  will not generate ({len(errors)} problem{'s' if len(errors) > 1 else ''}):"]
+        return head + [f"    error: {e.removeprefix(label)}" for e in errors]
+    head = [f"  generates{f' with {len(warnings)} warning' + ('s' if len(warnings) > 1 else '') if warnings else ''}"]
+    return head + [f"    warning: {w.removeprefix(label)}" for w in warnings]
 
 
 def inspect_text(tree: UrdfTree, base: str) -> str:
@@ -125,7 +145,9 @@ def inspect_text(tree: UrdfTree, base: str) -> str:
              "kinematic tree (mass of each link; joint axis in the joint frame):"]
     lines += ["  " + line for line in tree_lines(tree, base)]
     lines += ["", f"movable-joint chains from {base} to each leaf (use a leaf or any link above it as --tip):"]
-    lines += ["  " + chain_line(tree, base, leaf) for leaf in tree.leaves(base) if leaf != base]
+    for leaf in tree.leaves(base):
+        if leaf != base:
+            lines += ["  " + chain_line(tree, base, leaf)] + ["  " + v for v in verdict_lines(tree, base, leaf)]
     return "\n".join(lines) + "\n"
 
 
@@ -145,17 +167,20 @@ def _toml_string(text: str) -> str:
     return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
 
 
+def _toml_key(name: str) -> str:
+    """A TOML table key: bare if it can be, else a quoted string (`"joint_7.0"`)."""
+    return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else _toml_string(name)
+
+
 def _comment(text: str) -> str:
     return "".join(c if c.isprintable() else "?" for c in text)
 
 
 def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str:
     """A robot description for the base-to-tip chain of `tree`, with `urdf` relative to `toml_dir`."""
-    chain = build_urdf_chain(tree.root, base, tip, Problems(tree.path.name))
-    bad = [j.name for j in chain.movable if not j.name.isidentifier() or keyword.iskeyword(j.name)]
-    if bad:
-        raise DescriptionError([f"{tree.path.name}: joint {n!r}: flexjoint_gen needs joint names that are "
-                                     "Python identifiers; rename it in the URDF" for n in bad])
+    problems = Problems(tree.label or tree.path.name)
+    chain = build_urdf_chain(tree, base, tip, problems)
+    problems.raise_if_any()
     try:
         urdf = Path(os.path.relpath(tree.path.resolve(), toml_dir.resolve())).as_posix()
     except ValueError:  # another drive on Windows: no relative path exists
@@ -184,11 +209,27 @@ def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str
         comment_line("[flexibility]", "defaults for every movable joint on the chain"),
     ]
     lines += [comment_line(f"{key} = {value!r}", FLEX_COMMENTS[key]) for key, value in FLEXIBILITY_PLACEHOLDERS.items()]
+    lines.append(comment_line("# torque_limit = 100.0", TORQUE_LIMIT_COMMENT))
+    if any(j.kind == "prismatic" for j in chain.movable):
+        lines += ["# For a prismatic joint the same fields are in N/m, kg, N s/m and N (q is in m)."]
     lines += ["", "# Per-joint overrides: uncomment a block and the values that differ from [flexibility]."]
-    for joint in chain.movable:
-        lines += ["", comment_line(f"# [joints.{joint.name}]", _comment(joint_summary(tree, joint)))]
-        lines += [comment_line(f"# {key} = {value!r}", FLEX_COMMENTS[key].split(",")[0])
-                  for key, value in FLEXIBILITY_PLACEHOLDERS.items()]
+    lines += ["# A joint's <dynamics damping> and <limit effort> in the URDF are its link_damping and",
+              "# torque_limit (shown below where there are); [joints.NAME] overrides them."]
+    for number, joint in enumerate(chain.movable, 1):
+        prismatic = joint.kind == "prismatic"
+        lines += ["", comment_line(f"# [joints.{_toml_key(joint.name)}]",
+                                   f"joint {number}: {_comment(joint_summary(tree, joint))}")]
+        for key, value in FLEXIBILITY_PLACEHOLDERS.items():
+            unit = PRISMATIC_UNITS[key] if prismatic else FLEX_COMMENTS[key].split(",")[0]
+            if key == "link_damping" and joint.damping is not None:
+                lines.append(comment_line(f"# {key} = {joint.damping!r}", f"{unit} (from the URDF <dynamics damping>)"))
+            else:
+                lines.append(comment_line(f"# {key} = {value!r}", unit))
+        unit = "N" if prismatic else "N m"
+        if joint.effort is not None:
+            lines.append(comment_line(f"# torque_limit = {joint.effort!r}", f"{unit} (from the URDF <limit effort>)"))
+        else:
+            lines.append(comment_line("# torque_limit = 100.0", f"{unit} (none in the URDF; optional)"))
     lines += CONTROLLER_EXAMPLE
     return "\n".join(lines) + "\n"
 

@@ -31,6 +31,11 @@ def _array(values: np.ndarray) -> str:
     return "np.array([" + ", ".join(repr(float(v)) for v in values) + "])"
 
 
+def _tuple(values: list) -> str:
+    """A Python tuple literal (repr of str, float or None: any joint name is safe in it)."""
+    return "(" + "".join(f"{v!r}, " for v in values).rstrip() + ")"
+
+
 def model_description(model: RegressorModel, sources: list[FunctionSource]) -> dict:
     """Content of model.json: dimensions, parameters, grouping, every Function's signature."""
     robot = model.robot
@@ -38,6 +43,8 @@ def model_description(model: RegressorModel, sources: list[FunctionSource]) -> d
         "name": robot.name,
         "n_joints": robot.n_joints,
         "joint_names": [j.name for j in robot.joints],
+        "joint_identifiers": [j.identifier for j in robot.joints],
+        "joint_types": [j.kind for j in robot.joints],
         "state": "x = [q, dq, qm, dqm] (4 n)",
         "gravity": [float(g) for g in robot.gravity],
         "base_parameters": [
@@ -47,8 +54,9 @@ def model_description(model: RegressorModel, sources: list[FunctionSource]) -> d
         "raw_parameters": [{"name": n, "value": float(v)} for n, v in zip(model.raw_names, model.raw_values)],
         "flexibility": {key: [float(v) for v in robot.flexibility(key)]
                         for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "torque_limit": [j.torque_limit for j in robot.joints],
         "controller": robot.controller,
-        "notes": list(robot.notes),
+        "notes": list(robot.notes) + [f"warning: {w}" for w in robot.warnings],
         "functions": {
             s.name: {"inputs": [{"name": n, "shape": [size, 1]} for n, size in zip(s.input_names, s.input_sizes)],
                      "outputs": [{"name": n, "shape": list(shape)}
@@ -71,6 +79,10 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function],
         "flex": {key: _array(robot.flexibility(key)) for key in
                  ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
         "n_base": len(model.base.names),
+        "joint_names": _tuple([j.name for j in robot.joints]),
+        "joint_identifiers": _tuple([j.identifier for j in robot.joints]),
+        "joint_types": _tuple([j.kind for j in robot.joints]),
+        "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
     }
     files = {}
     for template in ("__init__.py", "functions.py", "README.md"):

@@ -17,21 +17,26 @@ from pathlib import Path
 
 from ..errors import DescriptionError
 from .chain import load_urdf_description
-from .model import FLEX_FIELDS, LINK_FIELDS, Body, Joint, Robot
+from .model import FLEX_FIELDS, JOINT_FIELDS, LINK_FIELDS, Body, Joint, Robot
 from .tables import load_table_description
 
-__all__ = ["load_robot", "Robot", "Joint", "Body", "FLEX_FIELDS", "LINK_FIELDS", "description_digest"]
+__all__ = ["load_robot", "Robot", "Joint", "Body", "FLEX_FIELDS", "JOINT_FIELDS", "LINK_FIELDS",
+           "description_digest"]
 
 
-def load_robot(path: str | Path) -> Robot:
-    """Read and validate a robot description (DH/MDH table or URDF reference)."""
+def load_robot(path: str | Path, strict: bool = False) -> Robot:
+    """Read and validate a robot description (DH/MDH table or URDF reference).
+
+    `strict` (or `strict = true` in the file) makes every warning of the inertia
+    policy (physics.py) an error; otherwise they are in `Robot.warnings`.
+    """
     path = Path(path)
     label = path.name
     data, raw_bytes = _read_toml(path, label)
     digest = hashlib.sha256(raw_bytes).hexdigest()
     if "urdf" in data:
-        return load_urdf_description(data, path, label, digest)
-    return load_table_description(data, label, digest)
+        return load_urdf_description(data, path, label, digest, strict)
+    return load_table_description(data, label, digest, strict)
 
 
 def description_digest(path: str | Path) -> str:
@@ -60,4 +65,7 @@ def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:
     try:
         return tomllib.loads(raw_bytes.decode("utf-8")), raw_bytes
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        if path.suffix.lower() in (".urdf", ".xml") or raw_bytes.lstrip()[:1] == b"<":
+            raise DescriptionError([f"{label}: this looks like a URDF, not a robot description TOML: run "
+                                    f"`flexjoint-gen inspect {path} --write ROBOT.toml`"]) from None
         raise DescriptionError([f"{label}: not valid TOML ({exc})"]) from None

@@ -1,9 +1,14 @@
 """Stage 1 (description): a URDF base-to-tip chain -> `Robot` (locking, merging, flexibility).
 
-The movable joints on the base-to-tip path become the chain; every other
-joint below the base is locked at 0 and its body merged into the body it
-hangs from; the `[flexibility]` defaults and `[joints.NAME]` overrides give
-each chain joint its K, D_m, B_m and F_l.
+The revolute, continuous and prismatic joints on the base-to-tip path become
+the chain; every other joint below the base is locked at 0 (mimic joints
+too) and its body merged into the body it hangs from.  Only what moves with
+the chain is read strictly: the path joints, the bodies merged into a chain
+body and the joints that place them.  Bodies above the base and bodies merged
+into the (static) base are ignored, whatever they hold.  Each chain joint's
+K, D_m, B_m, F_l and torque limit come from, last wins: `[flexibility]` (the
+defaults of every joint), the URDF joint (`<dynamics damping>` as F_l,
+`<limit effort>` as the torque or force limit) and `[joints.NAME]`.
 """
 
 from __future__ import annotations
@@ -13,20 +18,25 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import FLEX_FIELDS, Body, Joint, Robot
-from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values
-from .urdf import UrdfJoint, parse_joints, parse_links, read_urdf_xml
+from ..errors import DescriptionError
+from .model import JOINT_FIELDS, Body, Joint, Robot
+from .physics import check_chain
+from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values, strict_flag
+from .tables import with_identifiers
+from .urdf import UrdfJoint, UrdfTree, read_urdf
 
 DEFAULT_URDF_GRAVITY = (0.0, 0.0, -9.81)
+CHAIN_KINDS = ("revolute", "continuous", "prismatic")
 
 
-def _merge_bodies(parts: list[tuple[np.ndarray, Body]]) -> Body:
-    """Composite body of rigidly attached parts, each given with its pose in the target frame."""
+def merge_bodies(parts: list[tuple[np.ndarray, Body]]) -> Body:
+    """Composite body of rigidly attached parts, each given with its pose in the target frame.
+
+    A massless part keeps its rotational inertia (a rotor on a massless link).
+    """
     mass = sum(b.mass for _, b in parts)
-    if mass <= 0:
-        return Body(0.0, np.zeros(3), np.zeros((3, 3)))
     coms = [t[:3, :3] @ b.com + t[:3, 3] for t, b in parts]
-    com = sum(b.mass * c for (_, b), c in zip(parts, coms)) / mass
+    com = sum(b.mass * c for (_, b), c in zip(parts, coms)) / mass if mass > 0 else np.zeros(3)
     inertia = np.zeros((3, 3))
     for (t, b), c in zip(parts, coms):
         r = t[:3, :3]
@@ -35,15 +45,25 @@ def _merge_bodies(parts: list[tuple[np.ndarray, Body]]) -> Body:
     return Body(float(mass), com, inertia)
 
 
-def load_urdf_description(data: dict, path: Path, label: str, digest: str) -> Robot:
+def _urdf_defaults(joint: UrdfJoint) -> dict:
+    values = {}
+    if joint.damping is not None:
+        values["link_damping"] = joint.damping
+    if joint.effort is not None:
+        values["torque_limit"] = joint.effort
+    return values
+
+
+def load_urdf_description(data: dict, path: Path, label: str, digest: str, strict: bool = False) -> Robot:
     problems = Problems(label)
+    problems.strict = strict_flag(problems, data, strict)
     problems.unknown(data, TOP_URDF_FIELDS, "")
     name, gravity, zero, controller = common_top(problems, data, DEFAULT_URDF_GRAVITY)
     flex_defaults = data.get("flexibility", {})
     if not isinstance(flex_defaults, dict):
         problems.add("flexibility", "must be a table")
         flex_defaults = {}
-    problems.unknown(flex_defaults, FLEX_FIELDS, "flexibility")
+    problems.unknown(flex_defaults, JOINT_FIELDS, "flexibility")
     overrides = data.get("joints", {})
     if not isinstance(overrides, dict):
         problems.add("joints", "must be a table of [joints.NAME] tables")
@@ -53,29 +73,34 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str) -> Ro
             problems.add(key, "missing (a string)")
     problems.raise_if_any()
     urdf_label = f"{label}: urdf {data['urdf']}"
-    root = read_urdf_xml(path.parent / data["urdf"], urdf_label)
-    chain = build_urdf_chain(root, data["base_link"], data["tip_link"], Problems(urdf_label))
+    tree = read_urdf(path.parent / data["urdf"], urdf_label)
+    chain_problems = Problems(urdf_label, problems.strict)
+    chain = build_urdf_chain(tree, data["base_link"], data["tip_link"], chain_problems)
+    if chain_problems.items:
+        raise DescriptionError(problems.items + chain_problems.items)
+    movable_names = [j.name for j in chain.movable]
     for jname, override in overrides.items():
         if not isinstance(override, dict):
             problems.add(f"joints.{jname}", "must be a table ([joints.NAME] of flexibility values)")
-        elif jname not in [j.name for j in chain.movable]:
+        elif jname not in movable_names:
             problems.add(f"joints.{jname}", "is not a movable joint on the base-to-tip path "
-                                            f"(movable joints: {', '.join(j.name for j in chain.movable)})")
+                                            f"(movable joints: {', '.join(movable_names)})")
     joints = []
     for uj, body, origin in zip(chain.movable, chain.bodies, chain.origins):
-        table = dict(flex_defaults)
         override = overrides.get(uj.name, {})
         if not isinstance(override, dict):
             override = {}
-        problems.unknown(override, FLEX_FIELDS, f"joints.{uj.name}")
-        table.update(override)
+        problems.unknown(override, JOINT_FIELDS, f"joints.{uj.name}")
+        table = flex_defaults | _urdf_defaults(uj) | override
         flex = flex_values(problems, table, f"flexibility/joints.{uj.name}", {})
-        problems.identifier(uj.name, f"urdf joint name {uj.name!r}")
-        joints.append(Joint(uj.name, origin[:3, :3], origin[:3, 3], uj.axis, body, limits=uj.limits, **flex))
+        kind = "prismatic" if uj.kind == "prismatic" else "revolute"
+        joints.append(Joint(uj.name, origin[:3, :3], origin[:3, 3], uj.axis, body, limits=uj.limits, kind=kind,
+                            **flex))
     problems.raise_if_any()
-    return Robot(name, tuple(joints), gravity, label, digest, controller, zero, chain.notes)
-
-
+    check_chain(chain_problems, joints, chain.body_labels)
+    chain_problems.raise_if_any()
+    return Robot(name, with_identifiers(joints), gravity, label, digest, controller, zero, chain.notes,
+                 tuple(problems.warnings + chain_problems.warnings))
 
 
 @dataclass
@@ -86,57 +111,40 @@ class UrdfChain:
     bodies: list[Body]
     origins: list[np.ndarray]  # joint frame in the previous movable joint's frame (or the base)
     notes: tuple[str, ...]
+    body_labels: list[str]  # `body of joint 'X' (links a, b)`, for the problems of merged bodies
 
 
-def build_urdf_chain(root, base: str, tip: str, problems: Problems) -> UrdfChain:
-    """Movable joints on the base-to-tip path; everything else below `base` is locked at 0 and merged."""
-    links = parse_links(root, problems, problems.label)
-    joints = parse_joints(root, problems)
-    problems.raise_if_any()
-    by_child: dict[str, UrdfJoint] = {}
-    for j in joints:
-        if j.child in by_child:
-            problems.add(f"link {j.child!r}", f"is the child of two joints ({by_child[j.child].name}, {j.name}); "
-                                              "a URDF must be a tree")
-        by_child[j.child] = j
-    for start in by_child:
-        link, seen = start, set()
-        while link in by_child and link not in seen:
-            seen.add(link)
-            link = by_child[link].parent
-        if link in seen:
-            problems.add("joints", f"kinematic loop through link {link!r}; a URDF must be a tree")
-            break
-    problems.raise_if_any()
-    children: dict[str, list[UrdfJoint]] = {}
-    for j in joints:
-        children.setdefault(j.parent, []).append(j)
+def _path(tree: UrdfTree, base: str, tip: str, problems: Problems) -> list[UrdfJoint]:
     for which, link in (("base_link", base), ("tip_link", tip)):
-        if link not in links:
+        if link not in tree.links:
             problems.add(which, f"no link named {link!r} in the URDF")
     problems.raise_if_any()
-    path = []
-    link = tip
-    while link != base:
-        joint = by_child.get(link)
-        if joint is None:
-            reachable = sorted(_descendants(base, children))
-            problems.add("tip_link", f"{tip!r} is not below base_link {base!r}; links below it: "
-                                     f"{', '.join(reachable) or 'none'}")
-            problems.raise_if_any()
-        path.append(joint)
-        link = joint.parent
-    path.reverse()
+    path = tree.joints_between(base, tip)
+    if path is None:
+        reachable = sorted(j.child for j in tree.joints if tree.joints_between(base, j.child) is not None)
+        problems.add("tip_link", f"{tip!r} is not below base_link {base!r}; links below it: "
+                                 f"{', '.join(reachable) or 'none'}")
+        problems.raise_if_any()
     for j in path:
-        if j.kind == "prismatic":
-            problems.add(f"joint {j.name!r}", "prismatic joints on the base-to-tip path are not supported yet")
-        elif j.kind not in ("revolute", "continuous", "fixed"):
-            problems.add(f"joint {j.name!r}", f"joint type {j.kind!r} is not supported on the chain")
-    problems.raise_if_any()
+        if j.mimic and j.kind != "fixed":
+            problems.add(f"joint {j.name!r}", "a mimic joint on the base-to-tip path is not supported (it is not "
+                                              "an independent joint); choose a tip before it, or drop <mimic>")
+        elif j.kind not in CHAIN_KINDS + ("fixed",):
+            problems.add(f"joint {j.name!r}", f"a {j.kind or 'typeless'} joint on the base-to-tip path is not "
+                                              "supported (only revolute, continuous, prismatic and fixed)")
+    return path
+
+
+def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) -> UrdfChain:
+    """Movable joints on the base-to-tip path; everything else below `base` is locked at 0 and merged.
+
+    The problems of every element that moves with the chain go to `problems` (not raised here).
+    """
+    path = _path(tree, base, tip, problems)
     movable = [j for j in path if j.kind != "fixed"]
     if not movable:
-        problems.add("tip_link", "the base-to-tip path has no revolute joint")
-        problems.raise_if_any()
+        problems.add("tip_link", "the base-to-tip path has no revolute, continuous or prismatic joint")
+        return UrdfChain([], [], [], (), [])
     on_path = {j.name for j in path}
     notes: list[str] = []
     # owner frame of each link: (index of movable joint or -1 for base, pose of link in that frame)
@@ -147,37 +155,57 @@ def build_urdf_chain(root, base: str, tip: str, problems: Problems) -> UrdfChain
         parent = order[k]
         k += 1
         idx, pose = owner[parent]
-        for j in children.get(parent, []):
+        for j in tree.children(parent):
+            if j.name in on_path:
+                for where, rule in j.problems:
+                    problems.add(where, rule)
+            elif idx >= 0:  # locked at 0 in a moving body: only where it puts its child matters
+                for where, rule in j.problems:
+                    if " origin " in f"{where} ":
+                        problems.add(where, rule)
             if j.kind != "fixed" and j.name in on_path:
                 owner[j.child] = (movable.index(j), np.eye(4))
             else:
                 if j.kind != "fixed":
-                    notes.append(f"joint {j.name} ({j.kind}) is not on the {base}-{tip} path: locked at 0, "
-                                 f"its body merged into {_owner_name(idx, movable, base)}")
+                    notes.append(f"joint {j.name} ({j.kind}{', mimic' if j.mimic else ''}) is not on the "
+                                 f"{base}-{tip} path: locked at 0, its body merged into "
+                                 f"{_owner_name(idx, movable, base)}")
                 owner[j.child] = (idx, pose @ j.transform)
             order.append(j.child)
     parts: list[list[tuple[np.ndarray, Body]]] = [[] for _ in movable]
+    members: list[list[str]] = [[] for _ in movable]
     for lname, (idx, pose) in owner.items():
-        if idx >= 0 and links.get(lname) is not None:
-            parts[idx].append((pose, links[lname]))
-    bodies = [_merge_bodies(p) for p in parts]
-    origins = []
-    for m in movable:
-        _, ppose = owner[m.parent]
-        origins.append(ppose @ m.transform)
-    return UrdfChain(movable, bodies, origins, tuple(notes))
+        if idx < 0:
+            continue
+        members[idx].append(lname)
+        for where, rule in tree.link_problems.get(lname, []):
+            problems.add(where, rule)
+        if tree.links.get(lname) is not None:
+            parts[idx].append((pose, tree.links[lname]))
+    bodies = [merge_bodies(p) for p in parts]
+    origins = [owner[m.parent][1] @ m.transform for m in movable]
+    labels = [f"body of joint {m.name!r} (links {', '.join(names)})" for m, names in zip(movable, members)]
+    return UrdfChain(movable, bodies, origins, tuple(notes), labels)
 
 
 def _owner_name(idx: int, movable: list[UrdfJoint], base: str) -> str:
     return base if idx < 0 else f"the body of {movable[idx].name}"
 
 
-def _descendants(link: str, children: dict[str, list[UrdfJoint]]) -> set[str]:
-    out = set()
-    stack = [link]
-    while stack:
-        for j in children.get(stack.pop(), []):
-            out.add(j.child)
-            stack.append(j.child)
-    return out
+PROBE_FLEXIBILITY = {"stiffness": 1.0, "motor_inertia": 1.0, "motor_damping": 0.0, "link_damping": 0.0}
 
+
+def chain_report(tree: UrdfTree, base: str, tip: str, strict: bool = False) -> tuple[list[str], list[str]]:
+    """(errors, warnings) that `generate` would print for this chain (its rigid part: any valid
+    flexibility table gives the same), without raising: what `inspect` shows per chain."""
+    problems = Problems(tree.label or tree.path.name, strict)
+    try:
+        chain = build_urdf_chain(tree, base, tip, problems)
+    except DescriptionError as exc:
+        return list(exc.problems), []
+    if not problems.items:
+        joints = [Joint(uj.name, o[:3, :3], o[:3, 3], uj.axis, body, kind="prismatic" if uj.kind == "prismatic"
+                        else "revolute", torque_limit=None, **PROBE_FLEXIBILITY)
+                  for uj, body, o in zip(chain.movable, chain.bodies, chain.origins)]
+        check_chain(problems, joints, chain.body_labels)
+    return problems.items, problems.warnings

@@ -1,9 +1,10 @@
 """Stage 1 (description): the data types every later stage reads.
 
-A `Robot` is a serial chain of revolute joints in the URDF convention: each
-joint has a fixed origin (rotation + translation) in its parent body's frame,
-a unit axis in its own frame, and the body it moves, whose frame is the joint
-frame.  DH and modified-DH tables (tables.py) and URDF chains (chain.py) are
+A `Robot` is a serial chain of revolute and prismatic joints in the URDF
+convention: each joint has a fixed origin (rotation + translation) in its
+parent body's frame, a unit axis in its own frame (a revolute joint turns about
+it by q, a prismatic one slides along it by q), and the body it moves, whose
+frame is the joint frame.  DH and modified-DH tables (tables.py) and URDF chains (chain.py) are
 converted to that form on load, so the rest of the pipeline sees one
 convention.  Each joint also carries the flexible-joint data of ERRATA
 section 1: stiffness K, motor inertia D_m, motor damping B_m and link viscous
@@ -12,12 +13,16 @@ damping F_l (eqs 1-2).
 
 from __future__ import annotations
 
+import keyword
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 FLEX_FIELDS = ("stiffness", "motor_inertia", "motor_damping", "link_damping")
-LINK_FIELDS = ("a", "alpha", "d", "theta_offset", "mass", "com", "inertia") + FLEX_FIELDS
+JOINT_FIELDS = FLEX_FIELDS + ("torque_limit",)  # per joint, in [flexibility], [joints.X] and DH rows
+LINK_FIELDS = ("type", "a", "alpha", "d", "theta_offset", "mass", "com", "inertia") + JOINT_FIELDS
+JOINT_KINDS = ("revolute", "prismatic")
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,12 @@ class Body:
 
 @dataclass(frozen=True)
 class Joint:
-    """One revolute joint of the chain and the body it drives."""
+    """One joint of the chain (revolute or prismatic) and the body it drives.
+
+    `name` is the description's name, any string; `identifier` is a Python/C
+    identifier derived from it (`identifiers`).  For a prismatic joint q is in m,
+    the stiffness in N/m, the motor inertia in kg and the dampings in N s/m.
+    """
 
     name: str
     rotation: np.ndarray  # 3x3, joint frame in parent body frame (at q = 0)
@@ -48,6 +58,9 @@ class Joint:
     motor_damping: float
     link_damping: float
     limits: tuple[float, float] | None = None
+    kind: str = "revolute"
+    torque_limit: float | None = None  # N m (revolute) or N (prismatic); None: no limit known
+    identifier: str = ""
 
 
 @dataclass(frozen=True)
@@ -62,6 +75,7 @@ class Robot:
     controller: dict = field(default_factory=dict)
     zero_parameters: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()  # what real data breaks without harm (an error under --strict)
 
     @property
     def n_joints(self) -> int:
@@ -70,3 +84,27 @@ class Robot:
     def flexibility(self, key: str) -> np.ndarray:
         """Per-joint vector of one of FLEX_FIELDS (K, D_m, B_m, F_l diagonals)."""
         return np.array([getattr(j, key) for j in self.joints], dtype=float)
+
+
+def identifiers(names: list[str]) -> list[str]:
+    """Deterministic Python/C identifiers for any names (`joint_7.0` -> `joint_7_0`, `8` -> `j8`).
+
+    Every run of characters that is not an ASCII letter, digit or `_` becomes `_`;
+    a leading digit gets a `j`, a keyword a trailing `_`.  Collisions, in order, get
+    `_2`, `_3`, ... so the result is unique and depends only on the names.
+    """
+    out: list[str] = []
+    taken: set[str] = set()
+    for name in names:
+        base = re.sub(r"[^A-Za-z0-9_]+", "_", name).strip("_") or "joint"
+        if base[0].isdigit():
+            base = f"j{base}"
+        if keyword.iskeyword(base):
+            base += "_"
+        candidate, k = base, 1
+        while candidate in taken:
+            k += 1
+            candidate = f"{base}_{k}"
+        taken.add(candidate)
+        out.append(candidate)
+    return out

@@ -2,7 +2,8 @@
 
 `Problems` collects every problem of a description so that the user sees all
 of them at once, each as `file: field: rule`; `raise_if_any` turns them into
-one `DescriptionError` (exit 2 from the CLI).
+one `DescriptionError` (exit 2 from the CLI).  Warnings (physics.py's policy)
+are collected the same way and become errors when the description is strict.
 """
 
 from __future__ import annotations
@@ -15,20 +16,31 @@ import numpy as np
 from ..errors import DescriptionError
 from .model import FLEX_FIELDS
 
-TOP_DH_FIELDS = ("name", "convention", "gravity", "links", "controller", "zero_parameters", "description")
+TOP_DH_FIELDS = ("name", "convention", "gravity", "links", "controller", "zero_parameters", "description",
+                 "strict")
 TOP_URDF_FIELDS = ("name", "urdf", "base_link", "tip_link", "gravity", "flexibility", "joints",
-                   "controller", "zero_parameters", "description")
+                   "controller", "zero_parameters", "description", "strict")
 
 
 class Problems:
-    """Collects validation problems so that the user sees all of them at once."""
+    """Collects validation problems (and warnings) so that the user sees all of them at once."""
 
-    def __init__(self, label: str):
+    def __init__(self, label: str, strict: bool = False):
         self.label = label
+        self.strict = strict
         self.items: list[str] = []
+        self.warnings: list[str] = []
 
     def add(self, where: str, rule: str) -> None:
         self.items.append(f"{self.label}: {where}: {rule}")
+
+    def warn(self, where: str, rule: str) -> None:
+        """A problem real data has without harm: a warning, an error when strict."""
+        line = f"{self.label}: {where}: {rule}"
+        if self.strict:
+            self.items.append(f"{line} (an error under --strict / strict = true)")
+        else:
+            self.warnings.append(line)
 
     def raise_if_any(self) -> None:
         if self.items:
@@ -85,19 +97,6 @@ class Problems:
         return value
 
 
-def check_inertia(problems: Problems, inertia: np.ndarray, where: str) -> None:
-    """Physical consistency: positive definite and principal moments obey the triangle inequality."""
-    if not np.all(np.isfinite(inertia)):
-        return
-    moments = np.linalg.eigvalsh(inertia)
-    tol = 1e-12 * max(1.0, float(np.max(np.abs(moments))))
-    if moments[0] <= 0:
-        problems.add(where, f"inertia must be positive definite (principal moments {moments.round(9).tolist()})")
-    elif moments[0] + moments[1] < moments[2] - tol:
-        problems.add(where, "inertia violates the triangle inequality of principal moments "
-                            f"({moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g})")
-
-
 def inertia_matrix(ixx, iyy, izz, ixy, ixz, iyz) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)
 
@@ -119,11 +118,16 @@ def check_plain_values(problems: Problems, value, where: str) -> None:
 
 
 def flex_values(problems: Problems, table: dict, where: str, defaults: dict) -> dict:
+    """The four FLEX_FIELDS and the optional torque_limit (> 0) of one joint."""
     values = {}
     for key in FLEX_FIELDS:
         positive = key in ("stiffness", "motor_inertia")
         values[key] = problems.number(table, key, where, positive=positive, nonneg=not positive,
                                       default=defaults.get(key))
+    values["torque_limit"] = None
+    if "torque_limit" in table or defaults.get("torque_limit") is not None:
+        values["torque_limit"] = problems.number(table, "torque_limit", where, positive=True,
+                                                 default=defaults.get("torque_limit"))
     return values
 
 
@@ -133,6 +137,15 @@ def check_unique_names(problems: Problems, names: list[str]) -> None:
         if n in seen:
             problems.add("joints", f"joint name {n!r} is used twice")
         seen.add(n)
+
+
+def strict_flag(problems: Problems, data: dict, strict: bool) -> bool:
+    """`--strict` or the description's `strict = true` (a boolean)."""
+    value = data.get("strict", False)
+    if not isinstance(value, bool):
+        problems.add("strict", f"must be true or false, got {value!r}")
+        value = False
+    return strict or value
 
 
 def common_top(problems: Problems, data: dict,

@@ -27,6 +27,11 @@ FLEX_COMMENTS = {  # unit, meaning (ERRATA section 1) and rule of each flexibili
     "motor_damping": "N m s/rad, motor-side viscous friction B_m (>= 0)",
     "link_damping": "N m s/rad, link-side viscous friction F_l (>= 0)",
 }
+PRISMATIC_UNITS = {  # the same fields for a prismatic joint (q in m)
+    "stiffness": "N/m", "motor_inertia": "kg", "motor_damping": "N s/m", "link_damping": "N s/m",
+    "torque_limit": "N",
+}
+TORQUE_LIMIT_COMMENT = "N m (N for a prismatic joint), |tau| limit (> 0, optional)"
 CONTROLLER_EXAMPLE = [
     "",
     "# Controller defaults of this robot (optional; `flexjoint-gen simulate` reads them):",
@@ -37,7 +42,8 @@ CONTROLLER_EXAMPLE = [
 ]
 
 SKETCH = r"""
-# The two conventions (theta = q + theta_offset; every link here is a revolute joint and its body):
+# The two conventions (theta = q + theta_offset for a revolute row; a row with type = "prismatic"
+# slides instead: d_i = q_i + d, theta_i = theta_offset fixed):
 #
 #   convention = "dh"  (standard, Denavit-Hartenberg / Spong)
 #       T_{i-1,i} = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)
@@ -110,21 +116,27 @@ def _link_lines(i: int, convention: str) -> list[str]:
     theta_note = f"rad, theta_{i} = q_{i} + theta_offset" + (" (q = 0 is the pose of this table)" if first else "")
     com_note = f"m, centre of mass in link frame {i}" + (f" (mid-rod, {com_where} the frame)" if first else "")
     fields = {
+        "type": comment_line('type = "revolute"', '"revolute" (theta = q + theta_offset) or "prismatic" (d = q + d)'
+                             if first else '"revolute" or "prismatic"'),
         "a": comment_line(f"a = {a!r}", a_note),
         "alpha": comment_line("alpha = 0.0", alpha_note),
         "d": comment_line("d = 0.0", d_note),
         "theta_offset": comment_line("theta_offset = 0.0", theta_note),
-        "mass": comment_line(f"mass = {mass!r}", "kg (> 0)"),
+        "mass": comment_line(f"mass = {mass!r}", "kg (>= 0; a massless link may carry rotor inertia)"),
         "com": comment_line(f"com = [{com_x!r}, 0.0, 0.0]", com_note),
         "inertia": comment_line(f"inertia = [{ixx!r}, {izz!r}, {izz!r}, 0.0, 0.0, 0.0]",
                                 f"kg m^2, about the COM, axes of link frame {i}"),
     }
     fields |= {key: comment_line(f"{key} = {value!r}", FLEX_COMMENTS[key]) for key, value in FLEX_PLACEHOLDERS.items()}
+    fields["torque_limit"] = comment_line("# torque_limit = 50.0", TORQUE_LIMIT_COMMENT)
     if first:
-        fields["inertia"] += ("\n#   [ixx, iyy, izz, ixy, ixz, iyz]: positive definite, and the principal moments"
-                              "\n#   obey the triangle inequality (here a slender rod, iyy = izz = m L^2 / 12)")
+        fields["inertia"] += ("\n#   [ixx, iyy, izz, ixy, ixz, iyz]: no negative principal moment (a zero one,"
+                              "\n#   or a miss of the triangle inequality, is a warning)"
+                              "\n#   (here a slender rod, iyy = izz = m L^2 / 12)")
+        fields["stiffness"] += ("\n# A prismatic row's fields are in N/m (stiffness), kg (motor_inertia), N s/m"
+                                "\n# (dampings) and N (torque_limit); its q is in m.")
     return ["", comment_line("[[links]]", f"link {i}, moved by joint {i}"),
-            comment_line(f'name = "joint{i}"', "joint name, a Python identifier (default joint<i>)"),
+            comment_line(f'name = "joint{i}"', "joint name, any unique string (default joint<i>)"),
             *(fields[key] for key in LINK_FIELDS)]  # the schema's order; a new field fails here
 
 

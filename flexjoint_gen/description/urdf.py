@@ -2,14 +2,18 @@
 
 Only the XML is read (meshes are never opened).  `read_urdf` gives the tree
 that `inspect` shows and that the chain builder (chain.py) cuts a base-to-tip
-chain from; every problem is a `file: field: rule` line.
+chain from.  Problems of the tree as a whole (not XML, duplicate names, not a
+tree) are raised at once; a problem of one link or joint (a bad number, a
+negative mass) stays with that element, because it only matters when the
+element moves with the chosen chain (chain.py decides).  The axis of a fixed
+joint means nothing and is not read, as in urdfdom.
 """
 
 from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,12 +21,15 @@ import numpy as np
 from ..errors import DescriptionError
 from .frames import homogeneous, rpy_matrix
 from .model import Body
-from .problems import Problems, check_inertia, inertia_matrix
+from .physics import negative_moment_problem
+from .problems import Problems, inertia_matrix
+
+Found = list[tuple[str, str]]  # (where, rule) problems of one element
 
 
 @dataclass
 class UrdfJoint:
-    """One <joint> of a URDF: its type, parent and child links, origin transform, unit axis and limits."""
+    """One <joint> of a URDF: type, parent and child links, origin, unit axis, limits and what it says of its drive."""
 
     name: str
     kind: str
@@ -30,10 +37,14 @@ class UrdfJoint:
     child: str
     transform: np.ndarray
     axis: np.ndarray
-    limits: tuple[float, float] | None
+    limits: tuple[float, float] | None  # revolute and prismatic joints
+    effort: float | None = None  # <limit effort> > 0: N m or N
+    damping: float | None = None  # <dynamics damping>
+    mimic: bool = False
+    problems: Found = field(default_factory=list)
 
 
-def floats(text: str | None, count: int, default: tuple[float, ...], problems: Problems, where: str) -> np.ndarray:
+def _floats(text: str | None, count: int, default: tuple[float, ...], found: Found, where: str) -> np.ndarray:
     if text is None:
         return np.array(default, dtype=float)
     try:
@@ -41,18 +52,18 @@ def floats(text: str | None, count: int, default: tuple[float, ...], problems: P
     except ValueError:
         values = []
     if len(values) != count or not all(math.isfinite(v) for v in values):
-        problems.add(where, f"must be {f'{count} finite numbers' if count > 1 else 'a finite number'}, got {text!r}")
+        found.append((where, f"must be {f'{count} finite numbers' if count > 1 else 'a finite number'}, "
+                             f"got {text!r}"))
         return np.array(default, dtype=float)
     return np.array(values)
 
 
-
-def _origin(elem, problems: Problems, where: str) -> np.ndarray:
+def _origin(elem, found: Found, where: str) -> np.ndarray:
     origin = elem.find("origin")
     if origin is None:
         return np.eye(4)
-    xyz = floats(origin.get("xyz"), 3, (0, 0, 0), problems, f"{where} origin xyz")
-    rpy = floats(origin.get("rpy"), 3, (0, 0, 0), problems, f"{where} origin rpy")
+    xyz = _floats(origin.get("xyz"), 3, (0, 0, 0), found, f"{where} origin xyz")
+    rpy = _floats(origin.get("rpy"), 3, (0, 0, 0), found, f"{where} origin rpy")
     return homogeneous(rpy_matrix(rpy), xyz)
 
 
@@ -61,7 +72,8 @@ def read_urdf_xml(path: Path, label: str) -> ET.Element:
     try:
         root = ET.fromstring(Path(path).read_bytes())
     except OSError as exc:
-        raise DescriptionError([f"{label}: cannot read file ({exc.strerror})"]) from None
+        raise DescriptionError([f"{label}: cannot read file ({exc.strerror}; looked in {Path(path).absolute()})"]) \
+            from None
     except ValueError as exc:  # e.g. a NUL character in the file name
         raise DescriptionError([f"{label}: cannot read file ({exc})"]) from None
     except ET.ParseError as exc:
@@ -71,38 +83,76 @@ def read_urdf_xml(path: Path, label: str) -> ET.Element:
     return root
 
 
-def parse_links(root, problems: Problems, label: str) -> dict[str, Body | None]:
+def _parse_link(link, where: str, found: Found) -> Body | None:
+    inertial = link.find("inertial")
+    if inertial is None:
+        return None
+    frame = _origin(inertial, found, where)
+    mass_el = inertial.find("mass")
+    if mass_el is None or mass_el.get("value") is None:
+        found.append((f"{where} mass", "missing (<mass value=...> in <inertial>)"))
+    mass = float(_floats(mass_el.get("value") if mass_el is not None else None, 1, (0.0,), found,
+                         f"{where} mass")[0])
+    if mass < 0:
+        found.append((f"{where} mass", f"must be >= 0, got {mass:g}"))
+    inertia_el = inertial.find("inertia")
+    values = [0.0] * 6
+    if inertia_el is not None:
+        values = [_floats(inertia_el.get(k, "0"), 1, (0.0,), found, f"{where} inertia {k}")[0]
+                  for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")]
+    inertia_com = inertia_matrix(*values)
+    rule = negative_moment_problem(inertia_com)
+    if rule:
+        found.append((f"{where} inertia", rule))
+    rot = frame[:3, :3]
+    return Body(mass, frame[:3, 3], rot @ inertia_com @ rot.T)
+
+
+def parse_links(root, problems: Problems) -> tuple[dict[str, Body | None], dict[str, Found]]:
+    """Bodies by link name (None: no <inertial>) and each link's own problems."""
     links: dict[str, Body | None] = {}
+    found: dict[str, Found] = {}
     for link in root.findall("link"):
         name = link.get("name")
-        where = f"link {name!r}"
         if name is None:
             problems.add("link", "needs a name attribute")
-        elif name in links:
-            problems.add(where, "is defined twice")
-        inertial = link.find("inertial")
-        if inertial is None:
-            links[name] = None
             continue
-        frame = _origin(inertial, problems, where)
-        mass_el = inertial.find("mass")
-        if mass_el is None or mass_el.get("value") is None:
-            problems.add(f"{where} mass", "missing (<mass value=...> in <inertial>)")
-        mass = floats(mass_el.get("value") if mass_el is not None else None, 1, (0.0,), problems,
-                       f"{where} mass")[0]
-        if mass < 0:
-            problems.add(f"{where} mass", f"must be >= 0, got {mass:g}")
-        inertia_el = inertial.find("inertia")
-        values = [0.0] * 6
-        if inertia_el is not None:
-            values = [floats(inertia_el.get(k, "0"), 1, (0.0,), problems, f"{where} inertia {k}")[0]
-                      for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")]
-        inertia_com = inertia_matrix(*values)
-        if mass > 0:
-            check_inertia(problems, inertia_com, f"{where} inertia")
-        rot = frame[:3, :3]
-        links[name] = Body(float(mass), frame[:3, 3], rot @ inertia_com @ rot.T)
-    return links
+        if name in links:
+            problems.add(f"link {name!r}", "is defined twice")
+        found[name] = []
+        links[name] = _parse_link(link, f"link {name!r}", found[name])
+    return links, found
+
+
+def _parse_joint(joint, name: str, kind: str, parent: str, child: str) -> UrdfJoint:
+    where = f"joint {name!r}"
+    found: Found = []
+    transform = _origin(joint, found, where)
+    axis = np.array([1.0, 0.0, 0.0])
+    if kind != "fixed":
+        axis_el = joint.find("axis")
+        axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, (1, 0, 0), found, f"{where} axis")
+        norm = float(np.linalg.norm(axis))
+        if norm < 1e-12:
+            found.append((f"{where} axis", "must be a non-zero vector"))
+            axis, norm = np.array([1.0, 0.0, 0.0]), 1.0
+        axis = axis / norm
+    limit_el = joint.find("limit")
+    limits, effort = None, None
+    if limit_el is not None and kind in ("revolute", "prismatic"):
+        limits = tuple(float(_floats(limit_el.get(k, "0"), 1, (0.0,), found, f"{where} limit {k}")[0])
+                       for k in ("lower", "upper"))
+    if limit_el is not None and limit_el.get("effort") is not None and kind != "fixed":
+        value = float(_floats(limit_el.get("effort"), 1, (0.0,), found, f"{where} limit effort")[0])
+        effort = value if value > 0 else None  # effort="0" is the xacro default, not a limit
+    damping = None
+    dynamics = joint.find("dynamics")
+    if dynamics is not None and dynamics.get("damping") is not None and kind != "fixed":
+        damping = float(_floats(dynamics.get("damping"), 1, (0.0,), found, f"{where} dynamics damping")[0])
+        if damping < 0:
+            found.append((f"{where} dynamics damping", f"must be >= 0, got {damping:g}"))
+    return UrdfJoint(name, kind, parent, child, transform, axis, limits, effort, damping,
+                     joint.find("mimic") is not None, found)
 
 
 def parse_joints(root, problems: Problems) -> list[UrdfJoint]:
@@ -120,20 +170,7 @@ def parse_joints(root, problems: Problems) -> list[UrdfJoint]:
         if parent is None or child is None:
             problems.add(where, "needs <parent link=...> and <child link=...>")
             continue
-        axis_el = joint.find("axis")
-        axis = floats(axis_el.get("xyz") if axis_el is not None else None, 3, (1, 0, 0), problems,
-                       f"{where} axis")
-        norm = float(np.linalg.norm(axis))
-        if norm < 1e-12:
-            problems.add(f"{where} axis", "must be a non-zero vector")
-            norm = 1.0
-        limit_el = joint.find("limit")
-        limits = None
-        if limit_el is not None and joint.get("type") == "revolute":
-            limits = tuple(float(floats(limit_el.get(k, "0"), 1, (0.0,), problems, f"{where} limit {k}")[0])
-                           for k in ("lower", "upper"))
-        joints.append(UrdfJoint(name, joint.get("type", ""), parent.get("link"), child.get("link"),
-                                 _origin(joint, problems, where), axis / norm, limits))
+        joints.append(_parse_joint(joint, name, joint.get("type", ""), parent.get("link"), child.get("link")))
     return joints
 
 
@@ -146,8 +183,14 @@ class UrdfTree:
     root: ET.Element
     links: dict[str, Body | None]
     joints: list[UrdfJoint]
-    limits: dict[str, tuple[float, float]]  # joint name -> (lower, upper), revolute and prismatic joints
     root_link: str
+    label: str = ""
+    link_problems: dict[str, Found] = field(default_factory=dict)
+
+    @property
+    def limits(self) -> dict[str, tuple[float, float]]:
+        """joint name -> (lower, upper), revolute and prismatic joints."""
+        return {j.name: j.limits for j in self.joints if j.limits is not None}
 
     def children(self, link: str) -> list[UrdfJoint]:
         return [j for j in self.joints if j.parent == link]
@@ -178,26 +221,18 @@ class UrdfTree:
         return joints[::-1]
 
 
-def read_urdf(path: str | Path) -> UrdfTree:
-    """Parse and check a URDF (a tree with one root); every problem is a DescriptionError line."""
+def read_urdf(path: str | Path, label: str | None = None) -> UrdfTree:
+    """Parse a URDF and check that it is a tree with one root (DescriptionError otherwise)."""
     path = Path(path)
-    label = path.name
+    label = label or path.name
     root = read_urdf_xml(path, label)
     problems = Problems(label)
-    links = parse_links(root, problems, label)
+    links, link_problems = parse_links(root, problems)
     joints = parse_joints(root, problems)
     problems.raise_if_any()
-    # _parse_urdf_joints keeps only revolute limits; a prismatic joint's limits are worth showing too
-    limits = {j.name: j.limits for j in joints if j.limits is not None}
-    for element, joint in zip(root.findall("joint"), joints):
-        limit = element.find("limit")
-        if joint.kind == "prismatic" and limit is not None:
-            limits[joint.name] = tuple(float(floats(limit.get(k, "0"), 1, (0.0,), problems,
-                                                     f"joint {joint.name!r} limit {k}")[0])
-                                       for k in ("lower", "upper"))
     root_link = _tree_root(links, joints, problems)
     problems.raise_if_any()
-    return UrdfTree(root.get("name") or path.stem, path, root, links, joints, limits, root_link)
+    return UrdfTree(root.get("name") or path.stem, path, root, links, joints, root_link, label, link_problems)
 
 
 def _tree_root(links: dict, joints: list[UrdfJoint], problems: Problems) -> str:
@@ -216,8 +251,10 @@ def _tree_root(links: dict, joints: list[UrdfJoint], problems: Problems) -> str:
         parent_of[j.child] = j.name
     roots = [name for name in links if name not in parent_of]
     if len(roots) != 1:
-        problems.add("robot", f"a URDF tree has one root link, found {len(roots)}"
-                              + (f" ({', '.join(roots)})" if roots else " (every link has a parent: a loop)"))
+        if not roots:
+            problems.add("joints", "kinematic loop: every link has a parent; a URDF must be a tree")
+        else:
+            problems.add("robot", f"a URDF tree has one root link, found {len(roots)} ({', '.join(roots)})")
         return roots[0] if roots else ""
     reached, stack = {roots[0]}, [roots[0]]
     while stack:
@@ -228,5 +265,6 @@ def _tree_root(links: dict, joints: list[UrdfJoint], problems: Problems) -> str:
                 stack.append(j.child)
     unreached = [name for name in links if name not in reached]
     if unreached:
-        problems.add("joints", f"links not below the root {roots[0]!r} (a kinematic loop): {', '.join(unreached)}")
+        problems.add("joints", f"kinematic loop: links not below the root {roots[0]!r}: {', '.join(unreached)}; "
+                               "a URDF must be a tree")
     return roots[0]

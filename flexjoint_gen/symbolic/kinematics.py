@@ -11,7 +11,10 @@ propagated from the base to the tip:
   as a base acceleration -g (so that G(q) comes out of the same pass)
 
 with  Ar_i = X Ar_parent + S a_i - (S q'_i) x Vr_i,  which is J a + J' v_ref for
-the body Jacobian J.  This is the passivity-based (Slotine-Li) form of the
+the body Jacobian J.  The joint's motion subspace is S = (axis, 0) for a
+revolute joint (it turns about the axis by q) and S = (0, axis) for a
+prismatic one (it slides along the axis by q, so X depends on q through the
+translation instead of the rotation).  This is the passivity-based (Slotine-Li) form of the
 recursive Newton-Euler algorithm used by `newton_euler.py` (ERRATA section 1).
 
 Every non-trivial intermediate result gets a name (an `Intermediates` entry),
@@ -98,6 +101,7 @@ class BodyMotion:
     vr: list[sp.Expr]
     alr: list[sp.Expr]  # angular part of Ar
     alin: list[sp.Expr]  # linear part of Ar
+    kind: str = "revolute"  # of the joint that moves this body
 
 
 def cross(a, b) -> list[sp.Expr]:
@@ -128,6 +132,17 @@ def joint_rotation(origin: np.ndarray, axis: np.ndarray, q: sp.Symbol, names: In
     return [names.vector(sp.expand(e) for e in row) for row in full]
 
 
+def joint_translation(origin: np.ndarray, translation: np.ndarray, axis: np.ndarray, q: sp.Symbol,
+                      names: Intermediates) -> list[sp.Expr]:
+    """r = p_origin + R_origin axis q: where a prismatic joint puts its frame's origin."""
+    u = [exact(x) for x in origin @ axis]
+    return names.vector(exact(p) + c * q for p, c in zip(translation, u))
+
+
+def _scaled(z: list[sp.Expr], s: sp.Expr) -> list[sp.Expr]:
+    return [s * a for a in z]
+
+
 def motion_recursion(robot: Robot, symbols: JointSymbols, names: Intermediates) -> list[BodyMotion]:
     """Forward pass of the passivity-based Newton-Euler algorithm (module docstring)."""
     zero = [sp.Integer(0)] * 3
@@ -135,18 +150,31 @@ def motion_recursion(robot: Robot, symbols: JointSymbols, names: Intermediates) 
     alin = [-exact(g) for g in robot.gravity]
     bodies = []
     for i, joint in enumerate(robot.joints):
-        rot = joint_rotation(joint.rotation, joint.axis, symbols.q[i], names)
-        r = [exact(x) for x in joint.translation]
         z = [exact(a) for a in joint.axis]
-        dq, dqr, ddqr = symbols.dq[i], symbols.dq_ref[i], symbols.ddq_ref[i]
-        w_i = names.vector(add(matTvec(rot, w), [dq * a for a in z]))
-        v_i = names.vector(matTvec(rot, add(v, cross(w, r))))
-        wr_p = names.vector(matTvec(rot, wr))
-        wr_i = names.vector(add(wr_p, [dqr * a for a in z]))
-        vr_i = names.vector(matTvec(rot, add(vr, cross(wr, r))))
-        zq = [dq * a for a in z]
-        alr_i = names.vector(add(add(matTvec(rot, alr), [ddqr * a for a in z]), [-x for x in cross(zq, wr_p)]))
-        alin_i = names.vector(add(matTvec(rot, add(alin, cross(alr, r))), [-x for x in cross(zq, vr_i)]))
-        bodies.append(BodyMotion(rot, r, z, w_i, v_i, wr_i, vr_i, alr_i, alin_i))
+        q, dq, dqr, ddqr = symbols.q[i], symbols.dq[i], symbols.dq_ref[i], symbols.ddq_ref[i]
+        if joint.kind == "prismatic":
+            rot = [[exact(x) for x in row] for row in joint.rotation]
+            r = joint_translation(joint.rotation, joint.translation, joint.axis, q, names)
+            # S = (0, z): the joint adds z q' to the linear velocity, and -(S q') x Vr = (0, -z q' x wr)
+            w_i = names.vector(matTvec(rot, w))
+            v_i = names.vector(add(matTvec(rot, add(v, cross(w, r))), _scaled(z, dq)))
+            wr_i = names.vector(matTvec(rot, wr))
+            vr_i = names.vector(add(matTvec(rot, add(vr, cross(wr, r))), _scaled(z, dqr)))
+            alr_i = names.vector(matTvec(rot, alr))
+            alin_i = names.vector(add(add(matTvec(rot, add(alin, cross(alr, r))), _scaled(z, ddqr)),
+                                      [-x for x in cross(_scaled(z, dq), wr_i)]))
+        else:
+            rot = joint_rotation(joint.rotation, joint.axis, q, names)
+            r = [exact(x) for x in joint.translation]
+            # S = (z, 0): -(S q') x Vr = (-z q' x wr, -z q' x vr)
+            w_i = names.vector(add(matTvec(rot, w), _scaled(z, dq)))
+            v_i = names.vector(matTvec(rot, add(v, cross(w, r))))
+            wr_p = names.vector(matTvec(rot, wr))
+            wr_i = names.vector(add(wr_p, _scaled(z, dqr)))
+            vr_i = names.vector(matTvec(rot, add(vr, cross(wr, r))))
+            zq = _scaled(z, dq)
+            alr_i = names.vector(add(add(matTvec(rot, alr), _scaled(z, ddqr)), [-x for x in cross(zq, wr_p)]))
+            alin_i = names.vector(add(matTvec(rot, add(alin, cross(alr, r))), [-x for x in cross(zq, vr_i)]))
+        bodies.append(BodyMotion(rot, r, z, w_i, v_i, wr_i, vr_i, alr_i, alin_i, joint.kind))
         w, v, wr, vr, alr, alin = w_i, v_i, wr_i, vr_i, alr_i, alin_i
     return bodies

@@ -95,8 +95,9 @@ def to_parent(m: BodyMotion, wrench: Wrench, names: Intermediates) -> Wrench:
 def joint_torque_columns(motions: list[BodyMotion], names: Intermediates) -> list[list[list[sp.Expr]]]:
     """columns[j][c][k]: torque at joint k from column c of body j (zero for k > j).
 
-    Backward pass of Newton-Euler: tau_k = axis_k . n_k, with the wrench of
-    body j carried from frame j down to frame k.
+    Backward pass of Newton-Euler: tau_k = axis_k . n_k (revolute) or
+    axis_k . f_k (prismatic: the generalized force is the force along the
+    axis), with the wrench of body j carried from frame j down to frame k.
     """
     n = len(motions)
     out = []
@@ -106,7 +107,8 @@ def joint_torque_columns(motions: list[BodyMotion], names: Intermediates) -> lis
             torques = [sp.Integer(0)] * n
             for k in range(j, -1, -1):
                 axis = motions[k].axis
-                torques[k] = names.name(sum((a * c for a, c in zip(axis, wrench[0])), sp.Integer(0)))
+                part = wrench[1] if motions[k].kind == "prismatic" else wrench[0]
+                torques[k] = names.name(sum((a * c for a, c in zip(axis, part)), sp.Integer(0)))
                 if k > 0 and any(c != 0 for c in wrench[0] + wrench[1]):
                     wrench = to_parent(motions[k], wrench, names)
             body_cols.append(torques)

@@ -16,14 +16,18 @@ from .functions import functions
 
 NAME = "panda"
 N_JOINTS = 7
-JOINT_NAMES = ("panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4", "panda_joint5", "panda_joint6", "panda_joint7", )
+JOINT_NAMES = ('panda_joint1', 'panda_joint2', 'panda_joint3', 'panda_joint4', 'panda_joint5', 'panda_joint6', 'panda_joint7',)  # as in the description (any string)
+JOINT_IDENTIFIERS = ('panda_joint1', 'panda_joint2', 'panda_joint3', 'panda_joint4', 'panda_joint5', 'panda_joint6', 'panda_joint7',)  # Python/C identifiers derived from JOINT_NAMES
+JOINT_TYPES = ('revolute', 'revolute', 'revolute', 'revolute', 'revolute', 'revolute', 'revolute',)  # "revolute" (q in rad) or "prismatic" (q in m)
 BASE_PARAMETER_NAMES = ("ZZ1R", "FV1", "XX2R", "XY2", "XZ2", "YZ2", "ZZ2R", "MX2", "MY2R", "FV2", "XX3R", "XY3R", "XZ3", "YZ3", "ZZ3R", "MX3R", "MY3R", "FV3", "XX4R", "XY4R", "XZ4", "YZ4", "ZZ4R", "MX4R", "MY4R", "FV4", "XX5R", "XY5", "XZ5", "YZ5", "ZZ5R", "MX5", "MY5R", "FV5", "XX6R", "XY6R", "XZ6", "YZ6", "ZZ6R", "MX6R", "MY6R", "FV6", "XX7R", "XY7", "XZ7", "YZ7", "ZZ7", "MX7", "MY7", "FV7", )
 BASE_PARAMETER_VALUES = np.array([0.03733744848940618, 0.1, 1.0706865997634767, -0.00398335888393552, 0.01026110182100817, 0.0007689361029463999, 1.1168423647533403, -0.002031994566, -3.344500043512, 0.1, 0.011595864095166039, -0.00012191242095074308, -0.005487648106562256, -0.004377257121839581, 0.13480070614822143, 0.746857959872, 0.028227094878000014, 0.1, 0.647723094939183, 0.16284087268546082, 0.0039053550262761003, -0.0016444875773692705, 0.7497633672528139, -0.5527802746499999, 2.0125235536029997, 0.1, 0.030116287133882078, -0.0015152444733270301, -0.004600245517563105, 0.0021640520520981297, 0.03301859926393551, -0.014653732538, 0.067870631425, 0.1, 0.009543771269492204, 0.014748570382675316, -0.0001037589172186847, 9.3569097314605e-05, 0.0525882820106673, 0.231847552695, -0.17380470556900002, 0.1, 0.002420943778521232, 0.0003913912816842479, -0.0009653051699191116, -0.001255536598272898, 0.006684151967360946, 0.002573605371338202, 0.0020344399586617965, 0.1])
 STIFFNESS = np.array([7000.0, 7000.0, 7000.0, 7000.0, 3000.0, 3000.0, 3000.0])
 MOTOR_INERTIA = np.array([0.2, 0.2, 0.2, 0.2, 0.1, 0.1, 0.1])
 MOTOR_DAMPING = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
 LINK_DAMPING = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1])
+TORQUE_LIMIT = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0,)  # |tau| limit per joint, N m or N (None: none given)
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
-__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "BASE_PARAMETER_NAMES", "BASE_PARAMETER_VALUES", "STIFFNESS",
-           "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "MODEL", "functions"]
+__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
+           "BASE_PARAMETER_VALUES", "STIFFNESS", "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "TORQUE_LIMIT",
+           "MODEL", "functions"]

@@ -16,14 +16,18 @@ from .functions import functions
 
 NAME = "planar_2r"
 N_JOINTS = 2
-JOINT_NAMES = ("joint1", "joint2", )
+JOINT_NAMES = ('joint1', 'joint2',)  # as in the description (any string)
+JOINT_IDENTIFIERS = ('joint1', 'joint2',)  # Python/C identifiers derived from JOINT_NAMES
+JOINT_TYPES = ('revolute', 'revolute',)  # "revolute" (q in rad) or "prismatic" (q in m)
 BASE_PARAMETER_NAMES = ("ZZ1R", "MX1R", "MY1", "FV1", "ZZ2", "MX2", "MY2", "FV2", )
 BASE_PARAMETER_VALUES = np.array([0.5416666666666666, 1.25, 0.0, 0.1, 0.08000000000000002, 0.30000000000000004, 0.0, 0.1])
 STIFFNESS = np.array([100.0, 80.0])
 MOTOR_INERTIA = np.array([0.05, 0.04])
 MOTOR_DAMPING = np.array([0.05, 0.05])
 LINK_DAMPING = np.array([0.1, 0.1])
+TORQUE_LIMIT = (None, None,)  # |tau| limit per joint, N m or N (None: none given)
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
-__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "BASE_PARAMETER_NAMES", "BASE_PARAMETER_VALUES", "STIFFNESS",
-           "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "MODEL", "functions"]
+__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
+           "BASE_PARAMETER_VALUES", "STIFFNESS", "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "TORQUE_LIMIT",
+           "MODEL", "functions"]

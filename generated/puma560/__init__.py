@@ -16,14 +16,18 @@ from .functions import functions
 
 NAME = "puma560"
 N_JOINTS = 6
-JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6", )
+JOINT_NAMES = ('joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6',)  # as in the description (any string)
+JOINT_IDENTIFIERS = ('joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6',)  # Python/C identifiers derived from JOINT_NAMES
+JOINT_TYPES = ('revolute', 'revolute', 'revolute', 'revolute', 'revolute', 'revolute',)  # "revolute" (q in rad) or "prismatic" (q in m)
 BASE_PARAMETER_NAMES = ("ZZ1R", "FV1", "XX2R", "XY2", "XZ2R", "YZ2", "ZZ2R", "MX2R", "MY2", "FV2", "XX3R", "XY3R", "XZ3", "YZ3", "ZZ3R", "MX3R", "MY3R", "FV3", "XX4R", "XY4", "XZ4", "YZ4", "ZZ4R", "MX4", "MY4R", "FV4", "XX5R", "XY5", "XZ5", "YZ5", "ZZ5R", "MX5", "MY5R", "FV5", "XX6R", "XY6", "XZ6", "YZ6", "ZZ6", "MX6", "MY6", "FV6", )
 BASE_PARAMETER_VALUES = np.array([3.153542285625, 0.0, -1.6018612019999998, -0.0070992, -0.6903913435, -0.023751, 1.748114002, 3.79559, 0.10439999999999999, 0.0, 0.32511984549999995, -0.011273199000000001, 0.0, -0.004737600000000005, 0.35065007049999997, 0.025374999999999995, 0.89133, 0.0, 0.0002999999999999999, 0.0, 0.0, -4.8742167252863803e-20, 0.0015999999999999999, 0.0, 9.53999856535788e-19, 0.0, 0.00024216, 0.0, 0.0, -6.1232339957367686e-21, 0.00064216, 0.0, 0.0028799999999999997, 0.0, 0.0, 0.0, 0.0, 0.0, 4e-05, 0.0, 0.0, 0.0])
 STIFFNESS = np.array([10000.0, 10000.0, 10000.0, 2000.0, 2000.0, 2000.0])
 MOTOR_INERTIA = np.array([0.78403, 2.32481, 0.576873, 0.190791, 0.170706, 0.194065])
 MOTOR_DAMPING = np.array([5.8018, 9.4969, 3.9804, 0.41165, 0.42728, 0.21582])
 LINK_DAMPING = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+TORQUE_LIMIT = (None, None, None, None, None, None,)  # |tau| limit per joint, N m or N (None: none given)
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
-__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "BASE_PARAMETER_NAMES", "BASE_PARAMETER_VALUES", "STIFFNESS",
-           "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "MODEL", "functions"]
+__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
+           "BASE_PARAMETER_VALUES", "STIFFNESS", "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "TORQUE_LIMIT",
+           "MODEL", "functions"]

@@ -16,14 +16,18 @@ from .functions import functions
 
 NAME = "single_link"
 N_JOINTS = 1
-JOINT_NAMES = ("joint1", )
+JOINT_NAMES = ('joint1',)  # as in the description (any string)
+JOINT_IDENTIFIERS = ('joint1',)  # Python/C identifiers derived from JOINT_NAMES
+JOINT_TYPES = ('revolute',)  # "revolute" (q in rad) or "prismatic" (q in m)
 BASE_PARAMETER_NAMES = ("ZZ1", "MX1", "FV1", )
 BASE_PARAMETER_VALUES = np.array([0.2, 0.625, 0.5])
 STIFFNESS = np.array([15.0])
 MOTOR_INERTIA = np.array([0.05])
 MOTOR_DAMPING = np.array([0.05])
 LINK_DAMPING = np.array([0.5])
+TORQUE_LIMIT = (None,)  # |tau| limit per joint, N m or N (None: none given)
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
-__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "BASE_PARAMETER_NAMES", "BASE_PARAMETER_VALUES", "STIFFNESS",
-           "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "MODEL", "functions"]
+__all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
+           "BASE_PARAMETER_VALUES", "STIFFNESS", "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "TORQUE_LIMIT",
+           "MODEL", "functions"]
