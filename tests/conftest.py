@@ -15,7 +15,7 @@ from flexjoint_gen.runtime.package import load_package
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
 GENERATED = ROOT / "generated"
-BUNDLED = ("single_link", "planar_2r", "puma560", "panda")
+BUNDLED = ("single_link", "planar_2r", "puma560", "panda", "puma560_textbook", "scara_rrpr", "gantry_pppr")
 
 
 def pytest_configure(config):

@@ -146,7 +146,8 @@ def test_generated_regressor_equals_sympy_expression(name, seed):
 DUMP = textwrap.dedent("""
     import json, sys
     from flexjoint_gen.pipeline import generate
-    out = {name: generate(sys.argv[2] + "/" + name + ".toml").files for name in ("puma560", "planar_2r")}
+    names = ("puma560", "planar_2r", "scara_rrpr", "gantry_pppr", "puma560_textbook")
+    out = {name: generate(sys.argv[2] + "/" + name + ".toml").files for name in names}
     with open(sys.argv[1], "w", encoding="utf-8") as fh:
         json.dump(out, fh)
 """)

@@ -284,3 +284,17 @@ def test_bad_simulation_arguments(single, kwargs, words):
         kwargs = kwargs | {"config": controller_config(single)}
     with pytest.raises(ConfigError, match=words):
         simulate(single, 1.0, progress=False, **({"t_end": 1.0} | kwargs))
+
+
+@pytest.mark.parametrize("name, cases", [("scara_rrpr", ("point_to_point", "sines")),
+                                         ("gantry_pppr", ("point_to_point",))])
+def test_prismatic_arms_stay_bounded_with_robot_scaled_defaults(name, cases):
+    """R R P R and P P P R (q in m on the prismatic joints) with no [controller] table: no divergence."""
+    from flexjoint_gen.runtime.cases import reference
+
+    pkg = generated(name)
+    assert "prismatic" in pkg.JOINT_TYPES
+    for case in cases:
+        res = simulate(pkg, reference(case, pkg.N_JOINTS, 6.0, target=0.2, amplitude=0.2), t_end=6.0,
+                       progress=False)
+        assert not res.metrics["diverged"] and res.metrics["final_error"] < 0.02, (case, res.metrics)
