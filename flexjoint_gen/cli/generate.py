@@ -102,9 +102,9 @@ def cmd_check(args) -> int:
 
 
 def cmd_list(args) -> int:
-    print(f"{'robot':<14} {'joints':>6} {'base params':>11}  description")
+    print(f"{'robot':<17} {'joints':>6} {'base params':>11}  description")
     for description in bundled_robots():
         package = generate(description)
-        print(f"{package.name:<14} {package.robot.n_joints:>6} {len(package.model.base.names):>11}  "
+        print(f"{package.name:<17} {package.robot.n_joints:>6} {len(package.model.base.names):>11}  "
               f"{description.name}")
     return 0
