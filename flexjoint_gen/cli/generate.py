@@ -33,7 +33,8 @@ def cmd_generate(args) -> int:
     for description in args.robots:
         if not args.quiet:
             print(f"generating {description}", file=sys.stderr)
-        package = generate(description, stage_printer(args.quiet), c_export=args.c)
+        package = generate(description, stage_printer(args.quiet), c_export=args.c, strict=args.strict)
+        print_warnings(package.robot)
         target = write_package(package.files, out / package.name, package.robot.source, force=args.force,
                                source=Path(description))
         if not args.quiet:
@@ -53,6 +54,12 @@ def sampling_note(cfg) -> str:
     scaled = [g.removeprefix("gains.") for g in cfg.automatic if g.startswith("gains.")]
     gains = f"; robot-scaled default gains: {', '.join(scaled)}" if scaled else ""
     return f"Ts = {cfg.Ts:g} s ({how}){gains}"
+
+
+def print_warnings(robot) -> None:
+    """The description's warnings, one line each, always (even with --quiet): they change nothing but matter."""
+    for line in robot.warnings:
+        print(f"warning: {line}", file=sys.stderr)
 
 
 def _plural(count: int, noun: str) -> str:
@@ -89,10 +96,10 @@ def cmd_check(args) -> int:
     descriptions = args.robots or bundled_robots()
     stale = 0
     for description in descriptions:
-        package = generate(description)
+        package = generate(description, strict=args.strict)
         target = Path(args.output) / package.name
         if (target / "c").is_dir():  # a package generated with --c is checked with its C export
-            package = generate(description, c_export=True)
+            package = generate(description, c_export=True, strict=args.strict)
         diff = stale_diff(package.files, target)
         if diff:
             stale += 1
@@ -105,9 +112,9 @@ def cmd_check(args) -> int:
 
 
 def cmd_list(args) -> int:
-    print(f"{'robot':<14} {'joints':>6} {'base params':>11}  description")
+    print(f"{'robot':<17} {'joints':>6} {'base params':>11}  description")
     for description in bundled_robots():
         package = generate(description)
-        print(f"{package.name:<14} {package.robot.n_joints:>6} {len(package.model.base.names):>11}  "
+        print(f"{package.name:<17} {package.robot.n_joints:>6} {len(package.model.base.names):>11}  "
               f"{description.name}")
     return 0
