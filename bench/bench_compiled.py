@@ -1,7 +1,10 @@
-"""Cost of the compiled fast path (`pkg.compiled()`) for the Panda, against CasADi and Pinocchio; prints Markdown.
+"""The Panda package in one table: its size, load and build cost, and its calls against CasADi and Pinocchio.
 
-One table: the regressor called once from Python via `compiled()`, via the CasADi Function
-(numpy arguments), and Pinocchio's computeJointTorqueRegressor in the same process; the
+Package rows (issue 10's targets): functions.py lines and bytes; `import panda;
+panda.functions()` in a fresh process (with and without bytecode cache, beyond `import
+casadi`); `flexjoint-gen generate --c` plus `make -j2` in c/.  Call rows: the regressor
+called once from Python via `compiled()`, via the CasADi Function (numpy arguments), and
+Pinocchio's computeJointTorqueRegressor in the same process; the
 regressor on a batch of 1000 samples (per sample: fresh outputs, and `out=` reused); plant and
 stage1_control single calls.  Every compiled result is checked against the CasADi Function
 (max abs difference shown).  The library is built on first use (into the user's cache, or
@@ -15,6 +18,8 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -53,6 +58,31 @@ def inputs(f, rng, lead=()):
 def max_diff(compiled_out, casadi_out) -> float:
     got = list(compiled_out) if isinstance(compiled_out, tuple) else [compiled_out]
     return max(float(np.max(np.abs(g - np.array(r).reshape(g.shape)))) for g, r in zip(got, casadi_out))
+
+
+def package_rows(tmp: Path) -> list[tuple]:
+    """(what, via, value, unit, note): size, load in fresh processes, generate --c + make -j2."""
+    from bench_package_load import measure
+
+    text = (PACKAGE / "functions.py").read_text()
+    rows = [("functions.py", "lines / bytes", f"{len(text.splitlines()):,} / {len(text.encode()):,}", "",
+             "target < 20,000 lines")]
+    copy = tmp / "load"
+    shutil.copytree(PACKAGE, copy / "panda")
+    for bytecode in (True, False):
+        m = measure(copy, "panda", "light", bytecode, repeat=3)
+        rows.append(("import panda; panda.functions()", f"fresh process, {'with' if bytecode else 'no'} .pyc",
+                     f"{m['import'] + m['build']:.3f}", "s", f"beyond import casadi ({m['casadi']:.2f} s); "
+                     "target < 0.3 s"))
+    start = time.perf_counter()
+    subprocess.run([str(Path(sys.executable).parent / "flexjoint-gen"), "generate", str(TOML), "-o", str(tmp / "c"),
+                    "--c", "--quiet"], check=True, capture_output=True)
+    generate_s = time.perf_counter() - start
+    subprocess.run(["make", "-j2", "-s"], cwd=tmp / "c" / "panda" / "c", check=True, capture_output=True)
+    total = time.perf_counter() - start
+    rows.append(("generate --c, then make -j2 in c/", "wall time", f"{total:.1f}", "s",
+                 f"generate {generate_s:.1f} s; target < 5 s"))
+    return rows
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -113,9 +143,13 @@ def main(argv: list[str] | None = None) -> None:
         rows += [(f"{quantity}, one call", "compiled()", mine, diff, f"{theirs / mine:.0f} x faster than CasADi"),
                  (f"{quantity}, one call", "CasADi Function, numpy args", theirs, None, "")]
 
-    print("| quantity | via | us | max abs diff to CasADi | note |\n|---|---|---:|---:|---|")
+    with tempfile.TemporaryDirectory(prefix="flexjoint_bench_package_") as tmp:
+        packaged = package_rows(Path(tmp))
+    print("| quantity | via | value | unit | max abs diff to CasADi | note |\n|---|---|---:|---|---:|---|")
+    for what, via, value, unit, note in packaged:
+        print(f"| {what} | {via} | {value} | {unit} | | {note} |")
     for what, via, us, diff, note in rows:
-        print(f"| {what} | {via} | {us:.3f} | {'' if diff is None else f'{diff:.1e}'} | {note} |")
+        print(f"| {what} | {via} | {us:.3f} | us | {'' if diff is None else f'{diff:.1e}'} | {note} |")
     print("\nBest of 5 repeats. Load average at the end: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + ".")
 
 
