@@ -59,6 +59,9 @@ def cmd_simulate(args) -> int:
     if args.log_every < 1:
         raise OutputError(f"--log-every: must be an integer >= 1, got {args.log_every}")
     pkg = load_package(cached_package_dir(args.robot, None if args.quiet else stage_printer(False)))
+    for note in pkg.MODEL["notes"]:  # the description's warnings, even with --quiet and from the cache
+        if note.startswith("warning: "):
+            print(note, file=sys.stderr)
     ref = reference(args.case, pkg.N_JOINTS, args.t_end, args.target, args.amplitude)
     kwargs = {"controller": args.controller, "t_end": args.t_end, "Ts": args.Ts, "switching": args.switching,
               "engine": args.engine, "progress": False if args.quiet else None}
