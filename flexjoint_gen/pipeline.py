@@ -30,6 +30,7 @@ from .description import Robot, description_digest, load_robot
 from .description.controller_table import ArmData, ControllerConfig, controller_config
 from .laws import LawContext, build_functions
 from .resources import templates_dir
+from .symbolic.articulated import forward_dynamics_function
 from .symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
 from .symbolic.newton_euler import joint_torque_columns
 from .symbolic.regressor import RegressorModel, regressor_model
@@ -95,9 +96,10 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
 
 
 def law_context(model: RegressorModel) -> LawContext:
-    """What the laws need from the symbolic stage: the SX regressor and the dimensions."""
+    """What the laws need from the symbolic stage: the SX regressor, the forward dynamics and the dimensions."""
     robot = model.robot
-    return LawContext(robot.name, regressor_function(model), robot.n_joints, len(model.base.names))
+    forward_dynamics = forward_dynamics_function(robot, model.raw_names, model.base)
+    return LawContext(robot.name, regressor_function(model), forward_dynamics, robot.n_joints, len(model.base.names))
 
 
 def resolve_controller_table(robot: Robot, model: RegressorModel,

@@ -1,5 +1,5 @@
-"""Stage 3 (laws): what every law needs, `LawContext`: the regressor Function as SX, the dimensions and the
-shared sub-Functions.
+"""Stage 3 (laws): what every law needs, `LawContext`: the regressor and the forward-dynamics Functions as SX,
+the dimensions and the shared sub-Functions.
 
 Gains, eps, mu and true parameters are Function inputs, never constants.
 Input and output names and their order are the generated package's contract.
@@ -26,10 +26,11 @@ Terms = tuple[dict[str, SX], dict[str, SX]]  # (inputs, outputs) of one Function
 
 @dataclass(frozen=True)
 class LawContext:
-    """What every law needs: the regressor Function, the dimensions and the shared sub-Functions."""
+    """What every law needs: the regressor and forward-dynamics Functions, the dimensions, the shared sub-Functions."""
 
     name: str
     regressor: ca.Function  # (q, dq, dq_ref, ddq_ref) -> Y, n x r, from the symbolic stage
+    forward_dynamics: ca.Function  # (q, dq, tau, P) -> ddq of eq 1's rigid part (ABA), from the symbolic stage
     n: int
     r: int
     inline: bool = False  # True: shared sub-Functions expand into every law (for compiled C)
@@ -51,7 +52,7 @@ class LawContext:
 
     def with_inline(self, inline: bool) -> LawContext:
         """The same robot with its own, empty set of shared sub-Functions."""
-        return LawContext(self.name, self.regressor, self.n, self.r, inline)
+        return LawContext(self.name, self.regressor, self.forward_dynamics, self.n, self.r, inline)
 
     def vec(self, name: str, size: int | None = None) -> SX:
         return SX.sym(name, self.n if size is None else size)

@@ -1,5 +1,8 @@
 """Stage 3 (laws): the flexible-joint plant (eqs 1-2) and D, C, G of eq 1, read off the linear map Y P.
 
+The plant's link side is the symbolic stage's forward dynamics (the Articulated-Body Algorithm,
+symbolic/articulated.py: O(n), no D(q) formed or solved), under the spring torque -K (q - q_m).
+
 D = d(YP)/dq''_ref, C = d(YP)/dq'_ref - F_l, G = YP at zero velocities and
 accelerations; exact, since YP is linear in q''_ref and q'_ref
 (symbolic/newton_euler.py); F_l = d(YP)/dq'_ref at q' = 0, since C is linear in
@@ -67,9 +70,8 @@ def plant(ctx: LawContext) -> ca.Function:
     i = {"x": ctx.vec("x", 4 * ctx.n), "tau": ctx.vec("tau"), "P": ctx.vec("P", ctx.r),
          "K": ctx.vec("K"), "Dm": ctx.vec("Dm"), "Bm": ctx.vec("Bm")}
     q, dq, qm, dqm = split_state(i["x"], ctx.n)
-    d, h = rigid_terms(ctx, q, dq, i["P"])
     spring = i["K"] * (q - qm)
-    ddq = ca.solve(d, -h - spring)
+    ddq = ctx.forward_dynamics(q, dq, -spring, i["P"])
     ddqm = (i["tau"] - i["Bm"] * dqm + spring) / i["Dm"]
     return ctx.fn("plant", i, {"dx": ca.vertcat(dq, ddq, dqm, ddqm)})
 

@@ -137,38 +137,37 @@ def _build_single_link_gravity(fns, q, P):
 
 
 def _build_single_link_plant(fns, x, tau, P, K, Dm, Bm):
-    """single_link_plant: 28 SX instructions (generated)."""
+    """single_link_plant: 29 SX instructions (generated)."""
     out0 = [0.0] * 4
     w0 = x[1]
     out0[0] = w0
-    w1 = x[0]
-    w2 = ca.SX(0.0)
-    w3 = P[0]
-    w4 = P[1]
-    w5 = P[2]
-    call7 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w1), ca.vertcat(w0), ca.vertcat(w0), ca.vertcat(w2), ca.vertcat(w3, w4, w5)])]
-    w6 = call7[0][0]
+    w1 = P[1]
+    w2 = ca.SX(-9.8)
+    w3 = x[0]
+    w4 = sin(w3)
+    w5 = mul(w2, w4)
+    w6 = mul(w1, w5)
     w7 = K[0]
     w8 = x[2]
-    w9 = sub(w1, w8)
+    w9 = sub(w3, w8)
     w10 = mul(w7, w9)
-    w11 = add(w6, w10)
-    w12 = ca.SX(1.0)
-    call14 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w12), ca.vertcat(w2, w2, w2)])]
-    w13 = call14[0][0]
-    w14 = div(w11, w13)
-    w15 = neg(w14)
-    out0[1] = w15
-    w16 = x[3]
-    out0[2] = w16
-    w17 = tau[0]
-    w18 = Bm[0]
-    w19 = mul(w18, w16)
-    w20 = sub(w17, w19)
-    w21 = add(w20, w10)
-    w22 = Dm[0]
-    w23 = div(w21, w22)
-    out0[3] = w23
+    w11 = P[2]
+    w12 = mul(w11, w0)
+    w13 = add(w10, w12)
+    w14 = sub(w6, w13)
+    w15 = P[0]
+    w16 = div(w14, w15)
+    out0[1] = w16
+    w17 = x[3]
+    out0[2] = w17
+    w18 = tau[0]
+    w19 = Bm[0]
+    w20 = mul(w19, w17)
+    w21 = sub(w18, w20)
+    w22 = add(w21, w10)
+    w23 = Dm[0]
+    w24 = div(w22, w23)
+    out0[3] = w24
     return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
 
 
