@@ -75,32 +75,47 @@ def test_rk4_conserves_energy_without_torque_and_damping(planar):
 @pytest.mark.parametrize("name, controller", [("single_link", "adaptive"), ("single_link", "pd_gravity"),
                                               ("planar_2r", "pd_gravity")])
 def test_zero_order_hold_and_integration_match_solve_ivp(name, controller):
-    """Re-integrating the plant with the logged tau held over each Ts reproduces the logged states."""
+    """Re-integrating the plant with the logged tau held over each Ts reproduces the logged states.
+
+    Per sample from the logged state (the local error, what the substep choice bounds: ERROR_TOL
+    rad), and open loop over the whole run (no feedback forgets the error there: 1e-5 rad).
+    """
+    from flexjoint_gen.runtime.substeps import ERROR_TOL
+
     pkg = generated(name)
     n = pkg.N_JOINTS
     res = simulate(pkg, Septic(np.zeros(n), np.full(n, 0.8), 2.0), controller=controller, gains=GAINS[name],
                    t_end=3.0, engine="compiled", progress=False)
-    x = np.concatenate([res.q[0], res.dq[0], res.qm[0], res.dqm[0]])
+    logged = np.column_stack([res.q, res.dq, res.qm, res.dqm])
     ts = res.t[1] - res.t[0]
-    worst = 0.0
+    x, local, drift = logged[0], 0.0, 0.0
     for k in range(res.nsamples - 1):
-        sol = solve_ivp(_plant_rhs(pkg, res.tau[k]), (0, ts), x, method="DOP853", rtol=1e-11, atol=1e-12)
-        x = sol.y[:, -1]
-        logged = np.concatenate([res.q[k + 1], res.dq[k + 1], res.qm[k + 1], res.dqm[k + 1]])
-        worst = max(worst, float(np.max(np.abs(x - logged))))
-    assert worst < 1e-6, f"logged trajectory differs from solve_ivp by {worst:.3e}"
+        rhs = _plant_rhs(pkg, res.tau[k])
+        x = solve_ivp(rhs, (0, ts), x, method="DOP853", rtol=1e-11, atol=1e-12).y[:, -1]
+        step = solve_ivp(rhs, (0, ts), logged[k], method="DOP853", rtol=1e-11, atol=1e-12).y[:, -1]
+        local = max(local, float(np.max(np.abs(step - logged[k + 1])[:n])))
+        drift = max(drift, float(np.max(np.abs(x - logged[k + 1])[:n])))
+    assert local < ERROR_TOL, f"one sample differs from solve_ivp by {local:.3e} rad"
+    assert drift < 1e-5, f"the logged trajectory differs from solve_ivp by {drift:.3e} rad"
 
 
 @pytest.mark.parametrize("name", ["single_link", "planar_2r"])
 def test_halving_the_internal_step_changes_the_log_by_less_than_1e6(name):
-    """With a continuous control law (the PD baseline): the two-stage rule is discontinuous in the
+    """The chosen substeps (runtime/substeps.py) against 4x as many, on a smooth path from rest.
+
+    With a continuous control law (the PD baseline): the two-stage rule is discontinuous in the
     sampled state, so there a 1e-9 change can flip one sample's stage and the comparison says nothing
     about the integrator."""
+    from flexjoint_gen.runtime.cases import reference
+    from flexjoint_gen.runtime.config import controller_config
+    from flexjoint_gen.runtime.substeps import default_substeps
+
     pkg = generated(name)
     n = pkg.N_JOINTS
-    ref = cosine(n, amplitude=0.5)
+    ref = reference("sines", n, 5.0)
     a = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, progress=False)
-    b = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, substeps=20, progress=False)
+    m = default_substeps(pkg, controller_config(pkg).Ts)
+    b = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, substeps=4 * m, progress=False)
     assert_close(b.q, a.q, 1e-6, "q with half the RK4 step")
     assert_close(b.qm, a.qm, 1e-6, "q_m with half the RK4 step")
 

@@ -138,10 +138,12 @@ def test_sample_draws_depend_on_seed_and_index_only(robot, seed):
 
 
 def test_substeps_grow_with_stiffness():
-    assert sw.substeps_for(1.0, 19.36, 0.01, 10, 320) == (10, False)
-    assert sw.substeps_for(0.1, 19.36, 0.01, 10, 320) == (10, False)
-    assert sw.substeps_for(100.0, 19.36, 0.01, 10, 320) == (20, False)
-    assert sw.substeps_for(1e6, 19.36, 0.01, 10, 320) == (320, True)
+    """The nominal count keeps its h omega: 100 x K needs 10 x the substeps (doubled from 2: 32)."""
+    assert sw.substeps_for(1.0, 19.36, 0.01, 2, 320) == (2, False)
+    assert sw.substeps_for(0.1, 19.36, 0.01, 2, 320) == (2, False)
+    assert sw.substeps_for(100.0, 19.36, 0.01, 2, 320) == (32, False)
+    assert sw.substeps_for(1e6, 19.36, 0.01, 2, 320) == (320, True)
+    assert sw.substeps_for(1.0, 19.36, 1.0, 2, 320) == (8, False)  # RK4's stability: h omega <= 2.5
 
 
 def test_batched_runner_matches_simulate(robot):
@@ -151,10 +153,10 @@ def test_batched_runner_matches_simulate(robot):
         "stiffness_scale": [0.5, 1.0, 100.0, 1e6], "estimate_error": {"uniform": [-0.3, 0.3]}}}).for_robot(pkg)
     samples = sw.sample_inputs(spec, pkg)
     jobs = sw.batch_jobs(spec, str(Path(pkg.__file__).parent), samples)
-    # 100 x K needs 20 substeps: another Function, mapped with the same batch size as the nominal one
-    assert [(job.substeps, len(job.samples)) for job in jobs] == [(10, 2), (20, 2)]
+    # 100 x K needs 20 substeps (10 x the nominal 2): another Function, mapped with the same batch size
+    assert [(job.substeps, len(job.samples)) for job in jobs] == [(2, 2), (20, 2)]
     rows = sorted((row for job in jobs for row in sw.run_batch(job)), key=lambda row: row["sample"])
-    assert [row["substeps"] for row in rows] == [10, 10, 20, 20]
+    assert [row["substeps"] for row in rows] == [2, 2, 20, 20]
     _assert_rows_match_simulate(pkg, spec, samples, rows)
     assert rows[3]["diverged"] and rows[3]["under_resolved"] and not rows[3]["converged"]
     assert not rows[2]["under_resolved"]

@@ -22,16 +22,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..description.controller_table import fastest_mode
 from ..toolchain import CCompilerNotFound, c_compiler, cache_dir, run_compiler, write_atomically
 from . import step as step_module
-from .config import arm_data
 from .step import sample_step
 
 CHUNK = 100  # samples per call (1 s at Ts = 0.01): divergence check and progress granularity
 BOUNDS = {"angle": 1e3, "velocity": 1e5, "torque": 1e7}
-OMEGA_H = 0.1  # RK4 resolves the fastest mode with >= 60 steps per period
-MIN_SUBSTEPS = 10
 
 Progress = Callable[[int, int], None]  # (chunks done, chunks in all)
 
@@ -39,11 +35,6 @@ Progress = Callable[[int, int], None]  # (chunks done, chunks in all)
 def sample_count(t_end: float, Ts: float) -> int:
     """Samples t_k = k Ts in [0, t_end): the one rule for simulate, sweeps and replays."""
     return max(1, math.ceil(t_end / Ts - 1e-9))
-
-
-def default_substeps(pkg, Ts: float, stiffness=None) -> int:
-    """RK4 substeps so that h * omega_max <= OMEGA_H for the fastest spring mode (true K), at least 10."""
-    return max(MIN_SUBSTEPS, math.ceil(Ts * fastest_mode(arm_data(pkg), stiffness) / OMEGA_H))
 
 
 def leaves_bounds(x: np.ndarray, axis=None) -> np.ndarray:
@@ -75,6 +66,11 @@ def chunk_function(pkg, controller: str, substeps: int, compiled: bool) -> ca.Fu
 
 
 def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool) -> ca.Function:
+    if compiled:  # a library compiled before (this process or another) needs no Function built
+        name = f"{pkg.NAME}_{controller}_sample_{substeps}_chunk"  # the name the Function below gets
+        so = _library(name, _cache_key(pkg, controller, substeps))
+        if so.exists():
+            return ca.external(name, str(so))
     step = sample_step(pkg, controller, substeps)
     acc = step.mapaccum("acc", CHUNK, 2)
     x0, c0 = ca.MX.sym("x0", step.size1_in("x")), ca.MX.sym("c0", step.size1_in("c"))
@@ -101,8 +97,12 @@ def _cache_key(pkg, controller: str, substeps: int) -> str:
     return h.hexdigest()[:20]
 
 
+def _library(name: str, key: str) -> Path:
+    return cache_dir() / f"{name}_{key}.so"
+
+
 def _compiled(fn: ca.Function, key: str) -> ca.Function:
-    so = cache_dir() / f"{fn.name()}_{key}.so"
+    so = _library(fn.name(), key)
     if not so.exists():
         write_atomically(so, lambda target: _compile(fn, target))  # concurrent runs never load half a library
     return ca.external(fn.name(), str(so))

@@ -25,11 +25,8 @@ from .config import arm_data, controller_config
 from .engine import (
     BOUNDS,
     CHUNK,
-    OMEGA_H,
     chunk_function,
-    default_substeps,
     leaves_bounds,
-    package_identity,
     run_chunks,
     sample_count,
 )
@@ -37,6 +34,7 @@ from .package import load_package
 from .references import as_reference
 from .result import SimulationResult
 from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
+from .substeps import RK4_STABLE, default_substeps
 
 ENGINES = ("compiled", "vm", "python")
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
@@ -84,11 +82,11 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
     if substeps is not None and (isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer))
                                  or substeps < 1):
         raise ConfigError([f"substeps: must be an integer >= 1, got {substeps!r}"])
-    substeps = substeps or _default_substeps_cached(pkg, Ts, (plant or {}).get("K"))
+    substeps = substeps or default_substeps(pkg, Ts, (plant or {}).get("K"))
     if substeps > MAX_SUBSTEPS:
         omega = fastest_mode(arm_data(pkg), (plant or {}).get("K"))
         raise ConfigError([f"Ts: {Ts:g} s needs {substeps} RK4 substeps to resolve the fastest spring mode "
-                           f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * OMEGA_H / omega:.2g} s"])
+                           f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * RK4_STABLE / omega:.2g} s"])
     show = sys.stderr.isatty() if progress is None else progress
     if engine == "python":
         xs, cs, logs = _run_python(pkg, controller, substeps, x, c, refs, par, layout, show)
@@ -117,16 +115,6 @@ def _finite_vector(value, size: int, what: str) -> np.ndarray:
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
         raise ConfigError([f"{what}: must be {size} finite numbers"])
     return arr
-
-
-_SUBSTEPS: dict[tuple, int] = {}
-
-
-def _default_substeps_cached(pkg, Ts: float, stiffness=None) -> int:
-    key = (package_identity(pkg), Ts, None if stiffness is None else tuple(np.asarray(stiffness, dtype=float)))
-    if key not in _SUBSTEPS:
-        _SUBSTEPS[key] = default_substeps(pkg, Ts, stiffness)
-    return _SUBSTEPS[key]
 
 
 def _progress(done: int, total: int) -> None:

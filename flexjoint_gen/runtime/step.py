@@ -101,13 +101,14 @@ def rk4(plant: ca.Function, x, tau, truth: dict, h, substeps: int):
     return x
 
 
-def sample_step(pkg, controller: str, substeps: int) -> ca.Function:
+def sample_step(pkg, controller: str, substeps: int, functions: dict | None = None) -> ca.Function:
     """The whole sample (module docstring) for one controller; the switching rule is a setting in theta.
 
-    Built from the package's Functions with every sub-Function call expanded (`functions(inline=True)`):
-    slower to build than the default form, faster in the compiled C the engine makes of it.
+    Built from the package's Functions with every sub-Function call expanded (`functions(inline=True)`,
+    the default `functions`): slower to build than the default form, faster in the compiled C the
+    engine makes of it.  The call-node form (`pkg.functions()`) is quicker to build for a short VM run.
     """
-    fns = pkg.functions(inline=True)
+    fns = pkg.functions(inline=True) if functions is None else functions
     name, layout = pkg.NAME, Layout.of(pkg)
     x = MX.sym("x", 4 * layout.n)
     c = MX.sym("c", Layout.size(layout.controller_fields))

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..description.controller_table import ControllerConfig, fastest_mode
 from ..runtime.config import arm_data, controller_config
-from ..runtime.engine import MIN_SUBSTEPS, OMEGA_H, default_substeps
+from ..runtime.substeps import default_substeps, stable_substeps
 from .spec import SweepSpec
 
 
@@ -79,11 +79,12 @@ def _known_mask(pkg, base: ControllerConfig) -> np.ndarray:
 def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) -> tuple[int, bool]:
     """RK4 substeps for a stiffness scale: the fastest spring mode grows as sqrt(scale).
 
-    The nominal count (what `simulate` picks) doubles until h * omega <= OMEGA_H, so few
-    distinct counts (compiled Functions) serve a log-spaced stiffness axis; beyond `cap` the
-    sample runs at `cap` and is flagged under-resolved.
+    The nominal count (what `simulate` picks from the error, runtime/substeps.py) doubles until
+    h omega is that of the nominal choice and RK4 is stable, so few distinct counts (compiled
+    Functions) serve a log-spaced stiffness axis; beyond `cap` the sample runs at `cap` and is
+    flagged under-resolved.
     """
-    needed = max(MIN_SUBSTEPS, math.ceil(Ts * omega * math.sqrt(scale) / OMEGA_H))
+    needed = max(stable_substeps(omega * math.sqrt(scale), Ts), math.ceil(nominal * math.sqrt(scale) - 1e-9))
     substeps = nominal
     while substeps < needed:
         substeps *= 2
