@@ -1,11 +1,17 @@
-"""Real-time factor of the closed-loop simulation (simulated seconds per wall second) at Ts = 0.01.
+"""Closed loop at each robot's own Ts on the `sines` case: cost per sample, substeps, integration error, speed.
 
-For each robot and engine: "compiled" (chunks of 100 samples as one mapaccum Function compiled
-to C, DESIGN's fast path), "vm" (the same Function on CasADi's virtual machine) and "python"
-(the readable reference loop, one Function call per law per sample).  The one-off compile time
-is reported separately; runs after it hit the on-disk and in-memory caches.
+Per robot and controller (adaptive, pd_gravity), compiled engine, substeps chosen from the error
+(runtime/substeps.py):
 
-    .venv/bin/python bench/bench_runtime.py [--quick]
+* instructions per sample: the plant (4 evaluations per RK4 substep) and the controller step
+  (the flat form the compiled loop is built from, `functions(inline=True)`);
+* the integration error of q, in rad: the PD loop against 4x the substeps (closed loop), and for
+  both laws the run's own zero-order-hold torques re-integrated open loop by
+  `solve_ivp(DOP853, rtol=1e-11, atol=1e-12)`: per sample from the logged state (local) and from
+  t = 0 over the first ERROR_HORIZON seconds (global, no feedback);
+* the real-time factor: simulated / wall seconds, best of --repeats, one process.
+
+    python bench/bench_runtime.py [--robots single_link,panda] [--t-end 10] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -16,76 +22,96 @@ import platform
 import time
 
 import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
 
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
 from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.config import controller_config
-from flexjoint_gen.runtime.engine import chunk_function, default_substeps
+from flexjoint_gen.runtime.engine import chunk_function
+from flexjoint_gen.runtime.substeps import default_substeps
 
-ROBOTS = (("single_link", 20.0), ("planar_2r", 20.0), ("panda", 5.0))
-TARGETS = {"single_link": 1000.0, "planar_2r": None, "panda": 100.0}
+ROBOTS = ("single_link", "planar_2r", "scara_rrpr", "gantry_pppr", "panda")
+ERROR_HORIZON = 1.0  # s re-integrated by DOP853 (Python-speed)
+TARGETS = {("panda", "adaptive"): 100.0, ("panda", "pd_gravity"): 200.0, ("single_link", "adaptive"): 1000.0}
 
 
-def timed_run(pkg, case, t_end, engine, controller, substeps, ts=None):
-    start = time.perf_counter()
+def dop853_errors(pkg, res, horizon: float) -> tuple[float, float]:
+    """(local, global) max |q error| of the logged run against DOP853 on its own held torques."""
+    n, plant = pkg.N_JOINTS, pkg.functions()[f"{pkg.NAME}_plant"]
+    truth = dict(P=pkg.BASE_PARAMETER_VALUES, K=pkg.STIFFNESS, Dm=pkg.MOTOR_INERTIA, Bm=pkg.MOTOR_DAMPING)
+    logged = np.column_stack([res.q, res.dq, res.qm, res.dqm])
+    ts = res.t[1] - res.t[0]
+    x, local, drift = logged[0], 0.0, 0.0
+    for k in range(min(res.nsamples - 1, round(horizon / ts))):
+        def rhs(_t, z, tau=res.tau[k]):
+            return np.array(plant(x=z, tau=tau, **truth)["dx"]).ravel()
+        x = solve_ivp(rhs, (0, ts), x, method="DOP853", rtol=1e-11, atol=1e-12).y[:, -1]
+        step = solve_ivp(rhs, (0, ts), logged[k], method="DOP853", rtol=1e-11, atol=1e-12).y[:, -1]
+        local = max(local, float(np.max(np.abs(step - logged[k + 1])[:n])))
+        drift = max(drift, float(np.max(np.abs(x - logged[k + 1])[:n])))
+    return local, drift
+
+
+def run(pkg, ref, controller, t_end, ts, substeps=None):
+    """The result, also of a run that diverged (its samples before it)."""
     try:
-        simulate(pkg, reference(case, pkg.N_JOINTS, t_end, target=0.5), controller=controller,
-                 t_end=t_end, engine=engine, substeps=substeps, Ts=ts, progress=False)
-        simulated, note = t_end, ""
+        return simulate(pkg, ref, controller=controller, t_end=t_end, Ts=ts, substeps=substeps, progress=False)
     except SimulationDiverged as exc:
-        simulated, note = float(exc.result.t[-1]) if exc.result.nsamples else 0.0, "diverged"
-    return simulated, time.perf_counter() - start, note
+        return exc.result
+
+
+def best_rate(pkg, ref, controller, t_end, ts, repeats) -> float:
+    """Simulated seconds per wall second, best of `repeats`."""
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        res = run(pkg, ref, controller, t_end, ts)
+        rates.append(res.nsamples * ts / (time.perf_counter() - start))
+    return max(rates)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="compiled engine only for the panda")
+    parser.add_argument("--robots", default=",".join(ROBOTS))
+    parser.add_argument("--t-end", type=float, default=10.0)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     print(f"# bench_runtime: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, casadi {ca.__version__}, load {os.getloadavg()[0]:.2f}\n")
-    print("| robot | joints | Ts [s] | controller | engine | RK4 substeps | build + compile s (once) | simulated s "
-          "| wall s | real-time factor | target |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, t_end in ROBOTS:
+    print("| robot | n | Ts [s] | controller | substeps (choice s) | instr./sample plant + controller "
+          "| q error vs 4x substeps | vs DOP853 local / over 1 s | real-time factor | target |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in args.robots.split(","):
         pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
-        ts = controller_config(pkg).Ts
-        for substeps in sorted({default_substeps(pkg, ts), 10}, reverse=True):
-            for controller in ("adaptive", "pd_gravity"):
-                start = time.perf_counter()
-                chunk_function(pkg, controller, substeps, compiled=True)
-                build = time.perf_counter() - start
-                engines = ["compiled"] if name == "panda" and (args.quick or substeps > 10) else \
-                    ["compiled", "vm", "python"]
-                for engine in engines:
-                    horizon = t_end if engine == "compiled" else min(t_end, 1.0 if name == "panda" else 5.0)
-                    simulated, wall, note = timed_run(pkg, "point_to_point", horizon, engine, controller, substeps)
-                    target = TARGETS[name] if engine == "compiled" and controller == "adaptive" else None
-                    rtf = simulated / wall if wall > 0 else float("nan")
-                    print(f"| {name} | {pkg.N_JOINTS} | {ts:g} | {controller} | {engine} | {substeps} | "
-                          f"{build if engine == 'compiled' else float('nan'):.1f} | {simulated:.2f} {note} | "
-                          f"{wall:.3f} | {rtf:,.0f}x | {f'>= {target:g}x' if target else ''} |", flush=True)
-    paper_rate_row()
-
-
-def paper_rate_row() -> None:
-    """The Panda's PD baseline at the paper's 100 Hz with 10 substeps: the cost the targets assumed."""
-    pkg = load_package(cached_package_dir(robots_dir() / "panda.toml"))
-    gains = {"pd_kp": 400.0, "pd_kd": list(5.0 * pkg.MOTOR_INERTIA / 0.2)}  # stable at 100 Hz (kd Ts / J_m = 0.25)
-    start = time.perf_counter()
-    chunk_function(pkg, "pd_gravity", 10, compiled=True)
-    build = time.perf_counter() - start
-    start = time.perf_counter()
-    try:
-        simulate(pkg, reference("point_to_point", 7, 5.0, target=0.5), controller="pd_gravity", gains=gains,
-                 t_end=5.0, Ts=0.01, substeps=10, progress=False)
-        note = ""
-    except SimulationDiverged:
-        note = "diverged"
-    wall = time.perf_counter() - start
-    print(f"| panda | 7 | 0.01 | pd_gravity (100 Hz, h omega = 0.8: not accurate) | compiled | 10 | {build:.1f} | "
-          f"5.00 {note} | {wall:.3f} | {5.0 / wall:,.0f}x | |", flush=True)
+        ts, n = controller_config(pkg).Ts, pkg.N_JOINTS
+        start = time.perf_counter()
+        m = default_substeps(pkg, ts)
+        choice = time.perf_counter() - start
+        flat = pkg.functions(inline=True)
+        ref = reference("sines", n, args.t_end)
+        for controller in ("adaptive", "pd_gravity"):
+            chunk_function(pkg, controller, m, compiled=True)  # compile outside the timing
+            plant_cost = 4 * m * flat[f"{name}_plant"].n_instructions()
+            ctrl_cost = flat[f"{name}_{controller}_step"].n_instructions()
+            res = run(pkg, ref, controller, args.t_end, ts)
+            note = f" (diverged at {res.t[-1]:.1f} s)" if res.diverged else ""
+            local, drift = dop853_errors(pkg, res, ERROR_HORIZON)
+            vs4 = ""
+            if controller == "pd_gravity":
+                fine = run(pkg, ref, controller, args.t_end, ts, 4 * m)
+                k = min(fine.nsamples, res.nsamples)
+                vs4 = f"{np.max(np.abs(fine.q[:k] - res.q[:k])):.1e}"
+            rate = best_rate(pkg, ref, controller, args.t_end, ts, args.repeats)
+            target = TARGETS.get((name, controller))
+            print(f"| {name} | {n} | {ts:g} | {controller}{note} | {m} ({choice:.2f}) | "
+                  f"{plant_cost:,} + {ctrl_cost:,} | "
+                  f"{vs4} | {local:.1e} / {drift:.1e} | {rate:,.0f}x | "
+                  f"{f'>= {target:g}x' if target else ''} |", flush=True)
+            choice = 0.0
+    print(f"\n# load at the end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -45,10 +45,11 @@ class SumOfSines:
 
     def __call__(self, t: np.ndarray) -> Derivatives:
         t = np.asarray(t, dtype=float)[:, None, None]
+        angle = self.omegas * t + self.phases
+        cos, sin = np.cos(angle), np.sin(angle)  # d^k/dt^k cos = w^k (cos, -sin, -cos, sin, cos)[k]
         out = np.empty((5, t.shape[0], self.offset.shape[0]))
-        for k in range(5):
-            out[k] = np.sum(self.amplitudes * self.omegas**k * np.cos(self.omegas * t + self.phases + k * np.pi / 2),
-                            axis=1)
+        for k, (wave, sign) in enumerate(((cos, 1), (sin, -1), (cos, -1), (sin, 1), (cos, 1))):
+            out[k] = sign * np.sum(self.amplitudes * self.omegas**k * wave, axis=1)
         out[0] += self.offset
         return out
 
