@@ -47,3 +47,16 @@ def seed(request) -> int:
 
 def generated(name: str):
     return load_package(GENERATED / name)
+
+
+TORQUE_LIMIT = 5.0  # N m: below the 5.15 N m that holds the paper's link at 1 rad
+
+
+def limited_single_link(folder: Path, limit: float = TORQUE_LIMIT) -> Path:
+    """robots/single_link.toml with a torque limit on its joint, written into `folder`."""
+    text = (ROBOTS / "single_link.toml").read_text()
+    marker = "motor_damping = 0.05"
+    assert marker in text
+    path = folder / "single_link.toml"
+    path.write_text(text.replace(marker, f"torque_limit = {limit}\n{marker}", 1))
+    return path

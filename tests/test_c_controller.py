@@ -12,7 +12,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import ROBOTS, ROOT, assert_close
+from conftest import ROBOTS, ROOT, TORQUE_LIMIT, assert_close, limited_single_link
 
 from flexjoint_gen.codegen.writer import write_package
 from flexjoint_gen.pipeline import generate
@@ -24,7 +24,20 @@ SAMPLES, SUBSTEPS, TARGET = 600, 10, 0.8
 
 @pytest.mark.parametrize("name", ["single_link", "planar_2r"])
 def test_closed_loop_in_c_matches_simulate(name, tmp_path):
-    package = generate(ROBOTS / f"{name}.toml", c_export=True)
+    closed_loop_in_c(ROBOTS / f"{name}.toml", name, TARGET, tmp_path)
+
+
+def test_c_controller_clips_to_the_torque_limit(tmp_path):
+    """single_link with torque_limit = 5 N m held at 1 rad (h sin 1 = 5.15 N m): the C struct saturates
+    exactly as simulate() does (no limit: HUGE_VAL in theta, the test above)."""
+    description = limited_single_link(tmp_path)
+    tau_c = closed_loop_in_c(description, "single_link", 1.0, tmp_path / "out")
+    assert np.max(np.abs(tau_c)) == TORQUE_LIMIT
+
+
+def closed_loop_in_c(description, name: str, target_angle: float, tmp_path) -> np.ndarray:
+    """examples/closed_loop.c built against the description's C export, checked against simulate(); its taus."""
+    package = generate(description, c_export=True)
     target = write_package(package.files, tmp_path / name, package.robot.source)
     c_dir = target / "c"
     for header in (f"{name}_controller.h", f"{name}_controller.c"):
@@ -33,15 +46,16 @@ def test_closed_loop_in_c_matches_simulate(name, tmp_path):
     subprocess.run(["cc", "-O1", "-Wall", "-Werror", f"-DROBOT={name}", f"-DROBOT_UP={name.upper()}", "-I.",
                     str(ROOT / "examples" / "closed_loop.c"), "-L.", f"-l{name}", "-Wl,-rpath,.", "-lm",
                     "-o", "closed_loop"], cwd=c_dir, check=True, capture_output=True, text=True)
-    out = subprocess.run(["./closed_loop", str(SAMPLES), str(SUBSTEPS), str(TARGET)], cwd=c_dir, check=True,
+    out = subprocess.run(["./closed_loop", str(SAMPLES), str(SUBSTEPS), str(target_angle)], cwd=c_dir, check=True,
                          capture_output=True, text=True).stdout
     tau_c = np.array([[float(v) for v in line.split()[1:]] for line in out.splitlines()])
     pkg = load_package(target)
-    res = simulate(pkg, np.full(pkg.N_JOINTS, TARGET), t_end=SAMPLES * package.controller.Ts, substeps=SUBSTEPS,
-                   progress=False)
+    res = simulate(pkg, np.full(pkg.N_JOINTS, target_angle), t_end=SAMPLES * package.controller.Ts,
+                   substeps=SUBSTEPS, progress=False)
     assert tau_c.shape == res.tau.shape
     for k in range(SAMPLES):
         assert_close(tau_c[k], res.tau[k], 1e-9, f"{name}: C closed loop vs simulate, tau at sample {k}")
+    return tau_c
 
 
 def test_two_controllers_side_by_side(tmp_path):

@@ -59,7 +59,7 @@ def state_size(n: int, r: int) -> int:
 
 
 def setting_size(n: int, r: int) -> int:
-    return 14 * n + 2 * r + 4  # 12 joint vectors, K floor and Gamma's 2n; Gamma's r and Lambda; 4 scalars
+    return 15 * n + 2 * r + 4  # 12 joint vectors, K floor, torque limit and Gamma's 2n; Gamma's r and Lambda; 4 scalars
 
 
 def input_size(name: str, n: int, r: int) -> int:

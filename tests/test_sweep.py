@@ -195,7 +195,8 @@ def test_small_sweep_table_and_figures(reference_run, spec_path):
     assert all(len(e) == 3 for e in table.column("P_error").to_pylist())
     final = np.array(table.column("final_error").to_pylist(), dtype=float)
     converged = np.array(table.column("converged").to_pylist())
-    assert np.array_equal(converged, final < spec.converged_below)
+    saturated = np.array(table.column("time_saturated_final").to_pylist()) > 0
+    assert np.array_equal(converged, (final < spec.converged_below) & ~saturated)
     parts = sorted((out / "parts").glob("part-*.parquet"))
     assert sum(pq.read_metadata(p).num_rows for p in parts) == 40
     assert not list((out / "parts").glob(".*")), "a temp file was left behind"

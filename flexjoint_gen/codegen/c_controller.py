@@ -14,8 +14,9 @@ CasADi-generated `<robot>_<kind>_step` and keeps z_next.
 from __future__ import annotations
 
 
-def _array(values: list[float]) -> str:
-    return "{" + ", ".join(repr(float(v)) for v in values) + "}"
+def _array(values: list[float | None]) -> str:
+    """A C initializer; None (model.json's null: no torque limit) is HUGE_VAL, +inf."""
+    return "{" + ", ".join("HUGE_VAL" if v is None else repr(float(v)) for v in values) + "}"
 
 
 def _offsets(fields: list, prefix: str) -> list[str]:
@@ -49,7 +50,7 @@ def controller_header(robot: str, n: int, controller: dict) -> str:
         "typedef struct {",
         f"  {robot}_controller_kind kind;",
         f"  double z[{up}_NZ];          /* xi, P_hat, Kl_hat, Km_hat, stage of the last sample */",
-        f"  double theta[{up}_NTHETA];  /* gains, eps, mu, Ts, K floor, switching rule (offsets above) */",
+        f"  double theta[{up}_NTHETA];  /* gains, eps, mu, Ts, K floor, torque limit, rule (offsets above) */",
         f"  double z_next[{up}_NZ], stage, qmd[{up}_N_JOINTS], s[{up}_N_JOINTS], sm[{up}_N_JOINTS];",
         f"  casadi_int iw[{up}_CONTROLLER_SZ_IW + 1];",
         f"  casadi_real w[{up}_CONTROLLER_SZ_W + 1];",
@@ -90,6 +91,7 @@ def controller_source(robot: str, controller: dict, plant: dict, inputs: list[st
                       for kind in step["controllers"])
     picks = "\n".join(f"  if (kind == {up}_{kind.upper()}) z0 = z_{kind};" for kind in step["controllers"])
     return f"""/* The sampled controller of {robot} as a plain C struct (flexjoint_gen; do not edit). */
+#include <math.h>
 #include <string.h>
 
 #include "{robot}_controller.h"

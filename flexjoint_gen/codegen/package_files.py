@@ -38,13 +38,20 @@ def _tuple(values: list) -> str:
     return "(" + "".join(f"{v!r}, " for v in values).rstrip() + ")"
 
 
+def _json_float(value) -> float | None:
+    """JSON has no inf: an absent limit (+inf in theta) is stored as null."""
+    return float(value) if np.isfinite(value) else None
+
+
 def controller_description(model: RegressorModel, controller: ControllerConfig) -> dict:
     """model.json's resolved controller settings: the explicit table, theta and z by field name, and the
-    layout of the step Functions (the order of theta's and z's fields), so every user packs them alike."""
+    layout of the step Functions (the order of theta's and z's fields), so every user packs them alike.
+    theta's torque_limit is null where the joint has no limit (+inf wherever it is packed)."""
     robot, n, r = model.robot, model.robot.n_joints, len(model.base.names)
-    settings = controller.settings(robot.flexibility("motor_inertia"), robot.flexibility("motor_damping"))
+    settings = controller.settings(robot.flexibility("motor_inertia"), robot.flexibility("motor_damping"),
+                                   torque_limit=[j.torque_limit for j in robot.joints])
     return {"table": controller.to_table(), "automatic": list(controller.automatic),
-            "settings": {k: [float(x) for x in v] for k, v in settings.items()},
+            "settings": {k: [_json_float(x) for x in v] for k, v in settings.items()},
             "initial_state": {name: {k: [float(x) for x in v] for k, v in state.initial_state().items()}
                               for name, state in _per_controller(controller, model).items()},
             "step": {"controllers": list(CONTROLLERS), "switching_rules": list(SWITCHING_RULES),

@@ -82,20 +82,33 @@ class ControllerConfig:
                 "gains": {k: _floats(v) for k, v in gains.items()},
                 "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)}}
 
-    def settings(self, motor_inertia, motor_damping, Ts: float | None = None) -> dict[str, np.ndarray]:
-        """theta of the controller step Functions by field name (laws/controller.py: setting_fields)."""
+    def settings(self, motor_inertia, motor_damping, Ts: float | None = None,
+                 torque_limit=None) -> dict[str, np.ndarray]:
+        """theta of the controller step Functions by field name (laws/controller.py: setting_fields).
+
+        `torque_limit`: the robot's |tau| limit per joint (a package's TORQUE_LIMIT, None entries
+        where no limit is given; None: no limits), +inf in theta where absent.
+        """
         g = self.gains
         return {"Dm": np.asarray(motor_inertia, dtype=float), "Bm": np.asarray(motor_damping, dtype=float),
                 "kv1": g.kv1, "kv2": g.kv2, "kd1": g.kd1, "kd2": g.kd2, "kD": g.kD, "Gamma": g.Gamma,
                 "Lambda": g.Lambda, "mu_min": self.mu_min, "mu_max": self.mu_max, "pd_kp": g.pd_kp,
                 "pd_kd": g.pd_kd, "eps": np.array([self.eps]), "eps_hi": np.array([self.eps_hi]),
                 "Ts": np.array([self.Ts if Ts is None else Ts]), "K_floor": K_FLOOR_FRACTION * self.K_hat0,
+                "torque_limit": torque_limits(torque_limit, len(self.K_hat0)),
                 "rule": np.array([float(SWITCHING_RULES.index(self.switching))])}
 
     def initial_state(self) -> dict[str, np.ndarray]:
         """z at t = 0 by field name (laws/controller.py: state_fields): xi = 0, the estimates, stage 1."""
         return {"xi": np.zeros(self.K_hat0.shape), "P_hat": self.P_hat0, "Kl_hat": self.K_hat0,
                 "Km_hat": self.K_hat0, "stage": np.array([1.0])}
+
+
+def torque_limits(limits, n: int) -> np.ndarray:
+    """Per-joint limits with None (no limit given) as +inf; `limits` None: no joint is limited."""
+    if limits is None:
+        return np.full(n, np.inf)
+    return np.array([np.inf if v is None else float(v) for v in limits])
 
 
 def _floats(values) -> list[float]:

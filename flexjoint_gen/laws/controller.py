@@ -5,7 +5,7 @@
 y = [q, q', q_m, q_m'] are the measurements at t_k, ref = [q_d, q_d', q_d'',
 q_d''', q_d''''] the reference at t_k, z the controller state (`state_fields`)
 and theta the settings (`setting_fields`: gains, eps, mu, Ts, K^ floor, the
-switching rule); tau is held over [t_k, t_k + Ts).  This is the digital
+switching rule, torque limits); tau is held over [t_k, t_k + Ts).  This is the digital
 controller of the paper's section 4, once, for every user of the package
 (the runtime, `Controller`, the C struct):
 
@@ -16,7 +16,11 @@ controller of the paper's section 4, once, for every user of the package
   formed with a denominator > eps (ERRATA section 6);
 * forward-Euler update of the estimates at the sample rate, eqs 38 / 41:
   P_E^_{k+1} = P_E^_k + Ts P_E^'_k, then K^ >= K floor (ERRATA 3);
-* xi_{k+1} = xi_k + Ts (s_k - s_m,k) (eq 16).
+* xi_{k+1} = xi_k + Ts (s_k - s_m,k) (eq 16);
+* actuator limits: the torque is clipped to |tau_i| <= theta["torque_limit"]_i
+  (the description's `torque_limit`, +inf where none is given), for every
+  controller, so every user of the step saturates alike.  The adaptation and xi
+  use the signals, not tau, so they are unchanged by the clip.
 
 `known` is the same loop with the true P and K (held in z, never adapted);
 `pd_gravity` is the motor PD baseline with gravity compensation.
@@ -31,7 +35,8 @@ from .context import REFERENCE_INPUTS, SX, LawContext
 from .rigid import gravity_terms
 from .two_stage import Signals, extended_regressor_term, signals, stage1_torque, stage2_torque
 
-__all__ = ["CONTROLLERS", "SWITCHING_RULES", "STEPS", "state_fields", "setting_fields"]  # theta["rule"]: index
+__all__ = ["CONTROLLERS", "SWITCHING_RULES", "STEPS", "saturate", "state_fields",
+           "setting_fields"]  # theta["rule"]: index
 
 
 def state_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
@@ -43,7 +48,7 @@ def setting_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
     """Layout of theta: everything the controller needs besides y, ref and z."""
     return (("Dm", n), ("Bm", n), ("kv1", n), ("kv2", n), ("kd1", n), ("kd2", n), ("kD", n),
             ("Gamma", r + 2 * n), ("Lambda", r), ("mu_min", n), ("mu_max", n), ("pd_kp", n), ("pd_kd", n),
-            ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("rule", 1))
+            ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("torque_limit", n), ("rule", 1))
 
 
 def split(vector: SX, fields) -> dict[str, SX]:
@@ -74,8 +79,13 @@ class _Sample:
         return ca.vertcat(self.z["xi"] + self.theta["Ts"] * (sig.s - sig.sm), *estimates, stage)
 
     def outputs(self, tau: SX, sig: Signals, estimates: list[SX], stage: SX, qmd: SX) -> dict:
-        return {"tau": tau, "z_next": self.z_next(sig, estimates, stage), "stage": stage, "qmd": qmd,
-                "s": sig.s, "sm": sig.sm}
+        return {"tau": saturate(tau, self.theta["torque_limit"]), "z_next": self.z_next(sig, estimates, stage),
+                "stage": stage, "qmd": qmd, "s": sig.s, "sm": sig.sm}
+
+
+def saturate(tau: SX, limit: SX) -> SX:
+    """The actuator limit: each tau_i clipped to [-limit_i, limit_i] (limit_i = +inf: unchanged)."""
+    return ca.fmin(ca.fmax(tau, -limit), limit)
 
 
 def _two_stage_torques(sample: _Sample, sig: Signals, first: SX, kl: SX, km: SX) -> tuple[SX, SX]:

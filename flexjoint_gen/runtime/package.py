@@ -22,6 +22,8 @@ def load_package(package: str | Path | ModuleType) -> ModuleType:
     if module is not None and Path(module.__file__).resolve() == init.resolve() and \
             getattr(module, "_flexjoint_stamp", None) == stamp:
         return module
+    for stale in [name for name in sys.modules if name.startswith(module_name + ".")]:
+        del sys.modules[stale]  # else `from .controller import ...` would bind another package's (same name) module
     spec = importlib.util.spec_from_file_location(module_name, init, submodule_search_locations=[str(path)])
     module = importlib.util.module_from_spec(spec)
     sys.modules[module_name] = module

@@ -39,6 +39,7 @@ class SimulationResult:
     parameter_names: tuple[str, ...] = ()
     true_parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
     true_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    torque_limit: np.ndarray = field(default_factory=lambda: np.zeros(0))  # per joint, inf: none (empty: none)
     diverged: bool = False
     message: str = ""
     metrics: dict = field(default_factory=dict)
@@ -90,10 +91,19 @@ class SimulationResult:
             writer.writerows(np.column_stack(columns)[::every].tolist())
 
 
+def saturated(tau: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Per sample: is any joint at its torque limit?  (The step Functions clip tau to exactly the limit.)"""
+    limit = np.broadcast_to(np.inf if limit.size == 0 else limit, tau.shape[1:])
+    return np.any(np.abs(tau) >= limit * (1 - 1e-12), axis=1)
+
+
 def compute_metrics(res: SimulationResult) -> dict:
-    """final_error, itae, rms_error, max_abs_torque, max_deflection, stage_switches, time_in_stage, diverged.
+    """final_error, itae, rms_error, max_abs_torque, torque_limit, time_saturated, time_saturated_final,
+    max_deflection, stage_switches, time_in_stage, diverged.
 
     Stages are counted as integers: a blended sample (stage 2 - sigma < 2) counts as stage 1.
+    torque_limit is per joint (None: no limit); time_saturated the seconds with any joint at its
+    limit, time_saturated_final those within the final-error window (the last FINAL_WINDOW s).
     """
     if res.nsamples == 0:
         return {"diverged": res.diverged}
@@ -101,11 +111,16 @@ def compute_metrics(res: SimulationResult) -> dict:
     abs_e = np.abs(res.e)
     window = res.t >= res.t[-1] + ts - FINAL_WINDOW - 1e-9
     stage = res.stage.astype(int)
+    limit = res.torque_limit if res.torque_limit.size else np.full(res.njoints, np.inf)
+    at_limit = saturated(res.tau, limit)
     return {
         "final_error": float(np.max(np.mean(abs_e[window], axis=0))),
         "itae": float(np.sum(res.t[:, None] * abs_e) * ts),  # summed over the joints
         "rms_error": float(np.sqrt(np.mean(res.e**2))),
         "max_abs_torque": float(np.max(np.abs(res.tau))),
+        "torque_limit": [float(v) if np.isfinite(v) else None for v in limit],
+        "time_saturated": float(np.count_nonzero(at_limit) * ts),
+        "time_saturated_final": float(np.count_nonzero(at_limit[window]) * ts),
         "max_deflection": float(np.max(np.abs(res.q - res.qm))),
         "stage_switches": int(np.count_nonzero(np.diff(stage))),
         "time_in_stage": {"1": float(np.count_nonzero(stage == 1) * ts), "2": float(np.count_nonzero(stage == 2) * ts)},

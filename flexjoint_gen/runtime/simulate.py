@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-from ..description.controller_table import CONTROLLERS, ControllerConfig, fastest_mode
+from ..description.controller_table import CONTROLLERS, ControllerConfig, fastest_mode, torque_limits
 from ..errors import ConfigError
 from .config import arm_data, controller_config
 from .engine import (
@@ -181,14 +181,25 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
         switching=cfg.switching if controller == "adaptive" else ("literal" if controller == "known" else "none"),
         Ts=float(t[1] - t[0]) if t.shape[0] > 1 else float(cfg.Ts),
         parameter_names=tuple(pkg.BASE_PARAMETER_NAMES), true_parameters=np.asarray(pkg.BASE_PARAMETER_VALUES),
-        true_stiffness=np.asarray(pkg.STIFFNESS), diverged=bad is not None or done < t.shape[0])
+        true_stiffness=np.asarray(pkg.STIFFNESS), torque_limit=torque_limits(pkg.TORQUE_LIMIT, n),
+        diverged=bad is not None or done < t.shape[0])
     if res.diverged:
         k = min(keep, t.shape[0] - 1)
         stage = int(logs[k, n]) if k < logs.shape[0] else int(res.stage[-1]) if keep else 1
         res.message = (f"simulation diverged at t = {t[k]:.2f} s in stage {stage} "
-                       f"({controller}, {cfg.switching}): state non-finite or beyond bounds")
+                       f"({controller}, {cfg.switching}): state non-finite or beyond bounds; "
+                       f"{divergence_hint(res.Ts, controller)}")
         raise SimulationDiverged(res.message, res)
     return res
+
+
+def divergence_hint(Ts: float, controller: str) -> str:
+    """What to try when a run blows up (the usual causes, most likely first)."""
+    hint = (f"try a smaller Ts (now {Ts:g} s; the gains are tied to it: keep kd2 Ts / J_m well below 2), "
+            "lower gains (kv1, kv2, kd2, gamma), ")
+    if controller == "adaptive":
+        hint += "switching = \"hysteresis\", "
+    return hint + "or the point_to_point case (a smooth start; regulation and tracking start 1 rad off)"
 
 
 def _first_bad(xs: np.ndarray, logs: np.ndarray) -> int | None:

@@ -68,10 +68,12 @@ class Layout:
 
 
 def pack_parameters(layout: Layout, pkg, cfg: ControllerConfig, Ts: float, plant: dict | None = None) -> np.ndarray:
-    """The `par` vector: true plant values (description, or `plant` overrides) and theta."""
+    """The `par` vector: true plant values (description, or `plant` overrides) and theta (with the
+    package's TORQUE_LIMIT: the step Functions clip tau to it)."""
     plant = plant or {}
     truth = {"P": plant.get("P", pkg.BASE_PARAMETER_VALUES), "K": plant.get("K", pkg.STIFFNESS)}
-    return Layout.pack(truth | cfg.settings(pkg.MOTOR_INERTIA, pkg.MOTOR_DAMPING, Ts), layout.parameter_fields)
+    settings = cfg.settings(pkg.MOTOR_INERTIA, pkg.MOTOR_DAMPING, Ts, pkg.TORQUE_LIMIT)
+    return Layout.pack(truth | settings, layout.parameter_fields)
 
 
 def for_controller(cfg: ControllerConfig, controller: str, pkg, plant: dict | None = None) -> ControllerConfig:

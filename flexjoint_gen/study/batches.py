@@ -62,7 +62,11 @@ def run_batch(job: BatchJob) -> list[dict]:
 
 def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: ControllerConfig, t: np.ndarray,
          refs: np.ndarray, run: tuple) -> dict:
-    """Inputs and metrics of one sample; null where a metric does not apply (final error of a diverged run)."""
+    """Inputs and metrics of one sample; null where a metric does not apply (final error of a diverged run).
+
+    Converged: final error below `converged_below` with no joint at its torque limit in the final-error
+    window (the last FINAL_WINDOW s): a loop that holds its error only by saturating does not count.
+    """
     try:
         res = result_from_logs(pkg, layout, job.controller, cfg, t, refs, *run)
     except SimulationDiverged as exc:
@@ -76,10 +80,11 @@ def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: Controll
     return {"sample": inputs.pop("index"), "seed": job.seed, **inputs, "t_end": job.t_end, "Ts": job.Ts,
             **{f"gain_{g}": v for g, v in sample.gains},
             "final_error": final, **{k: m.get(k) for k in ("itae", "rms_error", "max_abs_torque", "max_deflection")},
+            "time_saturated": m.get("time_saturated", 0.0), "time_saturated_final": m.get("time_saturated_final", 0.0),
             "stage_switches": m.get("stage_switches", 0), "time_in_stage1": stage_time.get("1", 0.0),
             "time_in_stage2": stage_time.get("2", 0.0), "diverged": res.diverged,
             "diverged_at": float(t[min(res.nsamples, t.shape[0] - 1)]) if res.diverged else None,
-            "converged": final is not None and final < job.converged_below}
+            "converged": final is not None and final < job.converged_below and not m.get("time_saturated_final")}
 
 
 def table_schema(spec: SweepSpec) -> pa.Schema:
@@ -90,7 +95,8 @@ def table_schema(spec: SweepSpec) -> pa.Schema:
                ("substeps", i64), ("under_resolved", flag), ("t_end", f64), ("Ts", f64),
                *((f"gain_{g}", f64) for g in spec.gain_names),
                ("final_error", f64), ("itae", f64), ("rms_error", f64), ("max_abs_torque", f64),
-               ("max_deflection", f64), ("stage_switches", i64), ("time_in_stage1", f64), ("time_in_stage2", f64),
+               ("max_deflection", f64), ("time_saturated", f64), ("time_saturated_final", f64),
+               ("stage_switches", i64), ("time_in_stage1", f64), ("time_in_stage2", f64),
                ("diverged", flag), ("diverged_at", f64), ("converged", flag)]
     return pa.schema(columns)
 

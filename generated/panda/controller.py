@@ -13,8 +13,9 @@ of the integral xi, all inside the generated Function `panda_<controller>_step`
 (called by input name).  Apply tau for Ts seconds (zero-order hold), then call again.
 Keyword overrides use the names of the description's `[controller]` table: `switching`,
 `eps`, `eps_hi`, `mu_min`, `mu_max`, `Ts`, the gains (`kv1`, `kv2`, `kd1`, `kd2`, `kD`,
-`pd_kp`, `pd_kd`, `gamma`, `lambda`; also as `gains={...}`) and
-`initial_estimates={"P": [...], "K": [...]}`.  Robot-scaled defaults are not re-derived
+`pd_kp`, `pd_kd`, `gamma`, `lambda`; also as `gains={...}`),
+`initial_estimates={"P": [...], "K": [...]}` and `torque_limit` (|tau| per joint, default
+the description's TORQUE_LIMIT, inf where none: the step clips tau to it).  Robot-scaled defaults are not re-derived
 when Ts is overridden.
 """
 
@@ -33,6 +34,7 @@ _FIXED = ("Dm", "Bm", "rule")  # from the description, or set by `switching`
 _ALIASES = {"gamma": "Gamma", "lambda": "Lambda"}
 _NONNEGATIVE = ("Gamma", "Lambda")
 _ANY_SIGN = ("mu_min", "mu_max")
+_MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
 K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (ERRATA 3)
 
 
@@ -45,7 +47,7 @@ class Controller:
                              f"got {controller!r}")
         self.controller = controller
         self._step = functions()[f"panda_{controller}_step"]
-        settings = {k: np.array(v, dtype=float) for k, v in _SETTINGS["settings"].items()}
+        settings = {k: _numbers(v) for k, v in _SETTINGS["settings"].items()}
         state = {k: np.array(v, dtype=float) for k, v in _SETTINGS["initial_state"][controller].items()}
         for key, value in {**(gains or {}), **overrides}.items():
             _override(settings, key, value)
@@ -94,6 +96,11 @@ class Controller:
     Km_hat = property(lambda self: self._field("Km_hat"), doc="Estimated stiffness K_m^ (motor side).")
     stage = property(lambda self: float(self._field("stage")[0]),
                      doc="Stage of the last sample: 1 or 2 (2 - sigma for the blend rule, 0 for pd_gravity).")
+
+
+def _numbers(values):
+    """model.json's numbers, null (an absent torque limit) as inf."""
+    return np.array([np.inf if v is None else v for v in values], dtype=float)
 
 
 def _measurement(name, value):
@@ -153,7 +160,7 @@ def _initial_estimates(state, settings, table, floor_given):
 
 def _check(settings):
     for name, arr in settings.items():
-        if not np.all(np.isfinite(arr)):
+        if np.any(np.isnan(arr)) or (name not in _MAY_BE_INF and not np.all(np.isfinite(arr))):
             raise ValueError(f"Controller: {name} must be finite")
         if name in _NONNEGATIVE and np.any(arr < 0):
             raise ValueError(f"Controller: {name} must be >= 0 (got {arr.tolist()})")
