@@ -51,7 +51,7 @@ def _write_outputs(res, case: str, staging: Path, log_every: int) -> None:
     for kind in FIGURES[case]:
         if kind == "fig2_4" and "ZZ1" not in res.parameter_names:
             continue
-        res.plot(kind, staging / f"{kind}.png")
+        res.plot(kind, staging / f"{kind}.png", case=case)
 
 
 def cmd_simulate(args) -> int:

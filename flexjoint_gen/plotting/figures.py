@@ -8,8 +8,11 @@ Kinds follow the paper's figures (section 4), each with a stage-timeline strip:
     fig2_2  q_md^ and q_m                                      (Figure 2.2)
     fig2_3  e and e_m                                          (Figure 2.3)
     fig2_4  estimates of J_l and C_l against their true values (Figure 2.4)
-    estimates  every base-parameter estimate relative to its true value
-    torque     the held control torque tau
+    estimates  every base-parameter estimate as P^ / P; near-zero or far-off ones in absolute value
+    torque     the held control torque tau (dotted: the torque limits)
+
+Titles come from the run's case (`caption(kind, case)`): the paper's figure number only for
+the paper's case, the case's own name otherwise.
 """
 
 from __future__ import annotations
@@ -22,17 +25,40 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+CASE_NAMES = {"regulation": "Regulation", "tracking": "Tracking", "point_to_point": "Point-to-point",
+              "sines": "Sum of sines"}
+PAPER_FIGURES = {"fig1_1": ("Figure 1.1", "regulation"), "fig1_2": ("Figure 1.2", "regulation"),
+                 "fig2_1": ("Figure 2.1", "tracking"), "fig2_2": ("Figure 2.2", "tracking"),
+                 "fig2_3": ("Figure 2.3", "tracking"), "fig2_4": ("Figure 2.4", "tracking")}
 CAPTIONS = {
-    "fig1_1": "Figure 1.1 Regulation: desired and actual link position, estimate of the desired motor position",
-    "fig1_2": "Figure 1.2 The link and motor rotor position error",
-    "fig2_1": "Figure 2.1 Tracking: the desired and actual link trajectory",
-    "fig2_2": "Figure 2.2 The estimate of desired motor rotor trajectory and the actual trajectory",
-    "fig2_3": "Figure 2.3 The link and motor rotor position error",
-    "fig2_4": "Figure 2.4 The adaptation process for J_l and C_l",
-    "estimates": "Base-parameter estimates relative to their true values",
-    "torque": "Control torque (zero-order hold)",
+    "fig1_1": "desired and actual link position, estimate of the desired motor position",
+    "fig1_2": "the link and motor rotor position error",
+    "fig2_1": "the desired and actual link trajectory",
+    "fig2_2": "the estimate of desired motor rotor trajectory and the actual trajectory",
+    "fig2_3": "the link and motor rotor position error",
+    "fig2_4": "the adaptation process for J_l and C_l",
+    "estimates": "base-parameter estimates P^ against their true values P",
+    "torque": "control torque (zero-order hold)",
 }
 FIGURES = tuple(CAPTIONS)
+RATIO_RANGE = 10.0  # an estimate whose |P^ / P| leaves [0, 10] (or P ~ 0) is drawn in absolute value instead
+NEAR_ZERO = 1e-3  # |P| below this fraction of max |P|: a ratio to it means nothing
+
+
+def caption(kind: str, case: str | None = None) -> str:
+    """The title of a figure of `kind` for a run of `case` (runtime/cases.py).
+
+    The paper's figure number only where the case is the paper's (Figure 2.1 is tracking);
+    every case gets its own name, so a point-to-point run is not titled "Tracking".
+    """
+    if kind not in CAPTIONS:
+        raise ValueError(f"unknown figure kind {kind!r}; choose from {', '.join(FIGURES)}")
+    number, paper_case = PAPER_FIGURES.get(kind, ("", None))
+    name = CASE_NAMES.get(case or paper_case or "", (case or "").replace("_", " ").capitalize())
+    text = CAPTIONS[kind]
+    if number and (case is None or case == paper_case):
+        return f"{number} {name}: {text}"
+    return f"{name}: {text}" if name else text[0].upper() + text[1:]
 
 
 def _joint_label(symbol: str, j: int, n: int) -> str:
@@ -64,6 +90,40 @@ def _estimate_series(res, names: tuple[str, ...]) -> list[tuple[str, np.ndarray,
     return out
 
 
+def estimate_groups(res) -> tuple[list[str], list[str]]:
+    """(drawn as P^ / P, drawn in absolute value): a ratio only where it reads right.
+
+    P ~ 0 (|P| < NEAR_ZERO max |P|, e.g. a zero first moment) or an estimate whose ratio leaves
+    [0, RATIO_RANGE] (a small P that the adaptation moves by the size of the others) would read
+    as a huge or negative multiple; those get their own axis, in absolute value beside the truth.
+    """
+    scale = float(np.max(np.abs(res.true_parameters))) if res.true_parameters.size else 0.0
+    ratio, absolute = [], []
+    for name, values, true in _estimate_series(res, res.parameter_names):
+        near_zero = abs(true) <= NEAR_ZERO * scale or abs(true) < 1e-300
+        fits = not near_zero and np.all((values / true >= 0) & (values / true <= RATIO_RANGE))
+        (ratio if fits else absolute).append(name)
+    return ratio, absolute
+
+
+def _draw_estimates(axes, res, ratio: list[str], absolute: list[str]) -> None:
+    t = res.t
+    groups = [(names, names is ratio) for names in (ratio, absolute) if names]
+    for (names, as_ratio), ax in zip(groups, axes):
+        for k, (name, values, true) in enumerate(_estimate_series(res, tuple(names))):
+            color = f"C{k % 10}"
+            ax.plot(t, values / true if as_ratio else values, color=color, label=name, linewidth=0.9,
+                    linestyle=("-", "--", "-.", ":")[(k // 10) % 4])
+            if not as_ratio:
+                ax.axhline(true, color=color, linestyle=":", linewidth=0.8)
+        if as_ratio:
+            ax.axhline(1.0, color="k", linestyle=":", linewidth=1.0, label="true value")
+            ax.set_ylabel("P^ / P [-]")
+        else:
+            ax.set_ylabel("P^ (dotted: P) [SI]")
+            ax.set_title("near-zero or far-off parameters, in absolute value", fontsize=8)
+
+
 def _draw(kind: str, ax, res) -> None:
     t = res.t
     if kind in ("fig1_1", "fig2_1"):
@@ -84,29 +144,55 @@ def _draw(kind: str, ax, res) -> None:
             line = ax.plot(t, values, label=labels[name])[0]
             ax.axhline(true, color=line.get_color(), linestyle=":", label=f"true {labels[name].split()[0][:-1]}")
         ax.set_ylabel("estimate")
-    elif kind == "estimates":
-        for name, values, true in _estimate_series(res, res.parameter_names):
-            if abs(true) > 1e-9:
-                ax.plot(t, values / true, label=name, linewidth=0.8)
-        ax.axhline(1.0, color="k", linestyle=":")
-        ax.set_ylabel("estimate / true value [-]")
     elif kind == "torque":
         _lines(ax, t, [("tau", res.tau, "-")])
-        ax.set_ylabel("torque [N m]")
+        limit = np.asarray(getattr(res, "torque_limit", np.zeros(0)), dtype=float)
+        finite = np.unique(limit[np.isfinite(limit)])
+        for k, value in enumerate(finite):
+            label = "torque limit" if k == 0 else None
+            ax.axhline(value, color="k", linestyle=":", linewidth=0.8, label=label)
+            ax.axhline(-value, color="k", linestyle=":", linewidth=0.8)
+        ax.set_ylabel("torque [N m] / force [N]")
     else:
         raise ValueError(f"unknown figure kind {kind!r}; choose from {', '.join(FIGURES)}")
 
 
-def plot(res, kind: str, path: str | Path | None = None, title: str | None = None):
-    """One figure of `kind` with its stage strip; saved as PNG if `path` is given."""
-    fig, (ax, strip) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 5.0), gridspec_kw={"height_ratios": [4, 1]})
-    _draw(kind, ax, res)
-    ax.grid(True, alpha=0.3)
+def _legend(ax) -> None:
+    """Inside the axes when it is small, else beside them (off the data)."""
     _, labels = ax.get_legend_handles_labels()
-    if len(labels) <= 12:
+    if not labels:
+        return
+    if len(labels) <= 6:
         ax.legend(loc="best", fontsize=8)
-    ax.set_title(title or CAPTIONS[kind], fontsize=9)
-    _stage_strip(strip, res)
+    else:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + len(labels) // 18,
+                  borderaxespad=0.0)
+
+
+def plot(res, kind: str, path: str | Path | None = None, title: str | None = None, case: str | None = None):
+    """One figure of `kind` with its stage strip; saved as PNG if `path` is given.
+
+    The title is `title`, else `caption(kind, case)`; `estimates` has one panel of ratios P^ / P
+    and, when some parameters are near zero or far off, one of those in absolute value.
+    """
+    heading = title or caption(kind, case)
+    ratio, absolute = estimate_groups(res) if kind == "estimates" else ([], [])
+    panels = 2 if ratio and absolute else 1
+    fig, axes = plt.subplots(panels + 1, 1, sharex=True, figsize=(8.5, 3.0 + 2.0 * panels),
+                             gridspec_kw={"height_ratios": [4] * panels + [1]})
+    data_axes = list(axes[:-1])
+    if kind == "estimates":
+        _draw_estimates(data_axes, res, ratio, absolute)
+    else:
+        _draw(kind, data_axes[0], res)
+    for ax in data_axes:
+        ax.grid(True, alpha=0.3)
+        _legend(ax)
+    data_axes[0].set_title(heading, fontsize=9)
+    if panels == 2:
+        fig.suptitle(heading, fontsize=9)
+        data_axes[0].set_title("P^ / P (1: the true value)", fontsize=8)
+    _stage_strip(axes[-1], res)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=110)

@@ -1,15 +1,19 @@
 """Sweep figures: a results table (sweep.py) -> one summary PNG (matplotlib, Agg, never plt.show()).
 
-Three panels, one colour per controller (and one line style per reference when
-the sweep has several): the convergence rate and the final error against the
-stiffness scale, and the histogram of the final error.  Diverged rows have no
-final error; they are counted in the legends and marked along the top of the
-middle panel.
+One colour per controller and one marker (hatch in the bars) per reference.  Top row:
+the final error against the stiffness scale (a scatter: the axes are often drawn at
+random, and a line between random samples means nothing), the converged fraction in
+bins of the stiffness scale (its distinct values for a grid axis, log-spaced bins for
+a random one; bars labelled with the rows in each bin) and the final-error histogram.
+Below, the final error against each swept gain.  Diverged rows have no final error:
+they are marked x along the top of the scatters and counted in the legend, which sits
+below the panels, off the data.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from pathlib import Path
 
 import matplotlib
@@ -18,68 +22,122 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pyarrow as pa
+from matplotlib import ticker
 
-LINE_STYLES = ("-", "--", ":", "-.")  # one per reference
-MARKERS = ("o", "^", "s", "D")
-MAX_SCALE_POINTS = 30  # more distinct stiffness scales than this (a random axis) are binned
+MARKERS = ("o", "^", "s", "D")  # one per reference
+HATCHES = ("", "//", "..", "xx")
+MAX_GRID_POINTS = 10  # more distinct stiffness scales than this (a random axis) are binned
+SCALE_BINS = 6
+GAIN_COLUMNS = 3  # gain panels per row
 
 
 def _columns(table: pa.Table) -> dict[str, np.ndarray]:
     """Null (not applicable, e.g. the final error of a diverged run) becomes NaN."""
     types = {"controller": str, "reference": str, "stiffness_scale": float, "final_error": float, "diverged": bool,
              "converged": bool}
-    return {name: np.array(table.column(name).to_pylist(), dtype=kind) for name, kind in types.items()}
+    cols = {name: np.array(table.column(name).to_pylist(), dtype=kind) for name, kind in types.items()}
+    for name in table.column_names:
+        if name.startswith("gain_"):
+            cols[name] = np.array(table.column(name).to_pylist(), dtype=float)
+    return cols
 
 
-def _scale_bins(scales: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(bin of each row, bin centre): the distinct scales, or log-spaced bins when there are many."""
+def _scale_bins(scales: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """(bin of each row, bin label): the distinct scales of a grid axis, log-spaced bins of a random one."""
     distinct = np.unique(scales)
-    if distinct.size <= MAX_SCALE_POINTS:
-        return np.searchsorted(distinct, scales), distinct
-    edges = np.geomspace(distinct[0], distinct[-1] * (1 + 1e-12), MAX_SCALE_POINTS // 2 + 1)
-    return np.clip(np.searchsorted(edges, scales, side="right") - 1, 0, edges.size - 2), np.sqrt(edges[:-1] * edges[1:])
+    if distinct.size <= MAX_GRID_POINTS:
+        return np.searchsorted(distinct, scales), [f"{v:.3g}" for v in distinct]
+    edges = np.geomspace(distinct[0], distinct[-1] * (1 + 1e-12), SCALE_BINS + 1)
+    which = np.clip(np.searchsorted(edges, scales, side="right") - 1, 0, SCALE_BINS - 1)
+    return which, [f"{a:.2g}-{b:.2g}" for a, b in zip(edges[:-1], edges[1:])]
+
+
+def _swept_gains(cols: dict) -> tuple[list[str], dict[str, float]]:
+    """(gains that vary over the table, gains held at one value)."""
+    swept, fixed = [], {}
+    for name in (k for k in cols if k.startswith("gain_")):
+        values = cols[name][np.isfinite(cols[name])]
+        if np.unique(values).size > 1:
+            swept.append(name)
+        elif values.size:
+            fixed[name[5:]] = float(values[0])
+    return swept, fixed
+
+
+def _scatter(ax, x: np.ndarray, cols: dict, groups: list, converged_below: float) -> None:
+    for mine, style in groups:
+        ok = mine & ~cols["diverged"]
+        ax.scatter(x[ok], cols["final_error"][ok], s=10, alpha=0.7, color=style["color"], marker=style["marker"])
+        gone = mine & cols["diverged"]
+        ax.scatter(x[gone], np.full(gone.sum(), 0.97), marker="x", s=16, color=style["color"],
+                   transform=ax.get_xaxis_transform())
+    ax.axhline(converged_below, color="k", linestyle=":", linewidth=1)
+    ax.set(xscale="log", yscale="log", ylabel="final error [rad]")
+    ax.xaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))  # a narrow log range: 0.3 ... 3
+    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+    ax.grid(True, alpha=0.3)
 
 
 def summary_figure(table: pa.Table, path: str | Path, converged_below: float, robot: str = "") -> Path:
-    """Convergence rate and final error vs stiffness scale per controller (and reference), final-error histograms."""
+    """Final error vs stiffness scale and each swept gain, binned convergence rate, final-error histogram."""
     cols = _columns(table)
-    fig, (rate_ax, error_ax, hist_ax) = plt.subplots(1, 3, figsize=(15, 4.6))
-    which, centres = _scale_bins(cols["stiffness_scale"]) if cols["controller"].size else (np.zeros(0, int), [])
-    finite = cols["final_error"][np.isfinite(cols["final_error"]) & (cols["final_error"] > 0)]
-    bins = np.geomspace(max(finite.min(), 1e-12), finite.max() * 1.01, 40) if finite.size > 1 else 20
+    swept, fixed = _swept_gains(cols)
+    gain_rows = math.ceil(len(swept) / GAIN_COLUMNS)
+    fig = plt.figure(figsize=(15, 4.4 + 3.4 * gain_rows))
+    grid = fig.add_gridspec(1 + gain_rows, GAIN_COLUMNS, height_ratios=[1.2] + [1.0] * gain_rows)
+    error_ax, rate_ax, hist_ax = (fig.add_subplot(grid[0, k]) for k in range(3))
     controllers = list(dict.fromkeys(cols["controller"].tolist()))
     references = list(dict.fromkeys(cols["reference"].tolist()))
+    groups, handles = [], []
     for controller, ref in itertools.product(controllers, references):
         mine = (cols["controller"] == controller) & (cols["reference"] == ref)
         if not mine.any():
             continue
-        label = controller if len(references) == 1 else f"{controller}, {ref}"
-        style = {"color": f"C{controllers.index(controller)}", "linestyle": LINE_STYLES[references.index(ref) % 4]}
+        style = {"color": f"C{controllers.index(controller)}", "marker": MARKERS[references.index(ref) % 4],
+                 "hatch": HATCHES[references.index(ref) % 4]}
+        groups.append((mine, style))
+        label = (f"{controller}, {ref}: {int(cols['converged'][mine].sum())} converged, "
+                 f"{int(cols['diverged'][mine].sum())} diverged of {int(mine.sum())}")
+        handles.append(plt.Line2D([], [], color=style["color"], marker=style["marker"], linestyle="", label=label))
+    handles.append(plt.Line2D([], [], color="k", linestyle=":", label=f"converged below {converged_below:g} rad"))
+    handles.append(plt.Line2D([], [], color="k", marker="x", linestyle="", label="diverged (no final error)"))
+
+    _scatter(error_ax, cols["stiffness_scale"], cols, groups, converged_below)
+    error_ax.set(xlabel="stiffness scale K / K_description [-]", title="final error vs stiffness")
+
+    which, labels = _scale_bins(cols["stiffness_scale"]) if cols["controller"].size else (np.zeros(0, int), [])
+    width = 0.8 / max(len(groups), 1)
+    for g, (mine, style) in enumerate(groups):
         rates = [cols["converged"][mine & (which == k)].mean() if np.any(mine & (which == k)) else np.nan
-                 for k in range(len(centres))]
-        rate_ax.plot(centres, rates, marker="o", markersize=3, label=label, **style)
-        ok = mine & ~cols["diverged"]
-        error_ax.scatter(cols["stiffness_scale"][ok], cols["final_error"][ok], s=8, alpha=0.6,
-                         color=style["color"], marker=MARKERS[references.index(ref) % 4], label=label)
-        gone = mine & cols["diverged"]
-        error_ax.scatter(cols["stiffness_scale"][gone], np.full(gone.sum(), 0.97), marker="x", s=14,
-                         color=style["color"], transform=error_ax.get_xaxis_transform())
-        errors = cols["final_error"][ok]
-        hist_ax.hist(errors[errors > 0], bins=bins, histtype="step", **style,
-                     label=f"{label} ({gone.sum()} of {mine.sum()} diverged)")
-    rate_ax.set(xscale="log", ylim=(-0.05, 1.05), xlabel="stiffness scale K / K_description [-]",
-                ylabel="converged fraction [-]", title="convergence rate")
-    error_ax.set(xscale="log", yscale="log", xlabel="stiffness scale K / K_description [-]",
-                 ylabel="final error [rad]", title="final error (x along the top: diverged)")
+                 for k in range(len(labels))]
+        x = np.arange(len(labels)) - 0.4 + width * (g + 0.5)
+        rate_ax.bar(x, rates, width, color=style["color"], hatch=style["hatch"], edgecolor="white", alpha=0.85)
+        rate_ax.scatter(x, rates, s=12, color=style["color"], marker=style["marker"], zorder=3)  # 0 shows too
+    counts = [int(np.sum(which == k)) for k in range(len(labels))]
+    rate_ax.set_xticks(np.arange(len(labels)), [f"{lab}\n(n={c})" for lab, c in zip(labels, counts)], fontsize=7)
+    rate_ax.set(ylim=(-0.03, 1.05), xlabel="stiffness scale K / K_description [-] (bins)",
+                ylabel="converged fraction [-]", title="convergence rate per stiffness bin")
+    rate_ax.grid(True, axis="y", alpha=0.3)
+
+    finite = cols["final_error"][np.isfinite(cols["final_error"]) & (cols["final_error"] > 0)]
+    bins = np.geomspace(max(finite.min(), 1e-12), finite.max() * 1.01, 30) if finite.size > 1 else 20
+    for mine, style in groups:
+        errors = cols["final_error"][mine & ~cols["diverged"]]
+        hist_ax.hist(errors[errors > 0], bins=bins, histtype="step", color=style["color"],
+                     linestyle=("-", "--", ":", "-.")[MARKERS.index(style["marker"])])
+    hist_ax.axvline(converged_below, color="k", linestyle=":", linewidth=1)
     hist_ax.set(xscale="log", xlabel="final error [rad]", ylabel="simulations", title="final error histogram")
-    for ax in (error_ax, hist_ax):
-        (ax.axhline if ax is error_ax else ax.axvline)(converged_below, color="k", linestyle=":", linewidth=1,
-                                                        label=f"converged below {converged_below:g} rad")
-    for ax in (rate_ax, error_ax, hist_ax):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(f"{robot} sweep: {table.num_rows} simulations", fontsize=10)
-    fig.tight_layout()
+    hist_ax.grid(True, alpha=0.3)
+
+    for k, name in enumerate(swept):
+        ax = fig.add_subplot(grid[1 + k // GAIN_COLUMNS, k % GAIN_COLUMNS], sharey=error_ax)
+        _scatter(ax, cols[name], cols, groups, converged_below)
+        ax.set(xlabel=f"{name[5:]} (swept gain)", title=f"final error vs {name[5:]}")
+    held = ", ".join(f"{k} = {v:.3g}" for k, v in fixed.items())
+    fig.suptitle(f"{robot} sweep: {table.num_rows} simulations" + (f" (held: {held})" if held else ""), fontsize=10)
+    fig.legend(handles=handles, loc="lower center", ncol=min(3, len(handles)), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.04 + 0.02 * math.ceil(len(handles) / 3), 1, 0.97))
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)

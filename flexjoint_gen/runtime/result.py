@@ -70,11 +70,12 @@ class SimulationResult:
         """Motor error against the estimated desired motor position, e_m^ = q_md^ - q_m (eq 35)."""
         return self.qmd_hat - self.qm
 
-    def plot(self, kind: str, path: str | Path | None = None, title: str | None = None):
-        """Paper-style figure (see flexjoint_gen.plotting.figures.FIGURES); returns the matplotlib Figure."""
+    def plot(self, kind: str, path: str | Path | None = None, title: str | None = None, case: str | None = None):
+        """Paper-style figure (see flexjoint_gen.plotting.figures.FIGURES) titled for `case` (runtime/cases.py)
+        unless `title` is given; returns the matplotlib Figure."""
         from ..plotting import figures
 
-        return figures.plot(self, kind, path, title)
+        return figures.plot(self, kind, path, title, case)
 
     def to_csv(self, path: str | Path, every: int = 1) -> None:
         """Every array as columns, one row per `every`-th sample (every = 10 at 5 kHz: a 500 Hz log)."""

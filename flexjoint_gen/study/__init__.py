@@ -28,6 +28,7 @@ import pyarrow as pa
 
 from ..errors import OutputError, SpecError
 from ..pipeline import cached_package_dir
+from ..plotting.figures import caption
 from ..plotting.sweep_figures import summary_figure
 from ..runtime.cases import reference
 from ..runtime.package import load_package
@@ -133,9 +134,9 @@ def write_figures(folder: Path, table: pa.Table, pkg, spec: SweepSpec, samples: 
             continue
         status = (f"diverged at t = {res.t[-1] + spec.Ts:.2f} s" if res.diverged
                   else f"final error {res.metrics['final_error']:.2e} rad")
-        title = (f"worst {rank}: sample {index} ({sample.controller}, {sample.switching}, {sample.reference}, "
+        title = (f"worst {rank}: sample {index} ({sample.controller}, {sample.switching}, "
                  f"K x {sample.stiffness_scale:.3g}): {status}")
         for kind in replay_figures(sample):
             paths.append(folder / f"worst{rank}-sample{index:07d}-{kind}.png")
-            res.plot(kind, paths[-1], title=title)
+            res.plot(kind, paths[-1], title=f"{caption(kind, sample.reference)}\n{title}")
     return tuple(paths)
