@@ -137,7 +137,8 @@ def summary_figure(table: pa.Table, path: str | Path, converged_below: float, ro
     held = ", ".join(f"{k} = {v:.3g}" for k, v in fixed.items())
     fig.suptitle(f"{robot} sweep: {table.num_rows} simulations" + (f" (held: {held})" if held else ""), fontsize=10)
     fig.legend(handles=handles, loc="lower center", ncol=min(3, len(handles)), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.04 + 0.02 * math.ceil(len(handles) / 3), 1, 0.97))
+    height = fig.get_size_inches()[1]
+    fig.tight_layout(rect=(0, (0.2 + 0.17 * math.ceil(len(handles) / 3)) / height, 1, 1 - 0.35 / height))
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
