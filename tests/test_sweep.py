@@ -230,9 +230,10 @@ def test_resume_skips_finished_samples(reference_run, robot, client, tmp_path, s
                  on_part=stop_after_three_parts)
     first = {p: p.stat().st_mtime_ns for p in (out / "parts").glob("part-*.parquet")}
     assert len(first) == 3 and not (out / "results.parquet").exists()
+    finished = sum(pq.read_metadata(p).num_rows for p in first)  # batches differ in size (their groups do)
     (out / "parts" / ".part-0000099.parquet.1.tmp").write_bytes(b"half a file")  # a writer killed mid-write
     resumed = sw.sweep(robot, _spec(SMALL), out, scheduler=client, quiet=True, figures=False)
-    assert resumed.skipped == 12 and resumed.computed == 28, (resumed.skipped, resumed.computed)
+    assert (resumed.skipped, resumed.computed) == (finished, 40 - finished), (resumed.skipped, resumed.computed)
     assert resumed.table.equals(expected)
     assert all(p.stat().st_mtime_ns == t for p, t in first.items()), "a finished part was rewritten"
     # lose some parts at random: exactly their samples are simulated again
