@@ -5,7 +5,7 @@ Levels, for panda_regressor, panda_motor_reference and panda_stage1_control:
 (a) one Python call with numpy arguments (CasADi SX virtual machine; the
     argument conversion dominates);
 (b) inside CasADi, per element of `f.map(10000)`: the SX virtual machine, and
-    `casadi.external` of the shared library from `flexjoint_gen.cexport`
+    `casadi.external` of the shared library from `flexjoint_gen.codegen.c_export`
     compiled -O1 (the whole package) and -O2 (the three functions only);
 (c) pure C: the CasADi C API called in a loop of 1e5..1e6 iterations by a small
     harness (template bench/c_harness/harness.c.in, built in a temporary

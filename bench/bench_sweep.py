@@ -1,7 +1,7 @@
 """Sweep throughput on a LocalCluster with 1 and 2 worker processes; prints a Markdown table.
 
 For each robot the cluster is started, every worker is warmed up (the compiled chunk
-Function loaded or compiled, via `client.run`), then `flexjoint_gen.sweep.sweep` runs a
+Function loaded or compiled, via `client.run`), then `flexjoint_gen.study.sweep` runs a
 fresh sweep on it `--repeats` times.  "sim phase" is SweepResult.seconds (first submit to
 last part file written, the Parquet writes included); "end to end" is the whole `sweep()`
 call (package generation, sample table, results.parquet; no figures, no cluster start);
@@ -10,7 +10,8 @@ Diverged samples stop early and would flatter the rate, so the table counts them
 The machine's own ceiling is printed first: a pure-Python busy loop in 1 and in 2
 processes at once (on a shared or throttled host two processes may not get two cores).
 
-    python bench/bench_sweep.py [--samples 2000] [--panda-samples 8] [--repeats 3] [--skip-panda]
+    python bench/bench_sweep.py [--samples 2000] [--panda-samples 8] [--panda-t-end 2] [--repeats 3] [--skip-panda]
+    python bench/bench_sweep.py --samples 200 --panda-samples 200 --panda-t-end 10 --panda-batch 25 --repeats 1
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from distributed import Client, LocalCluster
 from flexjoint_gen import study as sw
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.runtime.package import load_package
+from flexjoint_gen.study.batches import BatchJob
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -39,7 +41,7 @@ def specs(args) -> dict[str, tuple[Path, dict]]:
               "axes": {"controller": "adaptive", "reference": ["regulation", "tracking"],
                        "estimate_error": {"uniform": [-0.3, 0.3]}}}
     # the Panda's adaptive loop diverges within 0.5 s with the default gains; the PD baseline runs the full 2 s
-    panda = {"samples": args.panda_samples, "seed": 1, "t_end": 2.0, "batch": 2,
+    panda = {"samples": args.panda_samples, "seed": 1, "t_end": args.panda_t_end, "batch": args.panda_batch,
              "axes": {"controller": "adaptive", "reference": "point_to_point"}}  # Ts: the robot's 1 kHz
     out = {"single_link": (ROOT / "robots" / "single_link.toml", single)}
     if not args.skip_panda:
@@ -53,7 +55,7 @@ def warm(client: Client, robot: Path, spec: sw.SweepSpec) -> None:
     spec = spec.for_robot(pkg)
     samples = sw.sample_inputs(spec, pkg)
     for job in sw.batch_jobs(spec, str(Path(pkg.__file__).parent), samples):
-        client.run(sw.run_batch, sw.BatchJob(**{**job.__dict__, "samples": job.samples[:1]}))
+        client.run(sw.run_batch, BatchJob(**{**job.__dict__, "samples": job.samples[:1]}))
 
 
 def measure(robot: Path, table: dict, workers: int, repeats: int) -> dict:
@@ -98,7 +100,9 @@ def cpu_ceiling() -> tuple[float, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=2000, help="single-link samples (20 s each)")
-    parser.add_argument("--panda-samples", type=int, default=8, help="Panda samples (2 s each)")
+    parser.add_argument("--panda-samples", type=int, default=8, help="Panda samples")
+    parser.add_argument("--panda-t-end", type=float, default=2.0, help="simulated seconds per Panda sample")
+    parser.add_argument("--panda-batch", type=int, default=2, help="Panda samples per dask task")
     parser.add_argument("--repeats", type=int, default=3, help="timed sweeps per setting (median reported)")
     parser.add_argument("--skip-panda", action="store_true")
     args = parser.parse_args(argv)

@@ -2,7 +2,7 @@
 
 The paper tunes only its single link (bench/tune_single_link.py). This script finds one gain set per
 multi-joint robot, stored in the `[controller]` table at the end of robots/<robot>.toml, for
-two cases of flexjoint_gen.cases.reference:
+two cases of flexjoint_gen.runtime.cases.reference:
     point_to_point  septic rest-to-rest move 0 -> 0.5 rad on every joint over the first half of the run
     sines           a sum of two sines per joint (starts at q_d(0) = 0 with q_d'(0) != 0)
 run for t_end = 10 s / 20 s (planar_2r) and 8 s / 10 s (panda).

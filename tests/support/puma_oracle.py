@@ -126,14 +126,15 @@ def main():
     out["B_vs_pinocchio_rel"] = worst
     # --- cross-check C against flexjoint_gen's robots/puma560.toml
     try:
-        from flexjoint_gen.regressor import derive_regressor, numeric_regressor
-        from flexjoint_gen.robot import load_robot
+        from support.symbolic import derive_regressor
+
+        from flexjoint_gen.description import load_robot
 
         import flexjoint_gen
         toml = Path(flexjoint_gen.__file__).resolve().parent.parent / "robots" / "puma560.toml"
         robot = load_robot(toml)
         m = derive_regressor(robot)
-        y = numeric_regressor(m, m.base_columns())
+        y = m.numeric(m.base_columns())
         worst = 0.0
         for qname in ("qz", "qn"):
             q = getattr(p560, qname)
