@@ -126,11 +126,9 @@ def main():
     out["B_vs_pinocchio_rel"] = worst
     # --- cross-check C against flexjoint_gen's robots/puma560.toml
     try:
-        from support.symbolic import derive_regressor
-
-        from flexjoint_gen.description import load_robot
-
         import flexjoint_gen
+        from flexjoint_gen.description import load_robot
+        from support.symbolic import derive_regressor
         toml = Path(flexjoint_gen.__file__).resolve().parent.parent / "robots" / "puma560.toml"
         robot = load_robot(toml)
         m = derive_regressor(robot)
