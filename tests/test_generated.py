@@ -59,7 +59,9 @@ def state_size(n: int, r: int) -> int:
 
 
 def setting_size(n: int, r: int) -> int:
-    return 15 * n + 2 * r + 4  # 12 joint vectors, K floor, torque limit and Gamma's 2n; Gamma's r and Lambda; 4 scalars
+    # 12 joint vectors, K floor, torque limit, K nominal and Gamma's 2n; Gamma's r, Lambda, P nominal and
+    # scale; 6 scalars (eps, eps_hi, Ts, rule, xi_freeze, box)
+    return 16 * n + 4 * r + 6
 
 
 def input_size(name: str, n: int, r: int) -> int:

@@ -68,6 +68,10 @@ class ControllerConfig:
     known: tuple[str, ...] = ("motor_inertia", "motor_damping")
     Ts: float = 0.01  # sampling time of the controller (the paper: 0.01 s)
     automatic: tuple[str, ...] = ()  # the settings the table left out: robot-scaled defaults
+    xi_in_stage2: str = "integrate"  # safeguard: "freeze" stops xi in stage 2 (anti-windup)
+    estimate_box: float = 0.0  # safeguard: > 0 projects P^, K^ onto a box around the nominal values
+    P_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the description's P and K
+    K_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def with_overrides(self, **kwargs) -> "ControllerConfig":
         return replace(self, **kwargs)
@@ -80,7 +84,8 @@ class ControllerConfig:
         return {"known": list(self.known), "switching": self.switching, "Ts": self.Ts, "eps": self.eps,
                 "eps_hi": self.eps_hi, "mu_min": _floats(self.mu_min), "mu_max": _floats(self.mu_max),
                 "gains": {k: _floats(v) for k, v in gains.items()},
-                "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)}}
+                "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)},
+                "safeguards": {"xi_in_stage2": self.xi_in_stage2, "estimate_box": self.estimate_box}}
 
     def settings(self, motor_inertia, motor_damping, Ts: float | None = None,
                  torque_limit=None) -> dict[str, np.ndarray]:
@@ -96,7 +101,11 @@ class ControllerConfig:
                 "pd_kd": g.pd_kd, "eps": np.array([self.eps]), "eps_hi": np.array([self.eps_hi]),
                 "Ts": np.array([self.Ts if Ts is None else Ts]), "K_floor": K_FLOOR_FRACTION * self.K_hat0,
                 "torque_limit": torque_limits(torque_limit, len(self.K_hat0)),
-                "rule": np.array([float(SWITCHING_RULES.index(self.switching))])}
+                "rule": np.array([float(SWITCHING_RULES.index(self.switching))]),
+                "xi_freeze": np.array([1.0 if self.xi_in_stage2 == "freeze" else 0.0]),
+                "box": np.array([self.estimate_box]), "P_nominal": self.P_nominal,
+                "P_scale": np.maximum(np.abs(self.P_nominal), 1e-2 * max(np.abs(self.P_nominal).max(initial=0), 1e-12)),
+                "K_nominal": self.K_nominal}
 
     def initial_state(self) -> dict[str, np.ndarray]:
         """z at t = 0 by field name (laws/controller.py: state_fields): xi = 0, the estimates, stage 1."""
@@ -184,11 +193,12 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     """Validated settings for an arm from a `[controller]`-style table (robot-scaled defaults filled in)."""
     table = dict(table)
     n, r = arm.n, len(arm.base_names)
-    allowed = {"known", "switching", "eps", "eps_hi", "mu_min", "mu_max", "gains", "initial_estimates", "Ts"}
+    allowed = {"known", "switching", "eps", "eps_hi", "mu_min", "mu_max", "gains", "initial_estimates", "Ts",
+               "safeguards"}
     for key in table:
         if key not in allowed:
             raise ConfigError([f"{source}.{key}: unknown field (allowed: {', '.join(sorted(allowed))})"])
-    for key in ("gains", "initial_estimates"):
+    for key in ("gains", "initial_estimates", "safeguards"):
         if not isinstance(table.get(key, {}), dict):
             raise ConfigError([f"{source}.{key}: must be a table ([{source}.{key}])"])
     known_list = table.get("known", ["motor_inertia", "motor_damping"])
@@ -221,7 +231,25 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     p0, k0 = _initial_estimates(arm, table.get("initial_estimates", {}), known, f"{source}.initial_estimates")
     gains = Gains(joint["kv1"], joint["kv2"], joint["kd1"], joint["kd2"], joint["kD"], gamma, lam,
                   joint["pd_kp"], joint["pd_kd"])
-    return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts, automatic)
+    xi_in_stage2, box = _safeguards(table.get("safeguards", {}), f"{source}.safeguards")
+    return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts, automatic,
+                            xi_in_stage2, box, np.asarray(arm.base_values, dtype=float),
+                            np.asarray(arm.stiffness, dtype=float))
+
+
+def _safeguards(table: dict, source: str) -> tuple[str, float]:
+    """`xi_in_stage2` ("integrate", the paper; or "freeze") and `estimate_box` (0: off; f > 0: P^ within
+    P +- f max(|P|, 1 % of max |P|), K^ within K / (1 + f) .. K (1 + f))."""
+    for key in table:
+        if key not in ("xi_in_stage2", "estimate_box"):
+            raise ConfigError([f"{source}.{key}: unknown field (allowed: estimate_box, xi_in_stage2)"])
+    xi = table.get("xi_in_stage2", "integrate")
+    if xi not in ("integrate", "freeze"):
+        raise ConfigError([f"{source}.xi_in_stage2: must be \"integrate\" or \"freeze\", got {xi!r}"])
+    box = table.get("estimate_box", 0.0)
+    if not _is_numeric(box) or np.ndim(box) != 0 or not math.isfinite(float(box)) or float(box) < 0:
+        raise ConfigError([f"{source}.estimate_box: must be a finite number >= 0 (0: off), got {box!r}"])
+    return xi, float(box)
 
 
 def _check_known(known, arm: ArmData, source: str) -> None:

@@ -48,7 +48,8 @@ def setting_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
     """Layout of theta: everything the controller needs besides y, ref and z."""
     return (("Dm", n), ("Bm", n), ("kv1", n), ("kv2", n), ("kd1", n), ("kd2", n), ("kD", n),
             ("Gamma", r + 2 * n), ("Lambda", r), ("mu_min", n), ("mu_max", n), ("pd_kp", n), ("pd_kd", n),
-            ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("torque_limit", n), ("rule", 1))
+            ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("torque_limit", n), ("rule", 1),
+            ("xi_freeze", 1), ("box", 1), ("P_nominal", r), ("P_scale", r), ("K_nominal", n))
 
 
 def split(vector: SX, fields) -> dict[str, SX]:
@@ -76,7 +77,11 @@ class _Sample:
         return signals(ctx, self.inputs["y"], self.ref, z["P_hat"], z["Kl_hat"], th["kv1"], th["kv2"])
 
     def z_next(self, sig: Signals, estimates: list[SX], stage: SX) -> SX:
-        return ca.vertcat(self.z["xi"] + self.theta["Ts"] * (sig.s - sig.sm), *estimates, stage)
+        """xi integrates s - s_m (eq 16), except in pure stage-2 samples with the xi_freeze safeguard
+        (anti-windup: stage 2 never uses xi, eq 40)."""
+        frozen = ca.logic_and(self.theta["xi_freeze"] > 0.5, stage > 1.999)
+        xi = self.z["xi"] + ca.if_else(frozen, 0, self.theta["Ts"]) * (sig.s - sig.sm)
+        return ca.vertcat(xi, *estimates, stage)
 
     def outputs(self, tau: SX, sig: Signals, estimates: list[SX], stage: SX, qmd: SX) -> dict:
         return {"tau": saturate(tau, self.theta["torque_limit"]), "z_next": self.z_next(sig, estimates, stage),
@@ -102,6 +107,24 @@ def blend_weight(norm2: SX, eps: SX, eps_hi: SX) -> SX:
     return ca.fmin(ca.fmax((norm2 - eps) / ca.fmax(eps_hi - eps, 1e-300), 0), 1)
 
 
+def project_estimates(th: dict[str, SX], p: SX, kl: SX, km: SX) -> list[SX]:
+    """After the Euler step: K^ >= K floor (ERRATA 3); with the estimate_box safeguard (box > 0) the
+    projection onto the box P_nominal +- box P_scale, K_nominal / (1 + box) .. K_nominal (1 + box).
+
+    The projection of the Euler-updated estimate onto a convex set containing the truth never
+    increases the distance to it, so the Lyapunov terms of the estimation errors keep their sign.
+    """
+    box = th["box"]
+    on = box > 0
+    p_box = ca.fmin(ca.fmax(p, th["P_nominal"] - box * th["P_scale"]), th["P_nominal"] + box * th["P_scale"])
+    k_lo = ca.if_else(on, ca.fmax(th["K_floor"], th["K_nominal"] / (1 + box)), th["K_floor"])
+
+    def k_box(k: SX) -> SX:
+        return ca.if_else(on, ca.fmin(ca.fmax(k, k_lo), th["K_nominal"] * (1 + box)), ca.fmax(k, th["K_floor"]))
+
+    return [ca.if_else(on, p_box, p), k_box(kl), k_box(km)]
+
+
 def adaptive_step(ctx: LawContext) -> ca.Function:
     """The two-stage adaptive controller (eqs 33-41) with the switching rule theta["rule"]."""
     sample = _Sample(ctx)
@@ -119,7 +142,7 @@ def adaptive_step(ctx: LawContext) -> ca.Function:
     rate = ca.if_else(blend, sigma * rate1 + (1 - sigma) * rate2, ca.if_else(first, rate1, rate2))
     pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"]) + th["Ts"] * rate
     r, n = ctx.r, ctx.n
-    estimates = [pe[:r], ca.fmax(pe[r:r + n], th["K_floor"]), ca.fmax(pe[r + n:], th["K_floor"])]
+    estimates = project_estimates(th, pe[:r], pe[r:r + n], pe[r + n:])
     stage = ca.if_else(blend, 2 - sigma, ca.if_else(first, 1, 2))  # the blend logs 2 - sigma
     return ctx.fn("adaptive_step", sample.inputs, sample.outputs(tau, sig, estimates, stage, sig.qmd))
 

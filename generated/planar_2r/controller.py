@@ -14,9 +14,10 @@ of the integral xi, all inside the generated Function `planar_2r_<controller>_st
 Keyword overrides use the names of the description's `[controller]` table: `switching`,
 `eps`, `eps_hi`, `mu_min`, `mu_max`, `Ts`, the gains (`kv1`, `kv2`, `kd1`, `kd2`, `kD`,
 `pd_kp`, `pd_kd`, `gamma`, `lambda`; also as `gains={...}`),
-`initial_estimates={"P": [...], "K": [...]}` and `torque_limit` (|tau| per joint, default
-the description's TORQUE_LIMIT, inf where none: the step clips tau to it).  Robot-scaled defaults are not re-derived
-when Ts is overridden.
+`initial_estimates={"P": [...], "K": [...]}`, `torque_limit` (|tau| per joint, default
+the description's TORQUE_LIMIT, inf where none: the step clips tau to it) and the
+safeguards `estimate_box` and `xi_in_stage2` (`[controller.safeguards]`).  Robot-scaled
+defaults are not re-derived when Ts is overridden.
 """
 
 import json
@@ -30,9 +31,9 @@ _MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="u
 _SETTINGS = _MODEL["controller"]
 _LAYOUT = _SETTINGS["step"]
 _N = _MODEL["n_joints"]
-_FIXED = ("Dm", "Bm", "rule")  # from the description, or set by `switching`
-_ALIASES = {"gamma": "Gamma", "lambda": "Lambda"}
-_NONNEGATIVE = ("Gamma", "Lambda")
+_FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_nominal", "P_scale", "K_nominal")  # description, or named below
+_ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
+_NONNEGATIVE = ("Gamma", "Lambda", "box")
 _ANY_SIGN = ("mu_min", "mu_max")
 _MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
 K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (ERRATA 3)
@@ -111,6 +112,11 @@ def _measurement(name, value):
 
 
 def _override(settings, key, value):
+    if key == "xi_in_stage2":  # safeguard: "freeze" stops xi in stage 2
+        if value not in ("integrate", "freeze"):
+            raise ValueError(f"Controller: xi_in_stage2 must be 'integrate' or 'freeze', got {value!r}")
+        settings["xi_freeze"] = np.array([1.0 if value == "freeze" else 0.0])
+        return
     if key == "switching":
         rules = _LAYOUT["switching_rules"]
         if value not in rules:
@@ -119,7 +125,8 @@ def _override(settings, key, value):
         return
     name = _ALIASES.get(key, key)
     if name not in settings or name in _FIXED:
-        allowed = sorted({"switching", "gamma", "lambda"} | set(settings) - set(_FIXED) - {"Gamma", "Lambda"})
+        allowed = sorted({"switching", "gamma", "lambda", "estimate_box", "xi_in_stage2"}
+                         | set(settings) - set(_FIXED) - {"Gamma", "Lambda", "box"})
         raise ValueError(f"Controller: unknown setting {key!r} (allowed: {', '.join(allowed)})")
     size = settings[name].size
     arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()

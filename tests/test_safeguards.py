@@ -1,0 +1,74 @@
+"""Safeguards of the paper's law (`[controller.safeguards]`): xi anti-windup in stage 2, and the
+projection of P^, K^ onto a box around the description's values. Off by default (the paper's law)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import assert_close, generated
+
+from flexjoint_gen.errors import ConfigError
+from flexjoint_gen.runtime import SimulationDiverged, simulate
+from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.config import controller_config
+from flexjoint_gen.runtime.references import as_reference
+
+
+def run(table: dict, stiffness_scale: float = 1.0, t_end: float = 6.0, gains: dict | None = None):
+    pkg = generated("single_link")
+    cfg = controller_config(pkg, pkg.MODEL["controller"]["table"] | table
+                            | ({"gains": pkg.MODEL["controller"]["table"]["gains"] | gains} if gains else {}))
+    try:
+        res = simulate(pkg, reference("tracking", 1, t_end), config=cfg, t_end=t_end, progress=False,
+                       plant={"K": stiffness_scale * pkg.STIFFNESS})
+    except SimulationDiverged as exc:
+        res = exc.result
+    return pkg, res
+
+
+def test_xi_is_frozen_in_stage_2_only_when_asked():
+    _, res = run({"safeguards": {"xi_in_stage2": "freeze"}})
+    stage2 = np.flatnonzero(res.stage[:-1] == 2)
+    stage1 = np.flatnonzero(res.stage[:-1] == 1)
+    assert stage2.size > 50 and stage1.size > 50
+    np.testing.assert_array_equal(res.xi[stage2 + 1], res.xi[stage2])
+    assert np.any(res.xi[stage1 + 1] != res.xi[stage1])
+    _, paper = run({})
+    moved = np.flatnonzero(paper.stage[:-1] == 2)
+    assert np.any(paper.xi[moved + 1] != paper.xi[moved])  # the paper's law integrates xi in stage 2 too
+
+
+def test_estimates_stay_in_the_box():
+    """Fast adaptation drives P^ and K^ away (the paper's law then diverges); a box of factor 0.5 holds them."""
+    fast = {"gamma": 5.0, "lambda": 5.0}
+    pkg, free = run({}, gains=fast)
+    _, boxed = run({"safeguards": {"estimate_box": 0.5}}, gains=fast)
+    assert free.diverged and not boxed.diverged
+    p, k = pkg.BASE_PARAMETER_VALUES, pkg.STIFFNESS
+    scale = np.maximum(np.abs(p), 1e-2 * np.abs(p).max())
+    assert np.any(np.abs(free.P_hat - p) > 0.5 * scale + 1e-12), "the test needs drift without the box"
+    assert np.all(np.abs(boxed.P_hat - p) <= 0.5 * scale + 1e-12)
+    assert np.all(boxed.Kl_hat >= k / 1.5 - 1e-12) and np.all(boxed.Kl_hat <= 1.5 * k + 1e-12)
+
+
+def test_controller_runs_the_same_safeguards():
+    table = {"safeguards": {"xi_in_stage2": "freeze", "estimate_box": 0.5}}
+    pkg, res = run(table, gains={"gamma": 5.0, "lambda": 5.0}, t_end=3.0)
+    refs = as_reference(reference("tracking", 1, 3.0), 1)(res.t)
+    ctl = pkg.Controller(xi_in_stage2="freeze", estimate_box=0.5, gamma=5.0, **{"lambda": 5.0})
+    for k in range(res.nsamples):
+        tau = ctl.step(res.q[k], res.dq[k], res.qm[k], res.dqm[k], refs[:, k])
+        assert_close(tau, res.tau[k], 1e-9, f"tau at sample {k}")
+
+
+@pytest.mark.parametrize("safeguards, words", [
+    ({"xi_in_stage2": "sometimes"}, ["xi_in_stage2", "freeze"]),
+    ({"estimate_box": -1.0}, ["estimate_box", ">= 0"]),
+    ({"projection": 1.0}, ["safeguards.projection", "unknown field"]),
+])
+def test_bad_safeguards_are_config_errors(safeguards, words):
+    pkg = generated("single_link")
+    with pytest.raises(ConfigError) as info:
+        controller_config(pkg, {"safeguards": safeguards})
+    for word in words:
+        assert word in str(info.value)
