@@ -60,9 +60,9 @@ def controller_description(model: RegressorModel, controller: ControllerConfig) 
 
 
 def _per_controller(controller: ControllerConfig, model: RegressorModel) -> dict[str, ControllerConfig]:
-    """The baselines (known, pd_gravity) start from, and keep, the true P and K."""
-    truth = controller.with_overrides(P_hat0=model.base.values, K_hat0=model.robot.flexibility("stiffness"))
-    return {name: controller if name == "adaptive" else truth for name in CONTROLLERS}
+    """Each controller's settings with the description's values as the true plant."""
+    p, k = model.base.values, model.robot.flexibility("stiffness")
+    return {name: controller.for_controller(name, p, k) for name in CONTROLLERS}
 
 
 def model_description(model: RegressorModel, sources: list[FunctionSource], controller: ControllerConfig) -> dict:

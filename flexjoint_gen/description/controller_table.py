@@ -76,6 +76,13 @@ class ControllerConfig:
     def with_overrides(self, **kwargs) -> "ControllerConfig":
         return replace(self, **kwargs)
 
+    def for_controller(self, controller: str, P, K) -> "ControllerConfig":
+        """The settings `controller` runs with: the baselines (known, pd_gravity) know the true plant,
+        so their z starts at, and keeps, P and K; the adaptive controller starts at P^(0), K^(0)."""
+        if controller == "adaptive":
+            return self
+        return replace(self, P_hat0=np.asarray(P, dtype=float), K_hat0=np.asarray(K, dtype=float))
+
     def to_table(self) -> dict:
         """The resolved settings as an explicit `[controller]` table (resolving it again gives the same)."""
         g = self.gains

@@ -114,6 +114,11 @@ class FromCallable:
         return out
 
 
+def sample_rows(values: Derivatives) -> np.ndarray:
+    """(5, N, n) -> (N, 5n): per sample the step Functions' `ref` input, q_d and its derivatives."""
+    return values.transpose(1, 0, 2).reshape(values.shape[1], -1)
+
+
 def as_reference(reference, n: int):
     """Accept a reference object, a number/array (constant) or a callable returning 5 values."""
     if isinstance(reference, (Constant, SumOfSines, Septic, FromCallable)):

@@ -31,7 +31,7 @@ from .engine import (
     sample_count,
 )
 from .package import load_package
-from .references import as_reference
+from .references import as_reference, sample_rows
 from .result import SimulationResult
 from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
 from .substeps import RK4_STABLE, default_substeps
@@ -92,7 +92,7 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
         xs, cs, logs = _run_python(pkg, controller, substeps, x, c, refs, par, layout, show)
     else:
         fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"))
-        ref_rows = refs.transpose(1, 0, 2).reshape(1, steps, -1)  # (1, steps, 5n): derivative k, joint j
+        ref_rows = sample_rows(refs)[None]  # one run: (1, steps, 5n)
         [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows, par[None], steps, _progress if show else None)
     return result_from_logs(pkg, layout, controller, cfg, t, refs, xs, cs, logs)
 
@@ -136,11 +136,12 @@ def _run_python(pkg, controller, substeps, x, c, refs, par, layout: Layout, show
     truth = Layout.split(par, layout.parameter_fields)
     theta = par[layout.r + layout.n:]
     xs, cs, logs = [], [], []
-    steps = refs.shape[1]
+    rows = sample_rows(refs)
+    steps = rows.shape[0]
     for k in range(steps):
         xs.append(x.copy())
         cs.append(c.copy())
-        out = {key: np.array(v).ravel() for key, v in step(y=x, ref=refs[:, k].reshape(-1), z=c, theta=theta).items()}
+        out = {key: np.array(v).ravel() for key, v in step(y=x, ref=rows[k], z=c, theta=theta).items()}
         logs.append(np.concatenate([out[key] for key in LOG_FIELDS]))
         x = np.array(rk4(plant, x, out["tau"], truth, truth["Ts"][0] / substeps, substeps)).ravel()
         c = out["z_next"]

@@ -77,12 +77,9 @@ def pack_parameters(layout: Layout, pkg, cfg: ControllerConfig, Ts: float, plant
 
 
 def for_controller(cfg: ControllerConfig, controller: str, pkg, plant: dict | None = None) -> ControllerConfig:
-    """The baselines (known, pd_gravity) know the true plant: their z starts at, and keeps, P and K."""
-    if controller == "adaptive":
-        return cfg
+    """`cfg.for_controller` with the package's true plant, or `plant`'s P or K overrides."""
     truth = plant or {}
-    return cfg.with_overrides(P_hat0=np.asarray(truth.get("P", pkg.BASE_PARAMETER_VALUES), dtype=float),
-                              K_hat0=np.asarray(truth.get("K", pkg.STIFFNESS), dtype=float))
+    return cfg.for_controller(controller, truth.get("P", pkg.BASE_PARAMETER_VALUES), truth.get("K", pkg.STIFFNESS))
 
 
 def initial_controller_state(layout: Layout, cfg: ControllerConfig) -> np.ndarray:

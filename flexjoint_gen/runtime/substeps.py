@@ -36,7 +36,7 @@ from ..toolchain import cache_dir, write_atomically
 from .cases import reference
 from .config import arm_data, controller_config
 from .engine import package_identity
-from .references import as_reference
+from .references import as_reference, sample_rows
 from .step import Layout, for_controller, initial_controller_state, pack_parameters, sample_step
 
 ERROR_TOL = 1e-7  # rad: RK4's share of q's error over a run
@@ -68,7 +68,6 @@ def default_substeps(pkg, Ts: float, stiffness=None) -> int:
         except (OSError, ValueError, KeyError):
             m, estimates = richardson_substeps(pkg, Ts, k)
             record = {"substeps": m, "Ts": Ts, "tol": ERROR_TOL, "estimates": estimates}
-            path.parent.mkdir(parents=True, exist_ok=True)
             write_atomically(path, lambda target: target.write_text(json.dumps(record), encoding="utf-8"))
             _CHOSEN[key] = m
     return _CHOSEN[key]
@@ -118,7 +117,7 @@ def _calibration_run(pkg, Ts: float, stiffness: np.ndarray):
     par = np.repeat(pack_parameters(layout, pkg, cfg, Ts, plant)[:, None], steps, axis=1)
     c0 = initial_controller_state(layout, cfg)
     t = np.arange(steps) * Ts
-    refs = [as_reference(reference(case, n, CALIBRATION, target=0.5), n)(t).transpose(1, 0, 2).reshape(steps, -1).T
+    refs = [sample_rows(as_reference(reference(case, n, CALIBRATION, target=0.5), n)(t)).T
             for case in CALIBRATION_CASES]  # (5n, steps) each
     fns = pkg.functions()
 

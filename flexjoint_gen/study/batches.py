@@ -17,7 +17,7 @@ from ..description.controller_table import ControllerConfig
 from ..runtime.cases import reference
 from ..runtime.engine import chunk_function, run_chunks, sample_count
 from ..runtime.package import load_package
-from ..runtime.references import as_reference
+from ..runtime.references import as_reference, sample_rows
 from ..runtime.simulate import SimulationDiverged, result_from_logs
 from ..runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
 from .samples import SampleInputs, sample_config
@@ -52,7 +52,7 @@ def run_batch(job: BatchJob) -> list[dict]:
     par = np.array([pack_parameters(layout, pkg, cfg, job.Ts, plant)
                     for cfg, plant in zip(configs, plants, strict=True)])
     c0 = np.array([initial_controller_state(layout, cfg) for cfg in configs])
-    ref_rows = {case: value.transpose(1, 0, 2).reshape(steps, -1) for case, value in refs.items()}  # (steps, 5n)
+    ref_rows = {case: sample_rows(value) for case, value in refs.items()}  # (steps, 5n)
     fn = chunk_function(pkg, job.controller, job.substeps, compiled=True)
     runs = run_chunks(fn, np.zeros((len(job.samples), 4 * layout.n)), c0,
                        np.array([ref_rows[s.reference] for s in job.samples]), par, steps)
