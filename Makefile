@@ -46,6 +46,7 @@ bench: $(TEST_STAMP)
 	$(PY) bench/bench_package_load.py
 	$(PY) bench/bench_runtime.py
 	$(PY) bench/bench_sweep.py
+	$(PY) bench/bench_c_export.py
 	$(PY) bench/bench_compiled.py
 
 clean:
