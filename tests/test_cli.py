@@ -142,6 +142,16 @@ def test_generate_says_how_ts_was_chosen(tmp_path, capsys):
     assert "controller: Ts = 0.01 s (from the description)" in capsys.readouterr().err
 
 
+def test_simulate_says_when_ts_was_chosen_automatically(tmp_path, capsys):
+    """A description without [controller] Ts: generate and simulate both say it was chosen."""
+    text = (ROOT / PLANAR).read_text()
+    bare = tmp_path / "bare_2r.toml"
+    bare.write_text(text.split("[controller]")[0].replace('name = "planar_2r"', 'name = "bare_2r"'))
+    assert main(["simulate", str(bare), "--t-end", "0.05", "-o", str(tmp_path / "sim")]) == 0
+    err = capsys.readouterr().err
+    assert re.search(r"simulating bare_2r regulation adaptive: Ts = [0-9.e-]+ s \(chosen automatically", err), err
+
+
 def test_sweep_into_a_file_is_a_clear_error(tmp_path, capsys):
     target = tmp_path / "a_file"
     target.write_text("x")

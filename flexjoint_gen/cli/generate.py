@@ -41,19 +41,22 @@ def cmd_generate(args) -> int:
             total = sum(package.timings.values())
             for note in package.robot.notes:
                 print(f"  note: {note}", file=sys.stderr)
-            print(f"  controller: {sampling_note(package.controller)}", file=sys.stderr)
+            print(f"  controller: {sampling_note(package.controller.Ts, package.controller.automatic)}",
+                  file=sys.stderr)
             print(f"wrote {target}/ ({_plural(package.robot.n_joints, 'joint')}, {len(package.model.base.names)} base "
                   f"parameters) in {total:.2f} s", file=sys.stderr)
     return 0
 
 
-def sampling_note(cfg) -> str:
-    """`Ts = 0.001 s (chosen automatically ...)` or `(from the description)`, and whether the gains are scaled."""
+def sampling_note(ts: float, automatic) -> str:
+    """`Ts = 0.001 s (chosen automatically ...)` or `(from the description)`, and which gains are robot-scaled.
+
+    `automatic`: the settings the description's table left out (ControllerConfig.automatic, model.json)."""
     how = ("chosen automatically: the largest of 10, 5, 2, 1, 0.5 ... ms resolving the fastest spring mode"
-           if "Ts" in cfg.automatic else "from the description")
-    scaled = [g.removeprefix("gains.") for g in cfg.automatic if g.startswith("gains.")]
+           if "Ts" in automatic else "from the description")
+    scaled = [g.removeprefix("gains.") for g in automatic if g.startswith("gains.")]
     gains = f"; robot-scaled default gains: {', '.join(scaled)}" if scaled else ""
-    return f"Ts = {cfg.Ts:g} s ({how}){gains}"
+    return f"Ts = {ts:g} s ({how}){gains}"
 
 
 def print_warnings(robot) -> None:

@@ -13,7 +13,6 @@ from pathlib import Path
 from ..errors import OutputError
 from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, reference
-from ..runtime.config import controller_config
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
 from ..toolchain import write_atomically
@@ -68,8 +67,9 @@ def cmd_simulate(args) -> int:
     if args.eps is not None:
         kwargs["eps"] = args.eps
     if not args.quiet:
-        cfg = controller_config(pkg)
-        note = f"Ts = {args.Ts:g} s (from --Ts)" if args.Ts is not None else sampling_note(cfg)
+        settings = pkg.MODEL["controller"]  # resolved at generate time: Ts, and what was chosen automatically
+        note = (f"Ts = {args.Ts:g} s (from --Ts)" if args.Ts is not None
+                else sampling_note(settings["table"]["Ts"], settings["automatic"]))
         print(f"simulating {pkg.NAME} {args.case} {args.controller}: {note}", file=sys.stderr)
     code = 0
     try:
