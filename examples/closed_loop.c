@@ -5,10 +5,11 @@
  *   cd DIR/ROBOT/c && make -j2
  *   cc -O1 -DROBOT=single_link -DROBOT_UP=SINGLE_LINK -I. examples/closed_loop.c -L. -lsingle_link \
  *      -Wl,-rpath,. -lm -o closed_loop
- *   ./closed_loop 2000 10 1.0     # samples, RK4 substeps per sample, regulation target [rad]
+ *   ./closed_loop 2000 10 1.0 0   # samples, RK4 substeps per sample, regulation target [rad],
+ *                                 # controller kind (0 adaptive, ..., ROBOT_controller_kind in the header)
  *
  * Every Ts (the controller's own setting) it reads the state, calls ROBOT_controller_step
- * (one sample of the two-stage adaptive controller), holds tau and integrates the plant
+ * (one sample of the chosen controller), holds tau and integrates the plant
  * eqs 1-2 with classical RK4.  It prints one line per sample: k, then tau.
  */
 #include <stdio.h>
@@ -51,10 +52,11 @@ static void rk4(double *x, const double *tau, double h) {
 int main(int argc, char **argv) {
   int samples = argc > 1 ? atoi(argv[1]) : 1000, substeps = argc > 2 ? atoi(argv[2]) : 10;
   double target = argc > 3 ? atof(argv[3]) : 1.0;
+  int kind = argc > 4 ? atoi(argv[4]) : 0; /* the index of the controller kind (0: adaptive) */
   CAT(ROBOT, _controller_t) ctl;
-  CAT(ROBOT, _controller_init)(&ctl);
+  CAT(ROBOT, _controller_init_kind)(&ctl, (CAT(ROBOT, _controller_kind))kind);
   CAT(ROBOT, _plant_parameters)(P, K, DM, BM);
-  double ts = ctl.theta[CAT(ROBOT_UP, _THETA_TS)];
+  double ts = CAT(ROBOT, _controller_Ts)(&ctl);
   double x[4 * N] = {0}, ref[5 * N] = {0}, tau[N];
   for (int j = 0; j < N; j++) ref[j] = target; /* q_d = target, its derivatives 0 */
   for (int k = 0; k < samples; k++) {

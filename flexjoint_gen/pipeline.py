@@ -28,6 +28,7 @@ from .codegen.package_files import controller_description, render_package
 from .codegen.writer import write_package
 from .description import Robot, description_digest, load_robot
 from .description.controller_table import ArmData, ControllerConfig, controller_config
+from .description.switching_free_table import gravity_scale
 from .laws import LawContext, build_functions
 from .resources import templates_dir
 from .symbolic.articulated import forward_dynamics_function
@@ -106,8 +107,9 @@ def resolve_controller_table(robot: Robot, model: RegressorModel,
                              functions: dict[str, ca.Function]) -> ControllerConfig:
     """The description's [controller] table resolved against the derived arm (a bad table: exit 2 now)."""
     inertia = np.array(functions[f"{robot.name}_inertia"](q=np.zeros(robot.n_joints), P=model.base.values)["D"])
+    gravity = gravity_scale(lambda q: functions[f"{robot.name}_gravity"](q=q, P=model.base.values)["G"], robot.n_joints)
     arm = ArmData(robot.name, robot.n_joints, model.base.names, model.base.values, robot.flexibility("stiffness"),
-                  robot.flexibility("motor_inertia"), inertia)
+                  robot.flexibility("motor_inertia"), inertia, gravity)
     return controller_config(arm, robot.controller, source=f"{robot.source}: controller")
 
 

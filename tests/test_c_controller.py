@@ -24,7 +24,8 @@ SAMPLES, SUBSTEPS, TARGET = 600, 10, 0.8
 
 @pytest.mark.parametrize("name", ["single_link", "planar_2r"])
 def test_closed_loop_in_c_matches_simulate(name, tmp_path):
-    closed_loop_in_c(ROBOTS / f"{name}.toml", name, TARGET, tmp_path)
+    closed_loop_in_c(ROBOTS / f"{name}.toml", name, TARGET, tmp_path,
+                     ("adaptive", "known", "pd_gravity", "singular_perturbation", "backstepping"))
 
 
 def test_c_controller_clips_to_the_torque_limit(tmp_path):
@@ -35,7 +36,8 @@ def test_c_controller_clips_to_the_torque_limit(tmp_path):
     assert np.max(np.abs(tau_c)) == TORQUE_LIMIT
 
 
-def closed_loop_in_c(description, name: str, target_angle: float, tmp_path) -> np.ndarray:
+def closed_loop_in_c(description, name: str, target_angle: float, tmp_path,
+                     controllers: tuple[str, ...] = ("adaptive",)) -> np.ndarray:
     """examples/closed_loop.c built against the description's C export, checked against simulate(); its taus."""
     package = generate(description, c_export=True)
     target = write_package(package.files, tmp_path / name, package.robot.source)
@@ -46,15 +48,17 @@ def closed_loop_in_c(description, name: str, target_angle: float, tmp_path) -> n
     subprocess.run(["cc", "-O1", "-Wall", "-Werror", f"-DROBOT={name}", f"-DROBOT_UP={name.upper()}", "-I.",
                     str(ROOT / "examples" / "closed_loop.c"), "-L.", f"-l{name}", "-Wl,-rpath,.", "-lm",
                     "-o", "closed_loop"], cwd=c_dir, check=True, capture_output=True, text=True)
-    out = subprocess.run(["./closed_loop", str(SAMPLES), str(SUBSTEPS), str(target_angle)], cwd=c_dir, check=True,
-                         capture_output=True, text=True).stdout
-    tau_c = np.array([[float(v) for v in line.split()[1:]] for line in out.splitlines()])
     pkg = load_package(target)
-    res = simulate(pkg, np.full(pkg.N_JOINTS, target_angle), t_end=SAMPLES * package.controller.Ts,
-                   substeps=SUBSTEPS, progress=False)
-    assert tau_c.shape == res.tau.shape
-    for k in range(SAMPLES):
-        assert_close(tau_c[k], res.tau[k], 1e-9, f"{name}: C closed loop vs simulate, tau at sample {k}")
+    for controller in controllers:
+        kind = pkg.MODEL["controller"]["step"]["controllers"].index(controller)
+        out = subprocess.run(["./closed_loop", str(SAMPLES), str(SUBSTEPS), str(target_angle), str(kind)],
+                             cwd=c_dir, check=True, capture_output=True, text=True).stdout
+        tau_c = np.array([[float(v) for v in line.split()[1:]] for line in out.splitlines()])
+        res = simulate(pkg, np.full(pkg.N_JOINTS, target_angle), controller, t_end=SAMPLES * package.controller.Ts,
+                       substeps=SUBSTEPS, progress=False)
+        assert tau_c.shape == res.tau.shape
+        for k in range(SAMPLES):
+            assert_close(tau_c[k], res.tau[k], 1e-9, f"{name} {controller}: C closed loop vs simulate, tau at {k}")
     return tau_c
 
 

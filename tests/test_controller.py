@@ -18,7 +18,7 @@ from flexjoint_gen.runtime.references import as_reference
 from flexjoint_gen.runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
 
 RUNS = [("adaptive", "literal"), ("adaptive", "hysteresis"), ("adaptive", "blend"), ("known", None),
-        ("pd_gravity", None)]
+        ("pd_gravity", None), ("singular_perturbation", None), ("backstepping", None)]
 ROBOTS = {"single_link": ("tracking", 3.0, "compiled"), "planar_2r": ("sines", 2.0, "compiled"),
           "panda": ("sines", 0.15, "vm")}
 
@@ -42,11 +42,11 @@ def test_controller_replays_simulate(name, controller, switching):
 
 
 @pytest.mark.parametrize("name", ["single_link", "planar_2r"])
-@pytest.mark.parametrize("controller", ["adaptive", "known", "pd_gravity"])
+@pytest.mark.parametrize("controller", ["adaptive", "known", "pd_gravity", "singular_perturbation", "backstepping"])
 def test_controller_settings_are_the_runtimes(name, controller):
     """Controller() packs theta and z exactly as simulate() does from the description's table."""
     pkg = generated(name)
-    layout = Layout.of(pkg)
+    layout = Layout.of(pkg, controller)
     cfg = for_controller(controller_config(pkg), controller, pkg)
     par = pack_parameters(layout, pkg, cfg, cfg.Ts)
     ctl = pkg.Controller(controller)
@@ -88,6 +88,23 @@ def test_bad_settings_are_clear_errors(kwargs, words):
         pkg.Controller(**kwargs)
     for word in words:
         assert word in str(info.value)
+
+
+def test_switching_free_overrides_use_their_table_names():
+    """Controller("backstepping", bandwidth_max=...) sets bs_bandwidth_max; initial estimates move the boxes."""
+    pkg = generated("planar_2r")
+    ctl = pkg.Controller("backstepping", bandwidth_max=4.0, initial_estimates={"K": [50.0, 60.0]})
+    assert ctl.settings["bs_bandwidth_max"][0] == 4.0
+    np.testing.assert_array_equal(ctl.settings["K_initial"], [50.0, 60.0])
+    np.testing.assert_allclose(ctl.Kinv_hat, [1 / 50.0, 1 / 60.0], rtol=1e-15)
+    sp = pkg.Controller("singular_perturbation", composite=0.0)
+    assert sp.settings["sp_composite"][0] == 0.0 and sp.K_hat.shape == (2,) and sp.stage == 0.0
+    with pytest.raises(ValueError, match="unknown setting 'kd1'"):
+        pkg.Controller("backstepping", kd1=1.0)
+    with pytest.raises(ValueError, match="bs_bandwidth_max must be > 0"):
+        pkg.Controller("backstepping", bandwidth_max=0.0)
+    with pytest.raises(AttributeError, match="no state field 'xi'"):
+        _ = sp.xi
 
 
 def test_nan_measurement_is_a_clear_error():

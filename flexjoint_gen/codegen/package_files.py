@@ -17,6 +17,7 @@ import numpy as np
 from .. import __version__
 from ..description import Robot
 from ..description.controller_table import CONTROLLERS, SWITCHING_RULES, ControllerConfig
+from ..description.switching_free_table import PREFIX
 from ..laws import setting_fields, state_fields
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
@@ -44,19 +45,21 @@ def _json_float(value) -> float | None:
 
 
 def controller_description(model: RegressorModel, controller: ControllerConfig) -> dict:
-    """model.json's resolved controller settings: the explicit table, theta and z by field name, and the
-    layout of the step Functions (the order of theta's and z's fields), so every user packs them alike.
+    """model.json's resolved controller settings: the explicit table, theta's fields by name (every
+    controller's), each controller's initial z, and the layout of each controller's step Function (the
+    order of its theta's and z's fields), so every user packs them alike.
     theta's torque_limit is null where the joint has no limit (+inf wherever it is packed)."""
     robot, n, r = model.robot, model.robot.n_joints, len(model.base.names)
     settings = controller.settings(robot.flexibility("motor_inertia"), robot.flexibility("motor_damping"),
                                    torque_limit=[j.torque_limit for j in robot.joints])
     return {"table": controller.to_table(), "automatic": list(controller.automatic),
             "settings": {k: [_json_float(x) for x in v] for k, v in settings.items()},
-            "initial_state": {name: {k: [float(x) for x in v] for k, v in state.initial_state().items()}
+            "initial_state": {name: {k: [float(x) for x in state.initial_state()[k]]
+                                     for k, _ in state_fields(n, r, name)}
                               for name, state in _per_controller(controller, model).items()},
-            "step": {"controllers": list(CONTROLLERS), "switching_rules": list(SWITCHING_RULES),
-                     "state": [[name, size] for name, size in state_fields(n, r)],
-                     "settings": [[name, size] for name, size in setting_fields(n, r)]}}
+            "step": {"controllers": list(CONTROLLERS), "switching_rules": list(SWITCHING_RULES), "prefixes": PREFIX,
+                     "state": {c: [[name, size] for name, size in state_fields(n, r, c)] for c in CONTROLLERS},
+                     "settings": {c: [[name, size] for name, size in setting_fields(n, r, c)] for c in CONTROLLERS}}}
 
 
 def _per_controller(controller: ControllerConfig, model: RegressorModel) -> dict[str, ControllerConfig]:
@@ -106,7 +109,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "robot": robot, "version": __version__, "sources": sources,
         "built": [s for s in package.steps if isinstance(s, FunctionSource)],
         "derived": [s for s in package.steps if isinstance(s, DerivedSource)],
-        "order": [s.name for s in package.steps], "public": package.public, "operations": OPERATIONS,
+        "public": package.public, "operations": OPERATIONS,
         "base_names": model.base.names, "base_values": _array(model.base.values),
         "flex": {key: _array(robot.flexibility(key)) for key in
                  ("stiffness", "motor_inertia", "motor_damping", "link_damping")},

@@ -70,6 +70,7 @@ class FunctionSource:
     n_instructions: int  # a call of a sub-Function counts as one
     body: str
     shared: bool = False  # called by other Functions: `never_inline` in the package's light form
+    callees: tuple[str, ...] = ()  # the sub-Functions it calls: built before it
 
 
 @dataclass(frozen=True)
@@ -188,7 +189,7 @@ class SxSourcePrinter:
                          + [f"    return [{', '.join(outputs)}]"])
         return FunctionSource(f.name(), builder, tuple(f.name_in()), tuple(f.size1_in(k) for k in range(f.n_in())),
                               tuple(f.name_out()), tuple(f.size_out(k) for k in range(f.n_out())),
-                              f.n_instructions(), body, shared)
+                              f.n_instructions(), body, shared, tuple(sorted(g.name() for g in f.find_functions(0))))
 
     def _instruction(self, f: ca.Function, k: int, t: _Temporaries, instructions) -> list[str]:
         op = f.instruction_id(k)

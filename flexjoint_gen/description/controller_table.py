@@ -18,8 +18,20 @@ import numpy as np
 
 from ..errors import ConfigError
 
+# the switching-free controllers' part of the schema; laws/ and runtime/ import it through this module
+from .switching_free_table import (  # noqa: F401
+    PREFIX,
+    SWITCHING_FREE,
+    gravity_scale,
+    resolve_rules,
+    rules_table,
+    setting_names,
+    torque_scale,
+)
+
 SWITCHING_RULES = ("literal", "hysteresis", "blend")
-CONTROLLERS = ("adaptive", "known", "pd_gravity")
+CONTROLLERS = ("adaptive", "known", "pd_gravity", *SWITCHING_FREE)
+ADAPTIVE = ("adaptive", *SWITCHING_FREE)  # the controllers that start from the initial estimates
 JOINT_GAINS = ("kv1", "kv2", "kd1", "kd2", "kD", "pd_kp", "pd_kd")
 GAIN_DEFAULTS = ("kv1", "kv2", "kd1", "kd2", "kD", "pd_kp", "pd_kd", "gamma", "lambda")  # the gain names
 NICE_SAMPLING_TIMES = (0.01, 0.005, 0.002, 0.001, 0.0005, 0.0002, 0.0001)
@@ -38,6 +50,7 @@ class ArmData:
     stiffness: np.ndarray
     motor_inertia: np.ndarray
     inertia_at_zero: np.ndarray  # D(0), n x n
+    gravity_scale: np.ndarray | None = None  # max |G_i(q)| (switching_free_table.gravity_scale); None: 0
 
 
 @dataclass(frozen=True)
@@ -72,6 +85,10 @@ class ControllerConfig:
     estimate_box: float = 0.0  # safeguard: > 0 projects P^, K^ onto a box around the nominal values
     P_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the description's P and K
     K_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rules: dict = field(default_factory=lambda: resolve_rules({}, "controller"))  # switching-free rules (sp_*, bs_*)
+    D0: np.ndarray = field(default_factory=lambda: np.zeros(0))  # diag D(0) of the description
+    tau_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))  # torque scale per joint
+    adapted: np.ndarray = field(default_factory=lambda: np.zeros(0))  # 1 per entry of [P; K] not in `known`
 
     def with_overrides(self, **kwargs) -> "ControllerConfig":
         return replace(self, **kwargs)
@@ -79,7 +96,7 @@ class ControllerConfig:
     def for_controller(self, controller: str, P, K) -> "ControllerConfig":
         """The settings `controller` runs with: the baselines (known, pd_gravity) know the true plant,
         so their z starts at, and keeps, P and K; the adaptive controller starts at P^(0), K^(0)."""
-        if controller == "adaptive":
+        if controller in ADAPTIVE:
             return self
         return replace(self, P_hat0=np.asarray(P, dtype=float), K_hat0=np.asarray(K, dtype=float))
 
@@ -92,7 +109,8 @@ class ControllerConfig:
                 "eps_hi": self.eps_hi, "mu_min": _floats(self.mu_min), "mu_max": _floats(self.mu_max),
                 "gains": {k: _floats(v) for k, v in gains.items()},
                 "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)},
-                "safeguards": {"xi_in_stage2": self.xi_in_stage2, "estimate_box": self.estimate_box}}
+                "safeguards": {"xi_in_stage2": self.xi_in_stage2, "estimate_box": self.estimate_box},
+                **rules_table(self.rules)}
 
     def settings(self, motor_inertia, motor_damping, Ts: float | None = None,
                  torque_limit=None) -> dict[str, np.ndarray]:
@@ -112,12 +130,20 @@ class ControllerConfig:
                 "xi_freeze": np.array([1.0 if self.xi_in_stage2 == "freeze" else 0.0]),
                 "box": np.array([self.estimate_box]), "P_nominal": self.P_nominal,
                 "P_scale": np.maximum(np.abs(self.P_nominal), 1e-2 * max(np.abs(self.P_nominal).max(initial=0), 1e-12)),
-                "K_nominal": self.K_nominal}
+                "K_nominal": self.K_nominal, "D0": self.D0, "tau_ref": self.tau_ref, "P_initial": self.P_hat0,
+                "K_initial": self.K_hat0, "adapt_mask": self.adapted,
+                **{k: np.array([v]) for k, v in self.rules.items()}}
 
     def initial_state(self) -> dict[str, np.ndarray]:
-        """z at t = 0 by field name (laws/controller.py: state_fields): xi = 0, the estimates, stage 1."""
-        return {"xi": np.zeros(self.K_hat0.shape), "P_hat": self.P_hat0, "Kl_hat": self.K_hat0,
-                "Km_hat": self.K_hat0, "stage": np.array([1.0])}
+        """z at t = 0 by field name, for every controller's layout (laws/controller.py: state_fields):
+        xi = 0, the estimates, stage 1; 1 / K^(0) for backstepping; zero filters and command filter
+        (`started` = 0: the step starts the command filter at its input)."""
+        n, r = len(self.K_hat0), len(self.P_hat0)
+        zero = np.zeros(n)
+        return {"xi": zero, "P_hat": self.P_hat0, "Kl_hat": self.K_hat0, "Km_hat": self.K_hat0,
+                "stage": np.array([1.0]), "K_hat": self.K_hat0, "Kinv_hat": 1.0 / self.K_hat0, "d_c": zero,
+                "v_c": zero, "started": np.zeros(1), "Ya_f": np.zeros(n * r), "Yb_f": np.zeros(n * r),
+                "dqm_f": zero, "tau_f": zero, "w_f": zero}
 
 
 def torque_limits(limits, n: int) -> np.ndarray:
@@ -201,7 +227,7 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     table = dict(table)
     n, r = arm.n, len(arm.base_names)
     allowed = {"known", "switching", "eps", "eps_hi", "mu_min", "mu_max", "gains", "initial_estimates", "Ts",
-               "safeguards"}
+               "safeguards", *SWITCHING_FREE}
     for key in table:
         if key not in allowed:
             raise ConfigError([f"{source}.{key}: unknown field (allowed: {', '.join(sorted(allowed))})"])
@@ -239,9 +265,13 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     gains = Gains(joint["kv1"], joint["kv2"], joint["kd1"], joint["kd2"], joint["kD"], gamma, lam,
                   joint["pd_kp"], joint["pd_kd"])
     xi_in_stage2, box = _safeguards(table.get("safeguards", {}), f"{source}.safeguards")
+    gravity = np.zeros(n) if arm.gravity_scale is None else np.asarray(arm.gravity_scale, dtype=float)
     return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts, automatic,
                             xi_in_stage2, box, np.asarray(arm.base_values, dtype=float),
-                            np.asarray(arm.stiffness, dtype=float))
+                            np.asarray(arm.stiffness, dtype=float), resolve_rules(table, source),
+                            np.diag(arm.inertia_at_zero).copy(), torque_scale(gravity, arm.inertia_at_zero),
+                            np.array([0.0 if name in known else 1.0 for name in arm.base_names]
+                                     + [0.0 if "stiffness" in known else 1.0] * n))
 
 
 def _safeguards(table: dict, source: str) -> tuple[str, float]:

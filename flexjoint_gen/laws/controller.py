@@ -23,7 +23,9 @@ controller of the paper's section 4, once, for every user of the package
   use the signals, not tau, so they are unchanged by the clip.
 
 `known` is the same loop with the true P and K (held in z, never adapted);
-`pd_gravity` is the motor PD baseline with gravity compensation.
+`pd_gravity` is the motor PD baseline with gravity compensation.  The switching-free
+controllers (`singular_perturbation`, `backstepping`) are in switching_free.py, with their
+own z and theta layouts; `state_fields(n, r, controller)` and `setting_fields` give each one's.
 """
 
 from __future__ import annotations
@@ -31,46 +33,38 @@ from __future__ import annotations
 import casadi as ca
 
 from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
-from .context import REFERENCE_INPUTS, SX, LawContext
+from . import switching_free
+from .context import SX, LawContext
 from .rigid import gravity_terms
+from .sample import Fields, Sample, saturate
 from .two_stage import Signals, extended_regressor_term, signals, stage1_torque, stage2_torque
 
 __all__ = ["CONTROLLERS", "SWITCHING_RULES", "STEPS", "saturate", "state_fields",
            "setting_fields"]  # theta["rule"]: index
 
 
-def state_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
-    """Layout of z: the integral xi, the estimates, and the stage of the previous sample."""
+def state_fields(n: int, r: int, controller: str = "adaptive") -> Fields:
+    """Layout of z.  Two-stage controllers: the integral xi, the estimates, the stage of the previous sample."""
+    if controller in switching_free.SWITCHING_FREE:
+        return switching_free.state_fields(controller, n, r)
     return (("xi", n), ("P_hat", r), ("Kl_hat", n), ("Km_hat", n), ("stage", 1))
 
 
-def setting_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
+def setting_fields(n: int, r: int, controller: str = "adaptive") -> Fields:
     """Layout of theta: everything the controller needs besides y, ref and z."""
+    if controller in switching_free.SWITCHING_FREE:
+        return switching_free.setting_fields(controller, n, r)
     return (("Dm", n), ("Bm", n), ("kv1", n), ("kv2", n), ("kd1", n), ("kd2", n), ("kD", n),
             ("Gamma", r + 2 * n), ("Lambda", r), ("mu_min", n), ("mu_max", n), ("pd_kp", n), ("pd_kd", n),
             ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("torque_limit", n), ("rule", 1),
             ("xi_freeze", 1), ("box", 1), ("P_nominal", r), ("P_scale", r), ("K_nominal", n))
 
 
-def split(vector: SX, fields) -> dict[str, SX]:
-    out, k = {}, 0
-    for name, size in fields:
-        out[name] = vector[k:k + size]
-        k += size
-    return out
-
-
-class _Sample:
-    """The symbolic inputs of one step, split into named fields."""
+class _Sample(Sample):
+    """The symbolic inputs of one two-stage step, split into named fields."""
 
     def __init__(self, ctx: LawContext):
-        n, r = ctx.n, ctx.r
-        self.inputs = {"y": ctx.vec("y", 4 * n), "ref": ctx.vec("ref", 5 * n),
-                       "z": ctx.vec("z", sum(s for _, s in state_fields(n, r))),
-                       "theta": ctx.vec("theta", sum(s for _, s in setting_fields(n, r)))}
-        self.ref = {k: self.inputs["ref"][i * n:(i + 1) * n] for i, k in enumerate(REFERENCE_INPUTS)}
-        self.z = split(self.inputs["z"], state_fields(n, r))
-        self.theta = split(self.inputs["theta"], setting_fields(n, r))
+        super().__init__(ctx, state_fields(ctx.n, ctx.r), setting_fields(ctx.n, ctx.r))
 
     def signals(self, ctx: LawContext) -> Signals:
         z, th = self.z, self.theta
@@ -86,11 +80,6 @@ class _Sample:
     def outputs(self, tau: SX, sig: Signals, estimates: list[SX], stage: SX, qmd: SX) -> dict:
         return {"tau": saturate(tau, self.theta["torque_limit"]), "z_next": self.z_next(sig, estimates, stage),
                 "stage": stage, "qmd": qmd, "s": sig.s, "sm": sig.sm}
-
-
-def saturate(tau: SX, limit: SX) -> SX:
-    """The actuator limit: each tau_i clipped to [-limit_i, limit_i] (limit_i = +inf: unchanged)."""
-    return ca.fmin(ca.fmax(tau, -limit), limit)
 
 
 def _two_stage_torques(sample: _Sample, sig: Signals, first: SX, kl: SX, km: SX) -> tuple[SX, SX]:
@@ -176,4 +165,5 @@ def pd_gravity_step(ctx: LawContext) -> ca.Function:
     return ctx.fn("pd_gravity_step", sample.inputs, sample.outputs(tau, sig, estimates, SX(0), qmd))
 
 
-STEPS = (adaptive_step, known_step, pd_gravity_step)
+STEPS = (adaptive_step, known_step, pd_gravity_step, switching_free.singular_perturbation_step,
+         switching_free.backstepping_step)

@@ -72,7 +72,7 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
         raise ConfigError([f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}"])
     if not (np.isfinite(t_end) and t_end > 0 and np.isfinite(Ts) and 0 < Ts <= t_end):
         raise ConfigError([f"t_end, Ts: need 0 < Ts <= t_end (got Ts={Ts}, t_end={t_end})"])
-    layout = Layout.of(pkg)
+    layout = Layout.of(pkg, controller)
     steps = sample_count(t_end, Ts)
     t = np.arange(steps) * Ts
     refs = as_reference(reference, layout.n)(t)
@@ -160,14 +160,14 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
     done = xs.shape[0]
     bad = _first_bad(xs, logs)
     keep = done if bad is None else bad
-    cfields = Layout.split(cs[:keep].T, layout.controller_fields)
+    est = estimates(Layout.split(cs[:keep].T, layout.controller_fields), n)
     lfields = Layout.split(logs[:keep].T, layout.log_fields)
     res = SimulationResult(
         t=t[:keep], q=xs[:keep, :n], dq=xs[:keep, n:2 * n], qm=xs[:keep, 2 * n:3 * n], dqm=xs[:keep, 3 * n:],
         qd=refs[0, :keep], qmd_hat=lfields["qmd_hat"].T, tau=lfields["tau"].T, stage=lfields["stage"][0],
-        P_hat=cfields["P_hat"].T, Kl_hat=cfields["Kl_hat"].T, Km_hat=cfields["Km_hat"].T, xi=cfields["xi"].T,
+        P_hat=est["P_hat"].T, Kl_hat=est["Kl_hat"].T, Km_hat=est["Km_hat"].T, xi=est["xi"].T,
         s=lfields["s"].T, sm=lfields["sm"].T, controller=controller,
-        switching=cfg.switching if controller == "adaptive" else ("literal" if controller == "known" else "none"),
+        switching={"adaptive": cfg.switching, "known": "literal"}.get(controller, "none"),
         Ts=float(t[1] - t[0]) if t.shape[0] > 1 else float(cfg.Ts),
         parameter_names=tuple(pkg.BASE_PARAMETER_NAMES), true_parameters=np.asarray(pkg.BASE_PARAMETER_VALUES),
         true_stiffness=np.asarray(pkg.STIFFNESS), torque_limit=torque_limits(pkg.TORQUE_LIMIT, n),
@@ -180,6 +180,17 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
                        f"{divergence_hint(res.Ts, controller)}")
         raise SimulationDiverged(res.message, res)
     return res
+
+
+def estimates(fields: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    """P^, K_l^, K_m^ and xi of any controller's z: singular_perturbation has one K^ (both sides),
+    backstepping K_l^ = 1 / theta^ (theta^ estimates K^-1); xi = 0 where the law has none."""
+    zero = np.zeros((n, next(iter(fields.values())).shape[1]))
+    if "K_hat" in fields:
+        return {"P_hat": fields["P_hat"], "Kl_hat": fields["K_hat"], "Km_hat": fields["K_hat"], "xi": zero}
+    if "Kinv_hat" in fields:
+        return {"P_hat": fields["P_hat"], "Kl_hat": 1.0 / fields["Kinv_hat"], "Km_hat": fields["Km_hat"], "xi": zero}
+    return {k: fields[k] for k in ("P_hat", "Kl_hat", "Km_hat", "xi")}
 
 
 def divergence_hint(Ts: float, controller: str) -> str:

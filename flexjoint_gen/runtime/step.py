@@ -3,8 +3,8 @@
     (x_k, c_k, ref_k, par) -> (x_{k+1}, c_{k+1}, log_k)
 
 x = [q, q', q_m, q_m'] is the plant state, c the controller state z of the
-package's `<robot>_<controller>_step` (laws/controller.py: xi, P^, K_l^, K_m^,
-stage), ref_k the five derivatives of q_d at t_k, par = [P, K, theta]: the
+package's `<robot>_<controller>_step` (its own layout, model.json; for the two-stage
+controllers xi, P^, K_l^, K_m^, stage), ref_k the five derivatives of q_d at t_k, par = [P, K, theta]: the
 true plant parameters and the controller's settings theta, so that one
 compiled Function serves every tuning and every perturbed plant.  The
 controller (its stage choice, torque and Euler updates live in the generated
@@ -35,10 +35,11 @@ class Layout:
     setting_fields: tuple[tuple[str, int], ...]
 
     @classmethod
-    def of(cls, pkg) -> "Layout":
+    def of(cls, pkg, controller: str = "adaptive") -> "Layout":
+        """The layout of `controller`'s step Function (each controller has its own z and theta)."""
         step = pkg.MODEL["controller"]["step"]
-        return cls(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES), tuple((k, s) for k, s in step["state"]),
-                   tuple((k, s) for k, s in step["settings"]))
+        return cls(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES), tuple((k, s) for k, s in step["state"][controller]),
+                   tuple((k, s) for k, s in step["settings"][controller]))
 
     @property
     def parameter_fields(self) -> tuple[tuple[str, int], ...]:
@@ -108,7 +109,7 @@ def sample_step(pkg, controller: str, substeps: int, functions: dict | None = No
     engine makes of it.  The call-node form (`pkg.functions()`) is quicker to build for a short VM run.
     """
     fns = pkg.functions(inline=True) if functions is None else functions
-    name, layout = pkg.NAME, Layout.of(pkg)
+    name, layout = pkg.NAME, Layout.of(pkg, controller)
     x = MX.sym("x", 4 * layout.n)
     c = MX.sym("c", Layout.size(layout.controller_fields))
     ref = MX.sym("ref", 5 * layout.n)

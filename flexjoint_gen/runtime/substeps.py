@@ -110,7 +110,7 @@ def richardson_substeps(pkg, Ts: float, stiffness: np.ndarray) -> tuple[int, dic
 def _calibration_run(pkg, Ts: float, stiffness: np.ndarray):
     """m -> q at every sample of the PD baseline's first CALIBRATION seconds on each of CALIBRATION_CASES,
     stacked (VM, no compiler)."""
-    n, layout = pkg.N_JOINTS, Layout.of(pkg)
+    n, layout = pkg.N_JOINTS, Layout.of(pkg, "pd_gravity")
     steps = min(max(round(CALIBRATION / Ts), CALIBRATION_SAMPLES[0]), CALIBRATION_SAMPLES[1])
     plant = {"K": stiffness}
     cfg = for_controller(controller_config(pkg), "pd_gravity", pkg, plant)

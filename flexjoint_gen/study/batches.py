@@ -41,7 +41,7 @@ class BatchJob:
 def run_batch(job: BatchJob) -> list[dict]:
     """Simulate a batch on a worker; one table row (a dict, `table_schema` order) per sample."""
     pkg = load_package(job.package)
-    layout = Layout.of(pkg)
+    layout = Layout.of(pkg, job.controller)
     steps = sample_count(job.t_end, job.Ts)
     t = np.arange(steps) * job.Ts
     refs = {case: as_reference(reference(case, layout.n, job.t_end), layout.n)(t)

@@ -66,6 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
     "pd_gravity_step": ("gantry_pppr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 110],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "singular_perturbation_step": ("gantry_pppr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 106, 69],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [106, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "backstepping_step": ("gantry_pppr_backstepping_step", ['y', 'ref', 'z', 'theta'], [16, 20, 119, 68],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [119, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
 }
 
 
@@ -726,6 +730,60 @@ def _bind_pd_gravity_step(k):
     return pd_gravity_step
 
 
+def _bind_singular_perturbation_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def singular_perturbation_step(y, ref, z, theta, *, out=None):
+        """gantry_pppr_singular_perturbation_step(y[16], ref[20], z[106], theta[69]) -> tau (4,), z_next (106,), stage (1,), qmd (4,), s (4,), sm (4,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return singular_perturbation_step
+
+
+def _bind_backstepping_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def backstepping_step(y, ref, z, theta, *, out=None):
+        """gantry_pppr_backstepping_step(y[16], ref[20], z[119], theta[68]) -> tau (4,), z_next (119,), stage (1,), qmd (4,), s (4,), sm (4,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return backstepping_step
+
+
 _BINDERS = {
     "inertia": _bind_inertia,
     "coriolis": _bind_coriolis,
@@ -741,6 +799,8 @@ _BINDERS = {
     "adaptive_step": _bind_adaptive_step,
     "known_step": _bind_known_step,
     "pd_gravity_step": _bind_pd_gravity_step,
+    "singular_perturbation_step": _bind_singular_perturbation_step,
+    "backstepping_step": _bind_backstepping_step,
 }
 
 

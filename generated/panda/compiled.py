@@ -66,6 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
     "pd_gravity_step": ("panda_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 318],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "singular_perturbation_step": ("panda_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [28, 35, 778, 210],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [778, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "backstepping_step": ("panda_backstepping_step", ['y', 'ref', 'z', 'theta'], [28, 35, 800, 209],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [800, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
 }
 
 
@@ -726,6 +730,60 @@ def _bind_pd_gravity_step(k):
     return pd_gravity_step
 
 
+def _bind_singular_perturbation_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def singular_perturbation_step(y, ref, z, theta, *, out=None):
+        """panda_singular_perturbation_step(y[28], ref[35], z[778], theta[210]) -> tau (7,), z_next (778,), stage (1,), qmd (7,), s (7,), sm (7,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return singular_perturbation_step
+
+
+def _bind_backstepping_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def backstepping_step(y, ref, z, theta, *, out=None):
+        """panda_backstepping_step(y[28], ref[35], z[800], theta[209]) -> tau (7,), z_next (800,), stage (1,), qmd (7,), s (7,), sm (7,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return backstepping_step
+
+
 _BINDERS = {
     "inertia": _bind_inertia,
     "coriolis": _bind_coriolis,
@@ -741,6 +799,8 @@ _BINDERS = {
     "adaptive_step": _bind_adaptive_step,
     "known_step": _bind_known_step,
     "pd_gravity_step": _bind_pd_gravity_step,
+    "singular_perturbation_step": _bind_singular_perturbation_step,
+    "backstepping_step": _bind_backstepping_step,
 }
 
 

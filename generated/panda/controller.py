@@ -6,6 +6,7 @@ Do NOT modify by hand.
     ctl = Controller()                       # adaptive, the description's settings (model.json)
     tau = ctl.step(q, dq, qm, dqm, ref)      # ref: (5, n) rows q_d, q_d', q_d'', q_d''', q_d''''
     ctl.P_hat, ctl.Kl_hat, ctl.Km_hat, ctl.xi, ctl.stage;  ctl.reset()
+    Controller("backstepping")               # or singular_perturbation, known, pd_gravity
 
 One call of `step` is one sample of the digital controller: stage choice with the
 switching rule, the torque, the Euler update of the estimates with the K^ floor and
@@ -16,8 +17,11 @@ Keyword overrides use the names of the description's `[controller]` table: `swit
 `pd_kp`, `pd_kd`, `gamma`, `lambda`; also as `gains={...}`),
 `initial_estimates={"P": [...], "K": [...]}`, `torque_limit` (|tau| per joint, default
 the description's TORQUE_LIMIT, inf where none: the step clips tau to it) and the
-safeguards `estimate_box` and `xi_in_stage2` (`[controller.safeguards]`).  Robot-scaled
-defaults are not re-derived when Ts is overridden.
+safeguards `estimate_box` and `xi_in_stage2` (`[controller.safeguards]`).  The switching-free
+controllers take the keys of `[controller.singular_perturbation]` / `[controller.backstepping]`
+(e.g. `Controller("backstepping", bandwidth_max=5.0)`).  Robot-scaled defaults are not
+re-derived when Ts is overridden.  Every field of the controller's state z is readable by
+name (`ctl.K_hat`, `ctl.d_c`, ...; model.json "controller"."step"."state").
 """
 
 import json
@@ -31,10 +35,12 @@ _MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="u
 _SETTINGS = _MODEL["controller"]
 _LAYOUT = _SETTINGS["step"]
 _N = _MODEL["n_joints"]
-_FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_nominal", "P_scale", "K_nominal")  # description, or named below
+_FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_nominal", "P_scale", "K_nominal", "D0", "tau_ref", "P_initial",
+          "K_initial", "adapt_mask")  # the description's, or set through initial_estimates
 _ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
-_NONNEGATIVE = ("Gamma", "Lambda", "box")
-_ANY_SIGN = ("mu_min", "mu_max")
+_NONNEGATIVE = ("Gamma", "Lambda", "box", "adapt_mask", "sp_adaptation", "sp_composite", "sp_stiffness_adaptation",
+                "bs_adaptation", "bs_composite")
+_ANY_SIGN = ("mu_min", "mu_max", "P_initial")
 _MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
 K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (ERRATA 3)
 
@@ -48,17 +54,19 @@ class Controller:
                              f"got {controller!r}")
         self.controller = controller
         self._step = functions()[f"panda_{controller}_step"]
-        settings = {k: _numbers(v) for k, v in _SETTINGS["settings"].items()}
+        self._state_fields = _LAYOUT["state"][controller]
+        fields = [name for name, _ in _LAYOUT["settings"][controller]]
+        settings = {k: _numbers(_SETTINGS["settings"][k]) for k in fields}
         state = {k: np.array(v, dtype=float) for k, v in _SETTINGS["initial_state"][controller].items()}
         for key, value in {**(gains or {}), **overrides}.items():
-            _override(settings, key, value)
+            _override(settings, key, value, _LAYOUT["prefixes"].get(controller))
         _freeze_known(settings)
         if initial_estimates:
             _initial_estimates(state, settings, initial_estimates, "K_floor" in overrides)
         _check(settings)
         self.settings = settings
-        self.theta = _pack(settings, _LAYOUT["settings"])
-        self._z0 = _pack(state, _LAYOUT["state"])
+        self.theta = _pack(settings, _LAYOUT["settings"][controller])
+        self._z0 = _pack(state, self._state_fields)
         self.reset()
 
     @property
@@ -83,20 +91,28 @@ class Controller:
         self.z = self.last["z_next"]
         return self.last["tau"]
 
-    def _field(self, name):
+    def __getattr__(self, name):
+        """A field of z by name (P_hat, Kl_hat, Km_hat, xi; K_hat, Kinv_hat, d_c, v_c, the filters ...).
+
+        Kl_hat and Km_hat exist for every adaptive controller: singular_perturbation's one K_hat is
+        both, backstepping's Kl_hat is 1 / Kinv_hat (it estimates K^-1 on the link side)."""
         k = 0
-        for field, size in _LAYOUT["state"]:
+        fields = self.__dict__.get("_state_fields", ())
+        for field, size in fields:
             if field == name:
                 return self.z[k:k + size].copy()
             k += size
-        raise KeyError(name)
+        names = {field for field, _ in fields}
+        if name in ("Kl_hat", "Km_hat") and "K_hat" in names:
+            return self.K_hat
+        if name == "Kl_hat" and "Kinv_hat" in names:
+            return 1.0 / self.Kinv_hat
+        raise AttributeError(f"{type(self).__name__} ({self.__dict__.get('controller')}) has no state field {name!r}")
 
-    xi = property(lambda self: self._field("xi"), doc="Integral of s - s_m (eq 16).")
-    P_hat = property(lambda self: self._field("P_hat"), doc="Estimated base parameters P^.")
-    Kl_hat = property(lambda self: self._field("Kl_hat"), doc="Estimated stiffness K_l^ (link side).")
-    Km_hat = property(lambda self: self._field("Km_hat"), doc="Estimated stiffness K_m^ (motor side).")
-    stage = property(lambda self: float(self._field("stage")[0]),
-                     doc="Stage of the last sample: 1 or 2 (2 - sigma for the blend rule, 0 for pd_gravity).")
+    @property
+    def stage(self):
+        """Stage of the last sample: 1 or 2 (2 - sigma for the blend rule), 0 for the controllers without stages."""
+        return float(self.__getattr__("stage")[0]) if self.controller in ("adaptive", "known") else 0.0
 
 
 def _numbers(values):
@@ -111,7 +127,7 @@ def _measurement(name, value):
     return arr
 
 
-def _override(settings, key, value):
+def _override(settings, key, value, prefix=None):
     if key == "xi_in_stage2":  # safeguard: "freeze" stops xi in stage 2
         if value not in ("integrate", "freeze"):
             raise ValueError(f"Controller: xi_in_stage2 must be 'integrate' or 'freeze', got {value!r}")
@@ -123,10 +139,11 @@ def _override(settings, key, value):
             raise ValueError(f"Controller: switching must be one of {', '.join(rules)}, got {value!r}")
         settings["rule"] = np.array([float(rules.index(value))])
         return
-    name = _ALIASES.get(key, key)
+    name = f"{prefix}_{key}" if prefix and f"{prefix}_{key}" in settings else _ALIASES.get(key, key)
     if name not in settings or name in _FIXED:
-        allowed = sorted({"switching", "gamma", "lambda", "estimate_box", "xi_in_stage2"}
-                         | set(settings) - set(_FIXED) - {"Gamma", "Lambda", "box"})
+        named = {k[len(prefix) + 1:] if prefix and k.startswith(prefix + "_") else k for k in settings}
+        extra = {"switching", "gamma", "lambda", "estimate_box", "xi_in_stage2"} if "rule" in settings else set()
+        allowed = sorted(extra | (named - set(_FIXED) - {"Gamma", "Lambda", "box", "rule", "xi_freeze"}))
         raise ValueError(f"Controller: unknown setting {key!r} (allowed: {', '.join(allowed)})")
     size = settings[name].size
     arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
@@ -138,7 +155,9 @@ def _override(settings, key, value):
 
 
 def _freeze_known(settings):
-    """Known parameters are not adapted: their adaptation gains stay zero."""
+    """Known parameters are not adapted: their adaptation gains stay zero (adapt_mask is the description's)."""
+    if "Gamma" not in settings:
+        return
     known = set(_SETTINGS["table"]["known"])
     names = [p["name"] for p in _MODEL["base_parameters"]]
     for k, name in enumerate(names):
@@ -150,18 +169,22 @@ def _freeze_known(settings):
 
 def _initial_estimates(state, settings, table, floor_given):
     for key, value in table.items():
-        target = {"P": ("P_hat",), "K": ("Kl_hat", "Km_hat")}.get(key)
-        if target is None:
+        if key not in ("P", "K"):
             raise ValueError(f"Controller: initial_estimates.{key}: unknown (allowed: P, K)")
         arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
-        size = state[target[0]].size
+        size = state["P_hat"].size if key == "P" else _N
         if arr.size != size or not np.all(np.isfinite(arr)):
             raise ValueError(f"Controller: initial_estimates.{key} must be {size} finite numbers")
         if key == "K" and np.any(arr <= 0):
             raise ValueError("Controller: initial_estimates.K must be > 0")
-        for name in target:
-            state[name] = arr.copy()
-        if key == "K" and not floor_given:
+        values = {"P_hat": arr} if key == "P" else {"Kl_hat": arr, "Km_hat": arr, "K_hat": arr, "Kinv_hat": 1.0 / arr}
+        for name, v in values.items():
+            if name in state:
+                state[name] = v.copy()
+        initial = "P_initial" if key == "P" else "K_initial"
+        if initial in settings:  # the switching-free controllers' boxes and gains follow the initial estimates
+            settings[initial] = arr.copy()
+        if key == "K" and not floor_given and "K_floor" in settings:
             settings["K_floor"] = K_FLOOR_FRACTION * arr
 
 
@@ -173,9 +196,9 @@ def _check(settings):
             raise ValueError(f"Controller: {name} must be >= 0 (got {arr.tolist()})")
         if name not in _NONNEGATIVE + _ANY_SIGN + _FIXED and np.any(arr <= 0):
             raise ValueError(f"Controller: {name} must be > 0 (got {arr.tolist()})")
-    if settings["eps_hi"][0] < settings["eps"][0]:
+    if "eps" in settings and settings["eps_hi"][0] < settings["eps"][0]:
         raise ValueError("Controller: eps_hi must be >= eps")
-    if np.any(settings["mu_min"] > settings["mu_max"]):
+    if "mu_min" in settings and np.any(settings["mu_min"] > settings["mu_max"]):
         raise ValueError("Controller: mu_min must be <= mu_max")
 
 

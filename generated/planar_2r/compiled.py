@@ -66,6 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
     "pd_gravity_step": ("planar_2r_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 70],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
+    "singular_perturbation_step": ("planar_2r_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [8, 10, 48, 49],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [48, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
+    "backstepping_step": ("planar_2r_backstepping_step", ['y', 'ref', 'z', 'theta'], [8, 10, 55, 48],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [55, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
 }
 
 
@@ -726,6 +730,60 @@ def _bind_pd_gravity_step(k):
     return pd_gravity_step
 
 
+def _bind_singular_perturbation_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def singular_perturbation_step(y, ref, z, theta, *, out=None):
+        """planar_2r_singular_perturbation_step(y[8], ref[10], z[48], theta[49]) -> tau (2,), z_next (48,), stage (1,), qmd (2,), s (2,), sm (2,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return singular_perturbation_step
+
+
+def _bind_backstepping_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def backstepping_step(y, ref, z, theta, *, out=None):
+        """planar_2r_backstepping_step(y[8], ref[10], z[55], theta[48]) -> tau (2,), z_next (55,), stage (1,), qmd (2,), s (2,), sm (2,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return backstepping_step
+
+
 _BINDERS = {
     "inertia": _bind_inertia,
     "coriolis": _bind_coriolis,
@@ -741,6 +799,8 @@ _BINDERS = {
     "adaptive_step": _bind_adaptive_step,
     "known_step": _bind_known_step,
     "pd_gravity_step": _bind_pd_gravity_step,
+    "singular_perturbation_step": _bind_singular_perturbation_step,
+    "backstepping_step": _bind_backstepping_step,
 }
 
 

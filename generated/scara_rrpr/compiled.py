@@ -66,6 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
     "pd_gravity_step": ("scara_rrpr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 118],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "singular_perturbation_step": ("scara_rrpr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 124, 75],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [124, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "backstepping_step": ("scara_rrpr_backstepping_step", ['y', 'ref', 'z', 'theta'], [16, 20, 137, 74],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [137, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
 }
 
 
@@ -726,6 +730,60 @@ def _bind_pd_gravity_step(k):
     return pd_gravity_step
 
 
+def _bind_singular_perturbation_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def singular_perturbation_step(y, ref, z, theta, *, out=None):
+        """scara_rrpr_singular_perturbation_step(y[16], ref[20], z[124], theta[75]) -> tau (4,), z_next (124,), stage (1,), qmd (4,), s (4,), sm (4,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return singular_perturbation_step
+
+
+def _bind_backstepping_step(k):
+    m0, m1, m2, m3 = k.inputs
+    y0, y1, y2, y3, y4, y5 = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+    result, new = k.result, tuple.__new__
+
+    def backstepping_step(y, ref, z, theta, *, out=None):
+        """scara_rrpr_backstepping_step(y[16], ref[20], z[137], theta[74]) -> tau (4,), z_next (137,), stage (1,), qmd (4,), s (4,), sm (4,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = y
+                m1[:] = ref
+                m2[:] = z
+                m3[:] = theta
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return new(result, (array(y0), array(y1), array(y2), array(y3), array(y4), array(y5)))
+        return general((y, ref, z, theta), out)
+
+    return backstepping_step
+
+
 _BINDERS = {
     "inertia": _bind_inertia,
     "coriolis": _bind_coriolis,
@@ -741,6 +799,8 @@ _BINDERS = {
     "adaptive_step": _bind_adaptive_step,
     "known_step": _bind_known_step,
     "pd_gravity_step": _bind_pd_gravity_step,
+    "singular_perturbation_step": _bind_singular_perturbation_step,
+    "backstepping_step": _bind_backstepping_step,
 }
 
 
