@@ -115,7 +115,7 @@ def _identification_terms(ctx: LawContext) -> Terms:
         eq 2:                K w_f = y,  y = tau_f - D_m lam (q_m' - q_m'_f) - B_m q_m'_f
 
     Out: the filters after one Euler step at Ts (tau: the applied torque), the normalised gradient
-    P_rate = P_scale^2 Yf^T (y - Yf P^) / (|tau_ref|^2 + |Yf diag P_scale|^2) of the prediction error, y, w_f.
+    P_rate = P_scale^2 Yf^T (y - Yf P^) / (|0.1 tau_ref|^2 + |Yf diag P_scale|^2) of the prediction error, y, w_f.
     """
     n, r = ctx.n, ctx.r
     i = {"x": ctx.vec("x", 4 * n), "filters": ctx.vec("filters", 2 * n * r + 3 * n), "tau": ctx.vec("tau"),
@@ -130,7 +130,7 @@ def _identification_terms(ctx: LawContext) -> Terms:
              "dqm_f": lam * (dqm - f["dqm_f"]), "tau_f": lam * (i["tau"] - f["tau_f"]),
              "w_f": lam * ((qm - q) - f["w_f"])}
     ps = i["P_scale"]
-    m2 = ca.sumsqr(i["tau_ref"]) + ca.sumsqr(yf @ ca.diag(ps))
+    m2 = 0.01 * ca.sumsqr(i["tau_ref"]) + ca.sumsqr(yf @ ca.diag(ps))
     return i, {"filters_next": ca.vertcat(*(f[k] + i["Ts"] * rates[k] for k in FILTERS)),
                "P_rate": ps ** 2 * (yf.T @ (y - yf @ i["P_hat"])) / m2, "y": y, "w": f["w_f"]}
 

@@ -1073,7 +1073,7 @@ def _build_single_link_split_regressor(fns, q, dq):
 
 
 def _build_single_link_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, Ts, P_scale, tau_ref):
-    """single_link_identification: 113 SX instructions (generated)."""
+    """single_link_identification: 115 SX instructions (generated)."""
     out0 = [0.0] * 9
     out1 = [0.0] * 3
     out2 = [0.0] * 1
@@ -1170,31 +1170,33 @@ def _build_single_link_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, 
     w79 = sub(w68, w78)
     w80 = mul(w61, w79)
     w81 = mul(w60, w80)
-    w82 = tau_ref[0]
-    w83 = sq(w82)
-    w84 = mul(w61, w59)
-    w85 = sq(w84)
-    w86 = P_scale[1]
-    w87 = mul(w71, w86)
-    w88 = sq(w87)
-    w89 = add(w85, w88)
-    w90 = P_scale[2]
-    w91 = mul(w75, w90)
-    w92 = sq(w91)
-    w93 = add(w89, w92)
-    w94 = add(w83, w93)
-    w95 = div(w81, w94)
-    out1[0] = w95
-    w96 = sq(w86)
-    w97 = mul(w71, w79)
-    w98 = mul(w96, w97)
-    w99 = div(w98, w94)
-    out1[1] = w99
-    w100 = sq(w90)
-    w101 = mul(w75, w79)
-    w102 = mul(w100, w101)
-    w103 = div(w102, w94)
-    out1[2] = w103
+    w82 = ca.SX(0.01)
+    w83 = tau_ref[0]
+    w84 = sq(w83)
+    w85 = mul(w82, w84)
+    w86 = mul(w61, w59)
+    w87 = sq(w86)
+    w88 = P_scale[1]
+    w89 = mul(w71, w88)
+    w90 = sq(w89)
+    w91 = add(w87, w90)
+    w92 = P_scale[2]
+    w93 = mul(w75, w92)
+    w94 = sq(w93)
+    w95 = add(w91, w94)
+    w96 = add(w85, w95)
+    w97 = div(w81, w96)
+    out1[0] = w97
+    w98 = sq(w88)
+    w99 = mul(w71, w79)
+    w100 = mul(w98, w99)
+    w101 = div(w100, w96)
+    out1[1] = w101
+    w102 = sq(w92)
+    w103 = mul(w75, w79)
+    w104 = mul(w102, w103)
+    w105 = div(w104, w96)
+    out1[2] = w105
     out2[0] = w68
     out3[0] = w52
     return [ca.SX(ca.Sparsity(9, 1, [0, 9], [0, 1, 2, 3, 4, 5, 6, 7, 8]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3))]
