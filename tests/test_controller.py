@@ -53,7 +53,7 @@ def test_controller_settings_are_the_runtimes(name, controller):
     ours = Layout.split(ctl.theta, layout.setting_fields)
     runtime = Layout.split(par[layout.r + layout.n:], layout.setting_fields)
     for field, _ in layout.setting_fields:
-        if field != "K_floor" or controller == "adaptive":  # the baselines never adapt K^
+        if field not in ("K_floor", "P_initial", "K_initial") or controller == "adaptive":  # baselines never adapt
             np.testing.assert_array_equal(ours[field], runtime[field], err_msg=field)
     np.testing.assert_array_equal(ctl.z, initial_controller_state(layout, cfg))
 

@@ -1,5 +1,6 @@
-"""Safeguards of the paper's law (`[controller.safeguards]`): xi anti-windup in stage 2, and the
-projection of P^, K^ onto a box around the description's values. Off by default (the paper's law)."""
+"""Safeguards of the paper's law (`[controller.safeguards]`): xi anti-windup in stage 2, the projection
+of P^, K^ onto a box around the initial estimates, the cap on stage 1's 1/||s_m||^2 factor and
+sigma-modification. Off by default (the paper's law)."""
 
 from __future__ import annotations
 
@@ -44,18 +45,32 @@ def test_estimates_stay_in_the_box():
     pkg, free = run({}, gains=fast)
     _, boxed = run({"safeguards": {"estimate_box": 0.5}}, gains=fast)
     assert free.diverged and not boxed.diverged
-    p, k = pkg.BASE_PARAMETER_VALUES, pkg.STIFFNESS
-    scale = np.maximum(np.abs(p), 1e-2 * np.abs(p).max())
+    p, k = boxed.P_hat[0], boxed.Kl_hat[0]  # the box is around the initial estimates
+    truth = pkg.BASE_PARAMETER_VALUES
+    scale = np.maximum(np.abs(truth), 1e-2 * np.abs(truth).max())
     assert np.any(np.abs(free.P_hat - p) > 0.5 * scale + 1e-12), "the test needs drift without the box"
     assert np.all(np.abs(boxed.P_hat - p) <= 0.5 * scale + 1e-12)
     assert np.all(boxed.Kl_hat >= k / 1.5 - 1e-12) and np.all(boxed.Kl_hat <= 1.5 * k + 1e-12)
 
 
+def test_gain_cap_and_sigma_change_the_law_only_when_on():
+    """The cap acts on stage 1 only when s^T W / ||s_m||^2 exceeds it; sigma pulls P^ towards P^(0)."""
+    _, paper = run({}, t_end=3.0)
+    _, loose = run({"safeguards": {"gain_cap": 1e9}}, t_end=3.0)
+    np.testing.assert_array_equal(loose.tau, paper.tau)
+    _, capped = run({"safeguards": {"gain_cap": 0.05}}, t_end=3.0)
+    assert not np.allclose(capped.tau, paper.tau)
+    _, pulled = run({"safeguards": {"sigma": 2.0}}, t_end=3.0)
+    p0 = paper.P_hat[0]
+    assert np.max(np.abs(pulled.P_hat[-1] - p0)) < np.max(np.abs(paper.P_hat[-1] - p0))
+
+
 def test_controller_runs_the_same_safeguards():
-    table = {"safeguards": {"xi_in_stage2": "freeze", "estimate_box": 0.5}}
+    table = {"safeguards": {"xi_in_stage2": "freeze", "estimate_box": 0.5, "gain_cap": 0.3, "sigma": 0.1}}
     pkg, res = run(table, gains={"gamma": 5.0, "lambda": 5.0}, t_end=3.0)
     refs = as_reference(reference("tracking", 1, 3.0), 1)(res.t)
-    ctl = pkg.Controller(xi_in_stage2="freeze", estimate_box=0.5, gamma=5.0, **{"lambda": 5.0})
+    ctl = pkg.Controller(xi_in_stage2="freeze", estimate_box=0.5, gain_cap=0.3, sigma=0.1, gamma=5.0,
+                         **{"lambda": 5.0})
     for k in range(res.nsamples):
         tau = ctl.step(res.q[k], res.dq[k], res.qm[k], res.dqm[k], refs[:, k])
         assert_close(tau, res.tau[k], 1e-9, f"tau at sample {k}")
@@ -64,6 +79,8 @@ def test_controller_runs_the_same_safeguards():
 @pytest.mark.parametrize("safeguards, words", [
     ({"xi_in_stage2": "sometimes"}, ["xi_in_stage2", "freeze"]),
     ({"estimate_box": -1.0}, ["estimate_box", ">= 0"]),
+    ({"gain_cap": float("nan")}, ["gain_cap", ">= 0"]),
+    ({"sigma": -0.1}, ["sigma", ">= 0"]),
     ({"projection": 1.0}, ["safeguards.projection", "unknown field"]),
 ])
 def test_bad_safeguards_are_config_errors(safeguards, words):

@@ -82,13 +82,15 @@ class ControllerConfig:
     Ts: float = 0.01  # sampling time of the controller (the paper: 0.01 s)
     automatic: tuple[str, ...] = ()  # the settings the table left out: robot-scaled defaults
     xi_in_stage2: str = "integrate"  # safeguard: "freeze" stops xi in stage 2 (anti-windup)
-    estimate_box: float = 0.0  # safeguard: > 0 projects P^, K^ onto a box around the nominal values
-    P_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the description's P and K
+    estimate_box: float = 0.0  # safeguard: > 0 projects P^, K^ onto a box around the initial estimates
+    P_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the description's P and K (P_scale)
     K_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rules: dict = field(default_factory=lambda: resolve_rules({}, "controller"))  # switching-free rules (sp_*, bs_*)
     D0: np.ndarray = field(default_factory=lambda: np.zeros(0))  # diag D(0) of the description
     tau_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))  # torque scale per joint
     adapted: np.ndarray = field(default_factory=lambda: np.zeros(0))  # 1 per entry of [P; K] not in `known`
+    gain_cap: float = 0.0  # safeguard: > 0 caps stage 1's s^T W / ||s_m||^2 at gain_cap min(D_m) / Ts
+    sigma: float = 0.0  # safeguard: > 0 is sigma-modification, rate - sigma (P_E^ - P_E^(0))
 
     def with_overrides(self, **kwargs) -> "ControllerConfig":
         return replace(self, **kwargs)
@@ -109,7 +111,8 @@ class ControllerConfig:
                 "eps_hi": self.eps_hi, "mu_min": _floats(self.mu_min), "mu_max": _floats(self.mu_max),
                 "gains": {k: _floats(v) for k, v in gains.items()},
                 "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)},
-                "safeguards": {"xi_in_stage2": self.xi_in_stage2, "estimate_box": self.estimate_box},
+                "safeguards": {"xi_in_stage2": self.xi_in_stage2, "estimate_box": self.estimate_box,
+                               "gain_cap": self.gain_cap, "sigma": self.sigma},
                 **rules_table(self.rules)}
 
     def settings(self, motor_inertia, motor_damping, Ts: float | None = None,
@@ -128,9 +131,10 @@ class ControllerConfig:
                 "torque_limit": torque_limits(torque_limit, len(self.K_hat0)),
                 "rule": np.array([float(SWITCHING_RULES.index(self.switching))]),
                 "xi_freeze": np.array([1.0 if self.xi_in_stage2 == "freeze" else 0.0]),
-                "box": np.array([self.estimate_box]), "P_nominal": self.P_nominal,
+                "box": np.array([self.estimate_box]), "gain_cap": np.array([self.gain_cap]),
+                "sigma": np.array([self.sigma]),
                 "P_scale": np.maximum(np.abs(self.P_nominal), 1e-2 * max(np.abs(self.P_nominal).max(initial=0), 1e-12)),
-                "K_nominal": self.K_nominal, "D0": self.D0, "tau_ref": self.tau_ref, "P_initial": self.P_hat0,
+                "D0": self.D0, "tau_ref": self.tau_ref, "P_initial": self.P_hat0,
                 "K_initial": self.K_hat0, "adapt_mask": self.adapted,
                 **{k: np.array([v]) for k, v in self.rules.items()}}
 
@@ -264,29 +268,49 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     p0, k0 = _initial_estimates(arm, table.get("initial_estimates", {}), known, f"{source}.initial_estimates")
     gains = Gains(joint["kv1"], joint["kv2"], joint["kd1"], joint["kd2"], joint["kD"], gamma, lam,
                   joint["pd_kp"], joint["pd_kd"])
-    xi_in_stage2, box = _safeguards(table.get("safeguards", {}), f"{source}.safeguards")
+    safeguards = _safeguards(table.get("safeguards", {}), f"{source}.safeguards")
     gravity = np.zeros(n) if arm.gravity_scale is None else np.asarray(arm.gravity_scale, dtype=float)
     return ControllerConfig(gains, eps, eps_hi, mu_min, mu_max, switching, p0, k0, known, ts, automatic,
-                            xi_in_stage2, box, np.asarray(arm.base_values, dtype=float),
+                            safeguards["xi_in_stage2"], safeguards["estimate_box"],
+                            np.asarray(arm.base_values, dtype=float),
                             np.asarray(arm.stiffness, dtype=float), resolve_rules(table, source),
                             np.diag(arm.inertia_at_zero).copy(), torque_scale(gravity, arm.inertia_at_zero),
                             np.array([0.0 if name in known else 1.0 for name in arm.base_names]
-                                     + [0.0 if "stiffness" in known else 1.0] * n))
+                                     + [0.0 if "stiffness" in known else 1.0] * n),
+                            gain_cap=safeguards["gain_cap"], sigma=safeguards["sigma"])
 
 
-def _safeguards(table: dict, source: str) -> tuple[str, float]:
-    """`xi_in_stage2` ("integrate", the paper; or "freeze") and `estimate_box` (0: off; f > 0: P^ within
-    P +- f max(|P|, 1 % of max |P|), K^ within K / (1 + f) .. K (1 + f))."""
+SAFEGUARD_NUMBERS = ("estimate_box", "gain_cap", "sigma")  # each >= 0, 0: off
+# on by default: they keep the paper's law bounded to 13x stiffness and cost little at the nominal point
+# (docs/method.md, "Safeguards"); xi_in_stage2 = "freeze" and sigma cost at the nominal point: off
+SAFEGUARD_DEFAULTS = {"xi_in_stage2": "integrate", "estimate_box": 1.0, "gain_cap": 0.5, "sigma": 0.0}
+SAFEGUARD_SETS = ("description", "paper", "default")  # a sweep's `safeguards` axis
+
+
+def safeguard_set(name: str) -> dict:
+    """`[controller.safeguards]` of a named set: "paper" (none: the paper's law) or "default" (the schema's)."""
+    return {"xi_in_stage2": "integrate", **{k: 0.0 for k in SAFEGUARD_NUMBERS}} if name == "paper" \
+        else dict(SAFEGUARD_DEFAULTS)
+
+
+def _safeguards(table: dict, source: str) -> dict:
+    """`xi_in_stage2` ("integrate", the paper; or "freeze"); `estimate_box` (f > 0: P^ within
+    P^(0) +- f max(|P|, 1 % of max |P|), K^ within K^(0) / (1 + f) .. K^(0) (1 + f)); `gain_cap`
+    and `sigma` (docs/method.md, "Safeguards"); defaults SAFEGUARD_DEFAULTS."""
     for key in table:
-        if key not in ("xi_in_stage2", "estimate_box"):
-            raise ConfigError([f"{source}.{key}: unknown field (allowed: estimate_box, xi_in_stage2)"])
-    xi = table.get("xi_in_stage2", "integrate")
+        if key not in ("xi_in_stage2", *SAFEGUARD_NUMBERS):
+            raise ConfigError([f"{source}.{key}: unknown field (allowed: {', '.join(SAFEGUARD_NUMBERS)}, "
+                               "xi_in_stage2)"])
+    xi = table.get("xi_in_stage2", SAFEGUARD_DEFAULTS["xi_in_stage2"])
     if xi not in ("integrate", "freeze"):
         raise ConfigError([f"{source}.xi_in_stage2: must be \"integrate\" or \"freeze\", got {xi!r}"])
-    box = table.get("estimate_box", 0.0)
-    if not _is_numeric(box) or np.ndim(box) != 0 or not math.isfinite(float(box)) or float(box) < 0:
-        raise ConfigError([f"{source}.estimate_box: must be a finite number >= 0 (0: off), got {box!r}"])
-    return xi, float(box)
+    out = {"xi_in_stage2": xi}
+    for key in SAFEGUARD_NUMBERS:
+        value = table.get(key, SAFEGUARD_DEFAULTS[key])
+        if not _is_numeric(value) or np.ndim(value) != 0 or not math.isfinite(float(value)) or float(value) < 0:
+            raise ConfigError([f"{source}.{key}: must be a finite number >= 0 (0: off), got {value!r}"])
+        out[key] = float(value)
+    return out
 
 
 def _check_known(known, arm: ArmData, source: str) -> None:

@@ -57,7 +57,8 @@ def setting_fields(n: int, r: int, controller: str = "adaptive") -> Fields:
     return (("Dm", n), ("Bm", n), ("kv1", n), ("kv2", n), ("kd1", n), ("kd2", n), ("kD", n),
             ("Gamma", r + 2 * n), ("Lambda", r), ("mu_min", n), ("mu_max", n), ("pd_kp", n), ("pd_kd", n),
             ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("torque_limit", n), ("rule", 1),
-            ("xi_freeze", 1), ("box", 1), ("P_nominal", r), ("P_scale", r), ("K_nominal", n))
+            ("xi_freeze", 1), ("box", 1), ("P_initial", r), ("P_scale", r), ("K_initial", n), ("gain_cap", 1),
+            ("sigma", 1))
 
 
 class _Sample(Sample):
@@ -83,10 +84,14 @@ class _Sample(Sample):
 
 
 def _two_stage_torques(sample: _Sample, sig: Signals, first: SX, kl: SX, km: SX) -> tuple[SX, SX]:
+    """Eqs 36 and 40; with the gain_cap safeguard (> 0) stage 1's s^T W / ||s_m||^2 is capped at
+    g_max = gain_cap min(D_m) / Ts (the sampled loop's effective gain on s_m), without a division by a
+    small number: s^T W / max(||s_m||^2, |s^T W| / g_max)."""
     z, th = sample.z, sample.theta
     norm2 = ca.dot(sig.sm, sig.sm)
+    g_max = ca.if_else(th["gain_cap"] > 0, th["gain_cap"] * ca.mmin(th["Dm"]) / th["Ts"], ca.inf)
     tau1 = stage1_torque(sig, z["xi"], kl, km, th["Dm"], th["Bm"], th["kd1"], th["kd2"],
-                         ca.if_else(first, norm2, 1.0))
+                         ca.if_else(first, norm2, 1.0), g_max)
     tau2 = stage2_torque(sig, th["Dm"], th["Bm"], th["kD"], th["mu_min"], th["mu_max"])
     return tau1, tau2
 
@@ -98,20 +103,28 @@ def blend_weight(norm2: SX, eps: SX, eps_hi: SX) -> SX:
 
 def project_estimates(th: dict[str, SX], p: SX, kl: SX, km: SX) -> list[SX]:
     """After the Euler step: K^ >= K floor (ERRATA 3); with the estimate_box safeguard (box > 0) the
-    projection onto the box P_nominal +- box P_scale, K_nominal / (1 + box) .. K_nominal (1 + box).
+    projection onto the box P^(0) +- box P_scale, K^(0) / (1 + box) .. K^(0) (1 + box) around the initial
+    estimates (theta's P_initial, K_initial: the description's values unless the user gives others).
 
     The projection of the Euler-updated estimate onto a convex set containing the truth never
     increases the distance to it, so the Lyapunov terms of the estimation errors keep their sign.
     """
     box = th["box"]
     on = box > 0
-    p_box = ca.fmin(ca.fmax(p, th["P_nominal"] - box * th["P_scale"]), th["P_nominal"] + box * th["P_scale"])
-    k_lo = ca.if_else(on, ca.fmax(th["K_floor"], th["K_nominal"] / (1 + box)), th["K_floor"])
+    p_box = ca.fmin(ca.fmax(p, th["P_initial"] - box * th["P_scale"]), th["P_initial"] + box * th["P_scale"])
+    k_lo = ca.if_else(on, ca.fmax(th["K_floor"], th["K_initial"] / (1 + box)), th["K_floor"])
 
     def k_box(k: SX) -> SX:
-        return ca.if_else(on, ca.fmin(ca.fmax(k, k_lo), th["K_nominal"] * (1 + box)), ca.fmax(k, th["K_floor"]))
+        return ca.if_else(on, ca.fmin(ca.fmax(k, k_lo), th["K_initial"] * (1 + box)), ca.fmax(k, th["K_floor"]))
 
     return [ca.if_else(on, p_box, p), k_box(kl), k_box(km)]
+
+
+def sigma_modification(th: dict[str, SX], pe: SX) -> SX:
+    """sigma (P_E^ - P_E^(0)) on the adapted entries (Gamma > 0): pulls the estimates back to the initial ones
+    (bounded estimates whatever the excitation; the price is a bias: errors converge to a set, not to 0)."""
+    initial = ca.vertcat(th["P_initial"], th["K_initial"], th["K_initial"])
+    return th["sigma"] * (th["Gamma"] > 0) * (pe - initial)
 
 
 def adaptive_step(ctx: LawContext) -> ca.Function:
@@ -129,7 +142,8 @@ def adaptive_step(ctx: LawContext) -> ca.Function:
     rate2 = ca.vertcat(th["Lambda"] * (sig.ybar.T @ sig.s), SX.zeros(2 * ctx.n))
     tau = ca.if_else(blend, sigma * tau1 + (1 - sigma) * tau2, ca.if_else(first, tau1, tau2))
     rate = ca.if_else(blend, sigma * rate1 + (1 - sigma) * rate2, ca.if_else(first, rate1, rate2))
-    pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"]) + th["Ts"] * rate
+    pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"])
+    pe = pe + th["Ts"] * (rate - sigma_modification(th, pe))
     r, n = ctx.r, ctx.n
     estimates = project_estimates(th, pe[:r], pe[r:r + n], pe[r + n:])
     stage = ca.if_else(blend, 2 - sigma, ca.if_else(first, 1, 2))  # the blend logs 2 - sigma

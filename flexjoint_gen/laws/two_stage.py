@@ -64,11 +64,14 @@ def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, k
 
 
 def stage1_torque(sig: Signals, xi: SX, kl: SX, km: SX, dm: SX, bm: SX, kd1: SX, kd2: SX,
-                  sm_norm2: SX) -> SX:
-    """Eq 36 (eq 19 when the estimates are the true values); `sm_norm2` = ||s_m||^2 > eps."""
+                  sm_norm2: SX, gain_max: SX | float = ca.inf) -> SX:
+    """Eq 36 (eq 19 when the estimates are the true values); `sm_norm2` = ||s_m||^2 > eps.
+
+    `gain_max` (inf: the paper) caps the factor s^T W / ||s_m||^2 in magnitude (a safeguard)."""
     link = sig.ybar_p + kl * ((sig.q - sig.qm) + xi) + kd1 * sig.s
+    num = ca.dot(sig.s, link)
     return (dm * sig.deta_m + bm * sig.dqm + km * ((sig.qm - sig.q) - xi) + kd2 * sig.sm
-            + sig.sm * ca.dot(sig.s, link) / sm_norm2)
+            + sig.sm * num / ca.fmax(sm_norm2, ca.fabs(num) / gain_max))
 
 
 def stage2_torque(sig: Signals, dm: SX, bm: SX, kd: SX, mu_min: SX, mu_max: SX) -> SX:

@@ -90,7 +90,8 @@ def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: Controll
 def table_schema(spec: SweepSpec) -> pa.Schema:
     """Column order and types of the results table (one row per simulation)."""
     f64, i64, text, flag = pa.float64(), pa.int64(), pa.string(), pa.bool_()
-    columns = [("sample", i64), ("seed", i64), ("controller", text), ("switching", text), ("reference", text),
+    columns = [("sample", i64), ("seed", i64), ("controller", text), ("switching", text), ("safeguards", text),
+               ("reference", text),
                ("stiffness_scale", f64), ("P_error", pa.list_(f64)), ("K_error", pa.list_(f64)),
                ("substeps", i64), ("under_resolved", flag), ("t_end", f64), ("Ts", f64),
                *((f"gain_{g}", f64) for g in spec.gain_names),

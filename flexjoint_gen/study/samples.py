@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..description.controller_table import ControllerConfig, fastest_mode
+from ..description.controller_table import ControllerConfig, fastest_mode, safeguard_set
 from ..runtime.config import arm_data, controller_config
 from ..runtime.substeps import default_substeps, stable_substeps
 from .spec import SweepSpec
@@ -26,6 +26,7 @@ class SampleInputs:
     index: int
     controller: str
     switching: str
+    safeguards: str
     reference: str
     stiffness_scale: float
     gains: tuple[tuple[str, float], ...]
@@ -38,7 +39,8 @@ class SampleInputs:
 def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     """The spec's samples for a generated package, in index order (module docstring)."""
     base = controller_config(pkg)
-    defaults = {"controller": "adaptive", "switching": base.switching, "reference": "regulation",
+    defaults = {"controller": "adaptive", "switching": base.switching, "safeguards": "description",
+                "reference": "regulation",
                 "stiffness_scale": 1.0}
     grid_axes = [a for a in spec.axes if not a.is_random]
     cells = list(itertools.product(*(a.values for a in grid_axes)))
@@ -57,7 +59,7 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
         scale = float(values["stiffness_scale"])
         substeps, under = substeps_for(scale, omega, spec.Ts, nominal, spec.max_substeps)
         samples.append(SampleInputs(
-            i, values["controller"], values["switching"], values["reference"], scale,
+            i, values["controller"], values["switching"], values["safeguards"], values["reference"], scale,
             tuple((g, float(values[f"gains.{g}"])) for g in spec.gain_names),
             tuple(float(e) for e in error[:r]), tuple(float(e) for e in error[r:]), substeps, under))
     return samples
@@ -92,8 +94,11 @@ def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) 
 
 
 def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:
-    """The description's [controller] table with the sample's gains, switching rule and initial estimates."""
+    """The description's [controller] table with the sample's gains, switching rule, safeguards and initial
+    estimates."""
     table = dict(pkg.MODEL["controller"]["table"])
+    if sample.safeguards != "description":
+        table["safeguards"] = safeguard_set(sample.safeguards)
     table["gains"] = dict(table.get("gains", {})) | dict(sample.gains)
     table["switching"] = sample.switching
     k_true = sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)

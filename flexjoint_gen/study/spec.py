@@ -1,7 +1,8 @@
 """Study: a sweep spec (TOML, docs/sweep.md) -> a validated `SweepSpec`.
 
 The axes: stiffness scale (true K = scale * K of the description), relative
-error of the initial estimates, gains, reference, switching rule and
+error of the initial estimates, gains, reference, switching rule, safeguards of the
+two-stage law (the description's, the paper's law without any, or the schema's defaults) and
 controller, each a grid or a seeded random draw; and the run settings.
 Every problem is one `file: field: rule` line of a `SpecError`.
 """
@@ -16,14 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..description.controller_table import CONTROLLERS, GAIN_DEFAULTS, SWITCHING_RULES
+from ..description.controller_table import CONTROLLERS, GAIN_DEFAULTS, SAFEGUARD_SETS, SWITCHING_RULES
 from ..errors import SpecError
 from ..runtime.cases import CASES
 from ..runtime.config import controller_config
 
 SETTINGS = {"samples": None, "seed": 0, "t_end": 20.0, "Ts": None, "batch": 25, "converged_below": 1e-2,
             "max_substeps": 320}
-CHOICE_AXES = {"controller": CONTROLLERS, "switching": SWITCHING_RULES, "reference": CASES}
+CHOICE_AXES = {"controller": CONTROLLERS, "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
+               "reference": CASES}
 NUMBER_AXES = ("stiffness_scale", "estimate_error")
 INTEGER_SETTINGS = {"samples": 1, "seed": 0, "batch": 1, "max_substeps": 1}  # key: minimum
 NONNEGATIVE_GAINS = ("gamma", "lambda")  # adaptation gains may be 0 (frozen); every other gain must be > 0

@@ -60,11 +60,11 @@ SPECS = {
         ['dP_hat'], [[10, 1]]),
     "known_control": ("gantry_pppr_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [16, 4, 4, 4, 4, 4, 4, 10, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 1],
         ['tau', 's', 'sm'], [[4, 1], [4, 1], [4, 1]]),
-    "adaptive_step": ("gantry_pppr_adaptive_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 110],
+    "adaptive_step": ("gantry_pppr_adaptive_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 112],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "known_step": ("gantry_pppr_known_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 110],
+    "known_step": ("gantry_pppr_known_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 112],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "pd_gravity_step": ("gantry_pppr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 110],
+    "pd_gravity_step": ("gantry_pppr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 112],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
     "singular_perturbation_step": ("gantry_pppr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 106, 69],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [106, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """gantry_pppr_adaptive_step(y[16], ref[20], z[23], theta[110]) -> tau (4,), z_next (23,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """gantry_pppr_adaptive_step(y[16], ref[20], z[23], theta[112]) -> tau (4,), z_next (23,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """gantry_pppr_known_step(y[16], ref[20], z[23], theta[110]) -> tau (4,), z_next (23,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """gantry_pppr_known_step(y[16], ref[20], z[23], theta[112]) -> tau (4,), z_next (23,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """gantry_pppr_pd_gravity_step(y[16], ref[20], z[23], theta[110]) -> tau (4,), z_next (23,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """gantry_pppr_pd_gravity_step(y[16], ref[20], z[23], theta[112]) -> tau (4,), z_next (23,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

@@ -60,11 +60,11 @@ SPECS = {
         ['dP_hat'], [[50, 1]]),
     "known_control": ("panda_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [28, 7, 7, 7, 7, 7, 7, 50, 7, 7, 7, 7, 7, 7, 7, 7, 7, 7, 1],
         ['tau', 's', 'sm'], [[7, 1], [7, 1], [7, 1]]),
-    "adaptive_step": ("panda_adaptive_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 318],
+    "adaptive_step": ("panda_adaptive_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "known_step": ("panda_known_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 318],
+    "known_step": ("panda_known_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "pd_gravity_step": ("panda_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 318],
+    "pd_gravity_step": ("panda_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
     "singular_perturbation_step": ("panda_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [28, 35, 778, 210],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [778, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """panda_adaptive_step(y[28], ref[35], z[72], theta[318]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_adaptive_step(y[28], ref[35], z[72], theta[320]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """panda_known_step(y[28], ref[35], z[72], theta[318]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_known_step(y[28], ref[35], z[72], theta[320]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """panda_pd_gravity_step(y[28], ref[35], z[72], theta[318]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_pd_gravity_step(y[28], ref[35], z[72], theta[320]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

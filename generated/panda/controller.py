@@ -35,10 +35,10 @@ _MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="u
 _SETTINGS = _MODEL["controller"]
 _LAYOUT = _SETTINGS["step"]
 _N = _MODEL["n_joints"]
-_FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_nominal", "P_scale", "K_nominal", "D0", "tau_ref", "P_initial",
+_FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_scale", "D0", "tau_ref", "P_initial",
           "K_initial", "adapt_mask")  # the description's, or set through initial_estimates
 _ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
-_NONNEGATIVE = ("Gamma", "Lambda", "box", "adapt_mask", "sp_adaptation", "sp_composite", "sp_stiffness_adaptation",
+_NONNEGATIVE = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask", "sp_adaptation", "sp_composite", "sp_stiffness_adaptation",
                 "bs_adaptation", "bs_composite")
 _ANY_SIGN = ("mu_min", "mu_max", "P_initial")
 _MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit

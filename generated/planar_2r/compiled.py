@@ -60,11 +60,11 @@ SPECS = {
         ['dP_hat'], [[8, 1]]),
     "known_control": ("planar_2r_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [8, 2, 2, 2, 2, 2, 2, 8, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 1],
         ['tau', 's', 'sm'], [[2, 1], [2, 1], [2, 1]]),
-    "adaptive_step": ("planar_2r_adaptive_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 70],
+    "adaptive_step": ("planar_2r_adaptive_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 72],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
-    "known_step": ("planar_2r_known_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 70],
+    "known_step": ("planar_2r_known_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 72],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
-    "pd_gravity_step": ("planar_2r_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 70],
+    "pd_gravity_step": ("planar_2r_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 72],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
     "singular_perturbation_step": ("planar_2r_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [8, 10, 48, 49],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [48, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """planar_2r_adaptive_step(y[8], ref[10], z[15], theta[70]) -> tau (2,), z_next (15,), stage (1,), qmd (2,), s (2,), sm (2,).
+        """planar_2r_adaptive_step(y[8], ref[10], z[15], theta[72]) -> tau (2,), z_next (15,), stage (1,), qmd (2,), s (2,), sm (2,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """planar_2r_known_step(y[8], ref[10], z[15], theta[70]) -> tau (2,), z_next (15,), stage (1,), qmd (2,), s (2,), sm (2,).
+        """planar_2r_known_step(y[8], ref[10], z[15], theta[72]) -> tau (2,), z_next (15,), stage (1,), qmd (2,), s (2,), sm (2,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """planar_2r_pd_gravity_step(y[8], ref[10], z[15], theta[70]) -> tau (2,), z_next (15,), stage (1,), qmd (2,), s (2,), sm (2,).
+        """planar_2r_pd_gravity_step(y[8], ref[10], z[15], theta[72]) -> tau (2,), z_next (15,), stage (1,), qmd (2,), s (2,), sm (2,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

@@ -60,11 +60,11 @@ SPECS = {
         ['dP_hat'], [[42, 1]]),
     "known_control": ("puma560_textbook_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [24, 6, 6, 6, 6, 6, 6, 42, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 1],
         ['tau', 's', 'sm'], [[6, 1], [6, 1], [6, 1]]),
-    "adaptive_step": ("puma560_textbook_adaptive_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 270],
+    "adaptive_step": ("puma560_textbook_adaptive_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 272],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [61, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
-    "known_step": ("puma560_textbook_known_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 270],
+    "known_step": ("puma560_textbook_known_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 272],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [61, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
-    "pd_gravity_step": ("puma560_textbook_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 270],
+    "pd_gravity_step": ("puma560_textbook_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 272],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [61, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
     "singular_perturbation_step": ("puma560_textbook_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [24, 30, 570, 179],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [570, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """puma560_textbook_adaptive_step(y[24], ref[30], z[61], theta[270]) -> tau (6,), z_next (61,), stage (1,), qmd (6,), s (6,), sm (6,).
+        """puma560_textbook_adaptive_step(y[24], ref[30], z[61], theta[272]) -> tau (6,), z_next (61,), stage (1,), qmd (6,), s (6,), sm (6,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """puma560_textbook_known_step(y[24], ref[30], z[61], theta[270]) -> tau (6,), z_next (61,), stage (1,), qmd (6,), s (6,), sm (6,).
+        """puma560_textbook_known_step(y[24], ref[30], z[61], theta[272]) -> tau (6,), z_next (61,), stage (1,), qmd (6,), s (6,), sm (6,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """puma560_textbook_pd_gravity_step(y[24], ref[30], z[61], theta[270]) -> tau (6,), z_next (61,), stage (1,), qmd (6,), s (6,), sm (6,).
+        """puma560_textbook_pd_gravity_step(y[24], ref[30], z[61], theta[272]) -> tau (6,), z_next (61,), stage (1,), qmd (6,), s (6,), sm (6,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

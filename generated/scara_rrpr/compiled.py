@@ -60,11 +60,11 @@ SPECS = {
         ['dP_hat'], [[12, 1]]),
     "known_control": ("scara_rrpr_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [16, 4, 4, 4, 4, 4, 4, 12, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 1],
         ['tau', 's', 'sm'], [[4, 1], [4, 1], [4, 1]]),
-    "adaptive_step": ("scara_rrpr_adaptive_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 118],
+    "adaptive_step": ("scara_rrpr_adaptive_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 120],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "known_step": ("scara_rrpr_known_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 118],
+    "known_step": ("scara_rrpr_known_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 120],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "pd_gravity_step": ("scara_rrpr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 118],
+    "pd_gravity_step": ("scara_rrpr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 120],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
     "singular_perturbation_step": ("scara_rrpr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 124, 75],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [124, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """scara_rrpr_adaptive_step(y[16], ref[20], z[25], theta[118]) -> tau (4,), z_next (25,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """scara_rrpr_adaptive_step(y[16], ref[20], z[25], theta[120]) -> tau (4,), z_next (25,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """scara_rrpr_known_step(y[16], ref[20], z[25], theta[118]) -> tau (4,), z_next (25,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """scara_rrpr_known_step(y[16], ref[20], z[25], theta[120]) -> tau (4,), z_next (25,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """scara_rrpr_pd_gravity_step(y[16], ref[20], z[25], theta[118]) -> tau (4,), z_next (25,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """scara_rrpr_pd_gravity_step(y[16], ref[20], z[25], theta[120]) -> tau (4,), z_next (25,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

@@ -60,11 +60,11 @@ SPECS = {
         ['dP_hat'], [[3, 1]]),
     "known_control": ("single_link_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [4, 1, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1],
         ['tau', 's', 'sm'], [[1, 1], [1, 1], [1, 1]]),
-    "adaptive_step": ("single_link_adaptive_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 34],
+    "adaptive_step": ("single_link_adaptive_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 36],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [7, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
-    "known_step": ("single_link_known_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 34],
+    "known_step": ("single_link_known_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 36],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [7, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
-    "pd_gravity_step": ("single_link_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 34],
+    "pd_gravity_step": ("single_link_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 36],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [7, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
     "singular_perturbation_step": ("single_link_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [4, 5, 13, 27],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [13, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """single_link_adaptive_step(y[4], ref[5], z[7], theta[34]) -> tau (1,), z_next (7,), stage (1,), qmd (1,), s (1,), sm (1,).
+        """single_link_adaptive_step(y[4], ref[5], z[7], theta[36]) -> tau (1,), z_next (7,), stage (1,), qmd (1,), s (1,), sm (1,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """single_link_known_step(y[4], ref[5], z[7], theta[34]) -> tau (1,), z_next (7,), stage (1,), qmd (1,), s (1,), sm (1,).
+        """single_link_known_step(y[4], ref[5], z[7], theta[36]) -> tau (1,), z_next (7,), stage (1,), qmd (1,), s (1,), sm (1,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """single_link_pd_gravity_step(y[4], ref[5], z[7], theta[34]) -> tau (1,), z_next (7,), stage (1,), qmd (1,), s (1,), sm (1,).
+        """single_link_pd_gravity_step(y[4], ref[5], z[7], theta[36]) -> tau (1,), z_next (7,), stage (1,), qmd (1,), s (1,), sm (1,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
