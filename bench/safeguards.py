@@ -2,12 +2,14 @@
 
 Single link, the description's gains and initial estimates, Ts = 0.01, 20 s, regulation and
 tracking, true K = scale * 15; final error = mean |e| over the last 2 s (diverged: the time).
+The random +-50 % estimate errors are the sweep's (sweeps/safeguards.toml).
 
     python bench/safeguards.py
 """
 
 from __future__ import annotations
 
+from flexjoint_gen.description.controller_table import safeguard_set
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
@@ -15,8 +17,12 @@ from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.config import controller_config
 
 SCALES = (1.0, 2.0, 4.2, 6.0, 8.0, 13.0, 30.0)
-VARIANTS = {"none (the paper)": {}, "xi frozen in stage 2": {"xi_in_stage2": "freeze"},
-            "estimate box 1": {"estimate_box": 1.0}, "both": {"xi_in_stage2": "freeze", "estimate_box": 1.0}}
+NONE = safeguard_set("paper")
+VARIANTS = {"none (the paper)": NONE, "xi frozen in stage 2": NONE | {"xi_in_stage2": "freeze"},
+            "estimate box 1": NONE | {"estimate_box": 1.0}, "gain cap 0.5": NONE | {"gain_cap": 0.5},
+            "sigma 0.1": NONE | {"sigma": 0.1},
+            "defaults (box 1, cap 0.5)": safeguard_set("default"),
+            "all four": {"xi_in_stage2": "freeze", "estimate_box": 1.0, "gain_cap": 0.5, "sigma": 0.1}}
 
 
 def main() -> None:

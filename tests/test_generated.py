@@ -51,27 +51,37 @@ CONTRACT = {
     "adaptive_step": _STEP,
     "known_step": _STEP,
     "pd_gravity_step": _STEP,
+    "singular_perturbation_step": _STEP,
+    "backstepping_step": _STEP,
 }
 
 
-def state_size(n: int, r: int) -> int:
-    return r + 3 * n + 1  # xi, P^, K_l^, K_m^, stage
+def state_size(n: int, r: int, quantity: str = "adaptive_step") -> int:
+    filters = 2 * n * r + 3 * n  # identification filters: Ya_f, Yb_f (n x r each), dqm_f, tau_f, w_f
+    return {"singular_perturbation_step": r + n + filters,  # P^, K^
+            "backstepping_step": r + 4 * n + 1 + filters,  # P^, theta^, K_m^, d_c, v_c, started
+            }.get(quantity, r + 3 * n + 1)  # xi, P^, K_l^, K_m^, stage
 
 
-def setting_size(n: int, r: int) -> int:
-    # 12 joint vectors, K floor, torque limit, K nominal and Gamma's 2n; Gamma's r, Lambda, P nominal and
-    # scale; 6 scalars (eps, eps_hi, Ts, rule, xi_freeze, box)
-    return 16 * n + 4 * r + 6
+def setting_size(n: int, r: int, quantity: str = "adaptive_step") -> int:
+    # switching-free: Dm, Bm, D0, tau_ref, torque limit, K^(0), the K part of the adaptation mask (7 n),
+    # P^(0), P_scale and the P part of the mask (3 r), Ts, and 11 (sp) or 10 (bs) rules
+    rules = {"singular_perturbation_step": 11, "backstepping_step": 10}
+    if quantity in rules:
+        return 7 * n + 3 * r + 1 + rules[quantity]
+    # 12 joint vectors, K floor, torque limit, K^(0) and Gamma's 2n; Gamma's r, Lambda, P^(0) and
+    # scale; 8 scalars (eps, eps_hi, Ts, rule, xi_freeze, box, gain_cap, sigma)
+    return 16 * n + 4 * r + 8
 
 
-def input_size(name: str, n: int, r: int) -> int:
+def input_size(name: str, n: int, r: int, quantity: str = "") -> int:
     return {"x": 4 * n, "P": r, "P_hat": r, "Gamma": r + 2 * n, "Lambda": r, "eps": 1, "y": 4 * n, "ref": 5 * n,
-            "z": state_size(n, r), "theta": setting_size(n, r)}.get(name, n)
+            "z": state_size(n, r, quantity), "theta": setting_size(n, r, quantity)}.get(name, n)
 
 
 def output_shape(quantity: str, name: str, n: int, r: int) -> tuple[int, int]:
     return {"D": (n, n), "C": (n, n), "Y": (n, r), "dx": (4 * n, 1), "dPE_hat": (r + 2 * n, 1),
-            "dP_hat": (r, 1), "z_next": (state_size(n, r), 1), "stage": (1, 1)}.get(name, (n, 1))
+            "dP_hat": (r, 1), "z_next": (state_size(n, r, quantity), 1), "stage": (1, 1)}.get(name, (n, 1))
 
 
 @lru_cache(maxsize=None)
@@ -309,7 +319,7 @@ def test_package_contract(name):
         assert tuple(f.name_out()) == outputs, key
         sizes_in = [f.size_in(k) for k in range(f.n_in())]
         sizes_out = [f.size_out(k) for k in range(f.n_out())]
-        assert sizes_in == [(input_size(i, n, r), 1) for i in inputs], key
+        assert sizes_in == [(input_size(i, n, r, quantity), 1) for i in inputs], key
         assert sizes_out == [output_shape(quantity, o, n, r) for o in outputs], key
         listed = description["functions"][key]
         assert [i["name"] for i in listed["inputs"]] == list(inputs), key

@@ -1,6 +1,7 @@
 """Safeguards of the paper's law (`[controller.safeguards]`): xi anti-windup in stage 2, the projection
 of P^, K^ onto a box around the initial estimates, the cap on stage 1's 1/||s_m||^2 factor and
-sigma-modification. Off by default (the paper's law)."""
+sigma-modification. The box and the cap are on by default; the paper's single link turns them off.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 from conftest import assert_close, generated
 
+from flexjoint_gen.description.controller_table import safeguard_set
 from flexjoint_gen.errors import ConfigError
 from flexjoint_gen.runtime import SimulationDiverged, simulate
 from flexjoint_gen.runtime.cases import reference
@@ -16,7 +18,12 @@ from flexjoint_gen.runtime.references import as_reference
 
 
 def run(table: dict, stiffness_scale: float = 1.0, t_end: float = 6.0, gains: dict | None = None):
+    """The single link with `table`'s safeguards on top of none (the paper's law), or the defaults'."""
     pkg = generated("single_link")
+    if "safeguards" in table and table["safeguards"] != "default":
+        table = table | {"safeguards": safeguard_set("paper") | table["safeguards"]}
+    elif "safeguards" in table:
+        table = table | {"safeguards": safeguard_set("default")}
     cfg = controller_config(pkg, pkg.MODEL["controller"]["table"] | table
                             | ({"gains": pkg.MODEL["controller"]["table"]["gains"] | gains} if gains else {}))
     try:
@@ -74,6 +81,17 @@ def test_controller_runs_the_same_safeguards():
     for k in range(res.nsamples):
         tau = ctl.step(res.q[k], res.dq[k], res.qm[k], res.dqm[k], refs[:, k])
         assert_close(tau, res.tau[k], 1e-9, f"tau at sample {k}")
+
+
+def test_defaults_hold_the_nominal_point():
+    """The default safeguards (box 1, gain cap 0.5) keep the paper's single-link results within the targets of
+    issue 11 (regulation < 1e-2 rad, tracking < 2e-2 rad at 20 s; measured 6.5e-3 and 4.4e-3)."""
+    pkg = generated("single_link")
+    cfg = controller_config(pkg, pkg.MODEL["controller"]["table"] | {"safeguards": safeguard_set("default")})
+    assert cfg.estimate_box == 1.0 and cfg.gain_cap == 0.5 and cfg.sigma == 0.0
+    for case, bound in (("regulation", 1e-2), ("tracking", 2e-2)):
+        res = simulate(pkg, reference(case, 1, 20.0), config=cfg, t_end=20.0, progress=False)
+        assert res.metrics["final_error"] < bound, case
 
 
 @pytest.mark.parametrize("safeguards, words", [

@@ -68,8 +68,10 @@ def _gains(theta: dict) -> dict:
     """docs/method.md's gain rules (laws/switching_free.backstepping_gains), on numbers."""
     k0, ts, g, tau_ref = theta["K_initial"], theta["Ts"][0], theta["bs_adaptation"][0], theta["tau_ref"]
     w1 = np.minimum(theta["bs_bandwidth_max"][0], theta["bs_bandwidth_ratio"][0] * np.sqrt(k0 / theta["D0"]))
+    w_f = np.sqrt(k0 * (1 / theta["D0"] + 1 / theta["Dm"]))
+    alias = 1 / (1 + (w_f * ts / theta["bs_alias_ratio"][0]) ** 4)
     return {"kv1": w1, "k": theta["D0"] * w1, "kv2": theta["bs_motor_bandwidth"][0],
-            "kr": theta["bs_motor_damping_Ts"][0] * theta["Dm"] / ts,
+            "kr": theta["bs_motor_damping_Ts"][0] * theta["Dm"] / ts * alias,
             "Gamma_P": g * theta["P_scale"] ** 2 / np.max(tau_ref), "Gamma_th": g / (k0 ** 2 * tau_ref),
             "Gamma_K": g * k0 ** 2 / tau_ref}
 

@@ -162,7 +162,8 @@ def singular_perturbation_gains(k_hat: SX, th: dict[str, SX]) -> dict[str, SX]:
     dm, ts = th["Dm"], th["Ts"]
     w_f = ca.sqrt(k_hat * (1 / th["D0"] + 1 / dm))
     w_s = ca.fmin(ca.fmin(th["sp_bandwidth_max"], w_f / th["sp_spring_ratio"]), th["sp_bandwidth_Ts"] / ts)
-    k_f = ca.fmin(2 * th["sp_damping_ratio"] * dm * w_f, th["sp_damping_Ts"] * dm / ts)
+    alias = 1 / (1 + (w_f * ts / th["sp_alias_ratio"]) ** 4)
+    k_f = ca.fmin(2 * th["sp_damping_ratio"] * dm * w_f, th["sp_damping_Ts"] * dm / ts) * alias
     return {"kv1": w_s, "kD": (th["D0"] + dm) * w_s, "kf": k_f}
 
 
@@ -187,8 +188,10 @@ def backstepping_gains(th: dict[str, SX]) -> dict[str, SX]:
     Gamma_theta = adaptation / (K^(0)^2 tau_ref), Gamma_K = adaptation K^(0)^2 / tau_ref."""
     k0, ts, g, tau_ref = th["K_initial"], th["Ts"], th["bs_adaptation"], th["tau_ref"]
     w1 = ca.fmin(th["bs_bandwidth_max"], th["bs_bandwidth_ratio"] * ca.sqrt(k0 / th["D0"]))
+    w_f = ca.sqrt(k0 * (1 / th["D0"] + 1 / th["Dm"]))  # the spring mode of the initial estimate
+    alias = 1 / (1 + (w_f * ts / th["bs_alias_ratio"]) ** 4)
     return {"kv1": w1, "k": th["D0"] * w1, "kv2": th["bs_motor_bandwidth"] * SX.ones(k0.numel()),
-            "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts, "wc": th["bs_filter_Ts"] / ts * SX.ones(k0.numel()),
+            "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts * alias, "wc": th["bs_filter_Ts"] / ts * SX.ones(k0.numel()),
             "zeta": SX.ones(k0.numel()), "Gamma_P": g * th["P_scale"] ** 2 / ca.mmax(tau_ref),
             "Gamma_th": g / (k0 ** 2 * tau_ref), "Gamma_K": g * k0 ** 2 / tau_ref}
 
