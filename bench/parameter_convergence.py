@@ -7,6 +7,7 @@ random initial estimates (+-50 % per entry of [P; K]); prints the worst |P^/P - 
 at 1x (docs/figures/parameter_convergence.png).
 
     python bench/parameter_convergence.py [--out docs/figures/parameter_convergence.png] [--t-end 60]
+    python bench/parameter_convergence.py --composite 0 --out /tmp/no_composite.png   # tracking terms alone
 """
 
 from __future__ import annotations
@@ -31,12 +32,14 @@ SCALES = (0.1, 1.0, 10.0, 100.0)
 SEEDS = 4
 
 
-def run(pkg, controller: str, scale: float, seed: int, t_end: float):
+def run(pkg, controller: str, scale: float, seed: int, t_end: float, composite: float | None = None):
     n, r, p = pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES), pkg.BASE_PARAMETER_VALUES
     k = scale * pkg.STIFFNESS
     error = np.random.default_rng([2, seed]).uniform(-0.5, 0.5, r + n)
     table = dict(pkg.MODEL["controller"]["table"])
     table["initial_estimates"] = {"P": ((1 + error[:r]) * p).tolist(), "K": ((1 + error[r:]) * k).tolist()}
+    if composite is not None:  # the prediction-error gain of P^ (0: the tracking terms alone)
+        table[controller] = dict(table.get(controller, {})) | {"composite": composite}
     return simulate(pkg, reference("sines", n, t_end), controller, t_end=t_end, plant={"K": k},
                     config=controller_config(pkg, table), progress=False), k
 
@@ -45,6 +48,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "parameter_convergence.png"))
     parser.add_argument("--t-end", type=float, default=60.0)
+    parser.add_argument("--composite", type=float, default=None, help="override the composite rule (0: off)")
     args = parser.parse_args()
     pkg = load_package(ROOT / "generated" / "single_link")
     p, names = pkg.BASE_PARAMETER_VALUES, pkg.BASE_PARAMETER_NAMES
@@ -56,7 +60,7 @@ def main() -> None:
         for scale in SCALES:
             p_err, k_err, final, peak = np.zeros(len(p)), 0.0, 0.0, 0.0
             for seed in range(SEEDS):
-                res, k = run(pkg, controller, scale, seed, args.t_end)
+                res, k = run(pkg, controller, scale, seed, args.t_end, args.composite)
                 p_err = np.maximum(p_err, np.abs(res.P_hat[-1] / p - 1))
                 k_err = max(k_err, float(np.max(np.abs(np.r_[res.Kl_hat[-1], res.Km_hat[-1]] / np.r_[k, k] - 1))))
                 m = compute_metrics(res)

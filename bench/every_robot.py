@@ -1,0 +1,59 @@
+"""Every bundled robot x every case x every controller, with the description's settings; prints Markdown.
+
+What a new user gets from `flexjoint-gen simulate ROBOT.toml --case CASE --controller C`: each
+description's `[controller]` table, robot-scaled defaults where it has none (Ts included), the
+description's torque limits. Per run: final error (mean |e| over the last 2 s), max |tau| against the
+tightest limit, the time spent with a joint at its limit, and whether (and when) it diverged.
+
+    python bench/every_robot.py [--robots single_link planar_2r ...] [--controllers ...] [--t-end 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from flexjoint_gen.description.controller_table import CONTROLLERS
+from flexjoint_gen.pipeline import cached_package_dir
+from flexjoint_gen.resources import robots_dir
+from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
+from flexjoint_gen.runtime.cases import CASES, reference
+from flexjoint_gen.runtime.config import controller_config
+
+ROBOTS = ("single_link", "planar_2r", "scara_rrpr", "gantry_pppr", "puma560", "puma560_textbook", "panda")
+
+
+def run(pkg, case: str, controller: str, t_end: float) -> str:
+    try:
+        res = simulate(pkg, reference(case, pkg.N_JOINTS, t_end), controller=controller, t_end=t_end, progress=False)
+        status = "no"
+    except SimulationDiverged as exc:
+        res = exc.result
+        status = f"at {res.t[-1]:.2f} s" if res.nsamples else "at 0 s"
+    m = res.metrics
+    limits = [v for v in m.get("torque_limit") or [] if v is not None]
+    limit = f" / {min(limits):g}" if limits else ""
+    final = "-" if status != "no" or not math.isfinite(m["final_error"]) else f"{m['final_error']:.1e}"
+    return f"{final} | {m['max_abs_torque']:.3g}{limit} | {m.get('time_saturated', 0.0):.2f} s | {status}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", nargs="+", default=list(ROBOTS))
+    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
+    parser.add_argument("--t-end", type=float, default=None, help="default: 20 s for 1-2 joints, else 5 s")
+    args = parser.parse_args()
+    print("| robot | Ts [s] | case | controller | final error [rad] | max abs tau [N m] / limit | time at a limit "
+          "| diverged |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name in args.robots:
+        pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
+        t_end = args.t_end or (20.0 if pkg.N_JOINTS <= 2 else 5.0)
+        ts = controller_config(pkg).Ts
+        for case in CASES:
+            for controller in args.controllers:
+                print(f"| {name} | {ts:g} | {case} | {controller} | {run(pkg, case, controller, t_end)} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
