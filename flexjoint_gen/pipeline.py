@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from . import __version__
-from .codegen.c_export import c_export_files
+from .codegen.c_export import c_export_files, c_functions
 from .codegen.package_files import controller_description, render_package
 from .codegen.writer import write_package
 from .description import Robot, description_digest, load_robot
@@ -89,8 +89,8 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
         functions = build_functions(context)
         controller = resolve_controller_table(robot, model, functions)
     with stage("codegen"):
-        # C runs faster with the shared sub-Functions inlined into every law than with calls of them
-        extra = c_export_files(build_functions(context.with_inline(True)), robot.name,
+        # C: the sub-Functions that are differentiated expanded (faster), the others called (compiled once)
+        extra = c_export_files(c_functions(context, functions), robot.name,
                                controller_description(model, controller)) if c_export else {}
         files = render_package(model, functions, controller, extra)
     return GeneratedPackage(robot, model, files, controller, timings)

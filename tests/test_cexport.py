@@ -1,5 +1,8 @@
 """C export (pipeline stage 6b): compiled C equals the CasADi SX Functions, and c/ is deterministic.
 
+Both forms: the package's Functions with every sub-Function call (each sub-Function and its
+derivative Functions a translation unit of its own) and `c_functions`, what `generate --c` writes.
+
 Tolerance: 1e-12 relative to max(1, |python value|) at 20 seeded random inputs per Function.
 Skipped when there is no C compiler (`cc`).
 """
@@ -20,7 +23,7 @@ import numpy as np
 import pytest
 from conftest import ROBOTS, ROOT, assert_close
 
-from flexjoint_gen.codegen.c_export import C_DIR, c_export_files, compile_shared_library
+from flexjoint_gen.codegen.c_export import C_DIR, c_export_files, c_functions, compile_shared_library
 from flexjoint_gen.laws import build_functions
 from flexjoint_gen.pipeline import generate, law_context
 from flexjoint_gen.toolchain import CCompilerNotFound
@@ -35,9 +38,17 @@ POSITIVE = {"P", "K", "Dm", "Bm", "Kl_hat", "Km_hat", "kv1", "kv2", "kd1", "kd2"
 needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on PATH")
 
 
-def package_functions(robot: str) -> dict[str, ca.Function]:
+def package_functions(robot: str, form: str = "call") -> dict[str, ca.Function]:
+    """"call": the package's Functions (sub-Function calls); "export": what `generate --c` exports."""
     package = generate(ROBOTS / f"{robot}.toml")
-    return build_functions(law_context(package.model))
+    context = law_context(package.model)
+    functions = build_functions(context)
+    return functions if form == "call" else c_functions(context, functions)
+
+
+def sub_functions(functions: dict[str, ca.Function]) -> set[str]:
+    """The Functions called by `functions` that are not among them (a translation unit each)."""
+    return {g.name() for f in functions.values() for g in f.find_functions()} - set(functions)
 
 
 def write_files(files: dict[str, str], target: Path) -> Path:
@@ -54,13 +65,14 @@ def random_inputs(f: ca.Function, seed: int) -> list[np.ndarray]:
             else rng.uniform(-1.0, 1.0, f.size1_in(k)) for k in range(f.n_in())]
 
 
-@pytest.fixture(scope="module", params=FAST_ROBOTS)
+@pytest.fixture(scope="module", params=[(robot, form) for robot in FAST_ROBOTS for form in ("call", "export")],
+                ids=lambda p: "-".join(p))
 def exported(request, tmp_path_factory):
-    """(robot, Python Functions, exported files, compiled library) per fast robot."""
+    """(robot, Python Functions, exported files, compiled library) per fast robot and form."""
     if shutil.which("cc") is None:
         pytest.skip("no C compiler (cc) on PATH")
-    robot = request.param
-    functions = package_functions(robot)
+    robot, form = request.param
+    functions = package_functions(robot, form)
     files = c_export_files(functions, robot)
     c_dir = write_files(files, tmp_path_factory.mktemp(robot))
     return robot, functions, files, compile_shared_library(c_dir)
@@ -69,16 +81,35 @@ def exported(request, tmp_path_factory):
 def test_export_lists_sources_header_and_recipe(exported):
     robot, functions, files, so_path = exported
     per_function = {f"c/{name}.{ext}" for name in functions for ext in ("c", "h")}
-    assert set(files) == per_function | {f"c/{robot}.h", "c/Makefile", "c/README.md"}
+    subs = {f"c/{name}.c" for name in sub_functions(functions)}
+    assert set(files) == per_function | subs | {f"c/{robot}.h", "c/Makefile", "c/README.md"}
     assert so_path.name == f"lib{robot}.so" and so_path.is_file()
     assert f"lib{robot}.so" in files["c/Makefile"]
-    assert "$(OPT) -fPIC -c" in files["c/Makefile"] and "OPT ?= -O1" in files["c/Makefile"]
+    assert "$(OPT) -fPIC -c" in files["c/Makefile"] and "OPT ?= -Og" in files["c/Makefile"]
+    listed = re.search(r"SOURCES := ((?:.*\\\n)*.*)\n", files["c/Makefile"]).group(1).replace("\\\n", " ").split()
+    assert set(listed) == {Path(p).name for p in files if p.endswith(".c")}
+    assert [len(files[f"c/{name}"]) for name in listed] == sorted((len(files[f"c/{n}"]) for n in listed), reverse=True)
     for name in functions:
         assert f'#include "{name}.h"' in files[f"c/{robot}.h"]
         assert re.search(rf"\bint {name}\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
                          rf"casadi_real\* w, int mem\);", files[f"c/{name}.h"]), name
         assert f"{name}_work" in files[f"c/{name}.h"]
         assert f"`{name}`" in files["c/README.md"]
+    called = {g.name() for f in functions.values() for g in f.find_functions()}
+    for name in called:  # compiled once, in its own file, only declared where it is called
+        for path, text in files.items():
+            assert (f"/* {name}:(" in text) == (path == f"c/{name}.c"), f"{name}: its body in {path}?"
+    for name in called - set(functions):  # a sub-Function that is not in the package: a global symbol
+        assert re.search(rf"^#define casadi_f\d+ {name}$", files[f"c/{name}.c"], re.M), name
+
+
+def test_export_form_calls_only_what_is_not_differentiated():
+    """Eq 34's motor reference is one call in every controller; the regressor and Y P are expanded."""
+    functions = package_functions("planar_2r", "export")
+    assert {g.name() for f in functions.values() for g in f.find_functions()} == {"planar_2r_motor_reference"}
+    assert "planar_2r_motor_reference" in {g.name() for g in functions["planar_2r_adaptive_step"].find_functions()}
+    assert not sub_functions(functions)  # it is a Function of the package: called through its API symbol
+    assert not functions["planar_2r_inertia"].find_functions()
 
 
 @needs_cc
@@ -95,12 +126,13 @@ def test_compiled_functions_equal_python(exported):
                 assert_close(a.full(), e.full(), RTOL, f"{name} output {f.name_out(k)} (C vs SX)", seed=seed)
 
 
+@pytest.mark.parametrize("form", ["call", "export"])
 @pytest.mark.parametrize("robot", FAST_ROBOTS)
-def test_export_is_deterministic(robot, tmp_path):
-    functions = package_functions(robot)
+def test_export_is_deterministic(robot, form, tmp_path):
+    functions = package_functions(robot, form)
     first, second = c_export_files(functions, robot), c_export_files(functions, robot)
     assert first == second
-    assert c_export_files(package_functions(robot), robot) == first  # a fresh derivation, too
+    assert c_export_files(package_functions(robot, form), robot) == first  # a fresh derivation, too
     text = "\n".join(first.values())
     for unstable in (str(ROOT), os.getcwd(), str(tmp_path), "/tmp/", str(Path.home()) + "/"):
         assert unstable not in text, f"absolute path {unstable!r} in the C export"
@@ -114,12 +146,15 @@ def test_export_is_identical_under_another_hash_seed():
               "from flexjoint_gen.pipeline import generate\n"
               "from flexjoint_gen.laws import build_functions\n"
               "from flexjoint_gen.pipeline import law_context\n"
-              "from flexjoint_gen.codegen.c_export import c_export_files\n"
-              f"p = generate({str(ROBOTS / 'single_link.toml')!r})\n"
-              "files = c_export_files(build_functions(law_context(p.model)), 'single_link')\n"
+              "from flexjoint_gen.codegen.c_export import c_export_files, c_functions\n"
+              f"p = generate({str(ROBOTS / 'planar_2r.toml')!r})\n"
+              "ctx = law_context(p.model)\n"
+              "files = c_export_files(c_functions(ctx, build_functions(ctx)), 'planar_2r')\n"
+              "files |= c_export_files(build_functions(ctx), 'planar_2r')\n"
               "print(json.dumps({k: hashlib.sha256(v.encode()).hexdigest() for k, v in files.items()}))\n")
-    here = {k: hashlib.sha256(v.encode()).hexdigest()
-            for k, v in c_export_files(package_functions("single_link"), "single_link").items()}
+    files = c_export_files(package_functions("planar_2r", "export"), "planar_2r")
+    files |= c_export_files(package_functions("planar_2r", "call"), "planar_2r")
+    here = {k: hashlib.sha256(v.encode()).hexdigest() for k, v in files.items()}
     for hash_seed in ("1", "12345"):
         env = dict(os.environ, PYTHONHASHSEED=hash_seed)
         out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True)

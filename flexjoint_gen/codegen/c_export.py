@@ -4,10 +4,18 @@
 generated package as `{relative path: text}`:
 
 * `c/<fn>.c`, `c/<fn>.h`: CasADi-generated C of each Function with the CasADi C API
-  (`<fn>`, `<fn>_work`, ...), one translation unit per Function so that they compile
-  in parallel; `c/<robot>.h` includes every header;
-* `c/Makefile`: builds `lib<robot>.so` (`cc -O1 -fPIC -c` per Function, then `-shared`);
+  (`<fn>`, `<fn>_work`, ...); `c/<robot>.h` includes every header;
+* `c/<sub>.c`: each sub-Function the Functions call (never_inline call nodes, and CasADi's
+  derivative Functions of them), compiled once and called by the `<fn>.c` that need it
+  (c_units.py); every file is one translation unit, so that `make -j2` compiles them in parallel;
+* `c/Makefile`: builds `lib<robot>.so` (`cc -Og -fPIC -c` per file, largest first, then `-shared`);
 * `c/README.md`: how to build it and call a Function from C.
+
+`c_functions(context, functions)` is what the pipeline exports: the package's Functions built
+again with each shared sub-Function that no law differentiates (eq 34's motor reference) kept as
+one call, and the others (the regressor and Y P, whose forward derivatives D, C and eq 34 need)
+expanded where they are used: as fast as the fully inlined form, with eq 34 compiled once instead
+of in every controller (bench/bench_c_export.py).
 
 The text is deterministic (no timestamps, no absolute paths; CasADi 3.8's
 output has none, `_normalise` makes sure of it), so `c/` is byte-identical
@@ -17,22 +25,56 @@ across runs and can be committed and checked like the rest of the package.
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
 
+from ..laws import LawContext, build_functions
 from ..toolchain import LIBS, CCompileError, build_shared_library
 from .c_controller import controller_files
+from .c_units import call_form_sources
 
 C_DIR = "c"
+OPT = "-Og"  # as fast as -O1 on CasADi's straight-line C (bench/bench_c_export.py), about a quarter cheaper to compile
 # things that must never reach a generated file: dates, clock times
+_DERIVATIVE = re.compile(r"^(?:(?:fwd|adj)\d+_|jac_)+")  # CasADi's names of derivative Functions: fwd1_fwd1_<f>
 _UNSTABLE = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{2}:\d{2}:\d{2}\b")
 
 
 # ------------------------------------------------------------- sources
+
+
+@dataclass(frozen=True)
+class _ExportContext(LawContext):
+    """A LawContext whose shared sub-Functions are inlined except those named in `calls` (never_inline)."""
+
+    calls: frozenset[str] = frozenset()
+
+    def shared(self, quantity, terms):
+        if quantity not in self._shared:
+            options = {"never_inline": True} if quantity in self.calls else {}
+            self._shared[quantity] = self.fn(quantity, *terms(self), options)
+        return self._shared[quantity]
+
+
+def c_functions(context: LawContext, functions: dict[str, ca.Function]) -> dict[str, ca.Function]:
+    """The Functions to export as C: `functions` (the package's, with their sub-Function calls) rebuilt with
+    calls kept only of the sub-Functions that no Function differentiates.
+
+    A call of a differentiated sub-Function (the regressor, Y P) goes through CasADi's derivative
+    Functions of all of it, 3-20 times slower in C than the expanded graph, where CasADi keeps
+    only what the law uses; a sub-Function only called (eq 34's motor reference) costs one call
+    and is compiled once instead of in every controller.
+    """
+    called = {g.name() for f in functions.values() for g in f.find_functions()}
+    derived = {_DERIVATIVE.sub("", name) for name in called if _DERIVATIVE.match(name)}
+    prefix = f"{context.name}_"
+    calls = frozenset(name[len(prefix):] for name in called - derived if name.startswith(prefix))
+    export = _ExportContext(context.name, context.regressor, context.forward_dynamics, context.n, context.r,
+                            True, calls)
+    return build_functions(export)
 
 
 def c_export_files(functions: dict[str, ca.Function], robot_name: str,
@@ -49,27 +91,23 @@ def c_export_files(functions: dict[str, ca.Function], robot_name: str,
         plant = {"P": init["P_hat"], "K": init["Kl_hat"], "Dm": controller["settings"]["Dm"],
                  "Bm": controller["settings"]["Bm"]}
         files |= controller_files(robot_name, step.size1_in("y") // 4, controller, plant, step, C_DIR)
-    files[f"{C_DIR}/Makefile"] = makefile(robot_name)
+    sources = sorted((path for path in files if path.endswith(".c")), key=lambda path: (-len(files[path]), path))
+    files[f"{C_DIR}/Makefile"] = makefile(robot_name, [Path(path).name for path in sources])
     files[f"{C_DIR}/README.md"] = readme(functions, robot_name)
     return dict(sorted(files.items()))
 
 
 def casadi_sources(functions: dict[str, ca.Function], robot_name: str) -> dict[str, str]:
-    """`<fn>.c`/`<fn>.h` per Function (compiled in parallel) and the umbrella header `<robot>.h`.
+    """`<fn>.c`/`<fn>.h` per Function, `<sub>.c` per sub-Function they call, the umbrella header `<robot>.h`.
 
-    One casadi.CodeGenerator per Function, generated in a private temporary directory; CasADi
-    prefixes every helper with the file name, so the objects link into one library.
+    One casadi.CodeGenerator for all of them (each sub-Function printed once), cut into
+    translation units by c_units.py; every unit prefixes its internal symbols with its own
+    name, so the objects link into one library.
     """
     if not functions:
         raise ValueError("c_export_files: no Functions to export")
-    sources: dict[str, str] = {}
-    with tempfile.TemporaryDirectory(prefix="flexjoint_c_") as tmp:
-        for name, f in functions.items():
-            cg = ca.CodeGenerator(f"{name}.c", {"with_header": True})
-            cg.add(f)
-            cg.generate(tmp + os.sep)  # a prefix, not a chdir: nothing is written in the cwd
-        for path in sorted(Path(tmp).iterdir()):
-            sources[path.name] = _normalise(path.read_text(encoding="utf-8"), tmp)
+    units = call_form_sources(functions, reserved={robot_name, f"{robot_name}_controller"})
+    sources = {name: _normalise(text) for name, text in sorted(units.items())}
     includes = "".join(f'#include "{name}.h"\n' for name in functions)
     sources[f"{robot_name}.h"] = (f"/* Every Function of {robot_name} (flexjoint_gen C export; do not edit). */\n"
                                   f"#ifndef {robot_name.upper()}_H\n#define {robot_name.upper()}_H\n"
@@ -77,9 +115,9 @@ def casadi_sources(functions: dict[str, ca.Function], robot_name: str) -> dict[s
     return sources
 
 
-def _normalise(text: str, tmp: str) -> str:
-    """Unix newlines, no trailing blanks, no temporary path; refuse anything that looks like a timestamp."""
-    text = text.replace("\r\n", "\n").replace(tmp + os.sep, "").replace(tmp, "")
+def _normalise(text: str) -> str:
+    """Unix newlines, no trailing blanks; refuse anything that looks like a timestamp."""
+    text = text.replace("\r\n", "\n")
     text = "\n".join(line.rstrip() for line in text.split("\n")).rstrip("\n") + "\n"
     found = _UNSTABLE.search(text)
     if found:
@@ -88,14 +126,16 @@ def _normalise(text: str, tmp: str) -> str:
     return text
 
 
-def makefile(robot_name: str) -> str:
+def makefile(robot_name: str, sources: list[str]) -> str:
+    """`sources`: the .c files, largest first, so that `make -j2` starts the longest compiles first."""
     lib = f"lib{robot_name}.so"
+    listed = " \\\n  ".join(sources)
     return (f"# Builds {lib} from the CasADi-generated C (written by flexjoint_gen; do not edit).\n"
-            "# make -j2        -> -O1 (the default), one object per Function, in parallel\n"
+            f"# make -j2        -> {OPT} (the default), one object per file, in parallel\n"
             "# make OPT=-O2    -> slower to compile, usually a little faster to run\n"
             "CC ?= cc\n"
-            "OPT ?= -O1\n"
-            "SOURCES := $(wildcard *.c)\n"
+            f"OPT ?= {OPT}\n"
+            f"SOURCES := {listed}\n"
             "OBJECTS := $(SOURCES:.c=.o)\n\n"
             ".PHONY: all clean\n\n"
             f"all: {lib}\n\n"
@@ -128,11 +168,13 @@ def readme(functions: dict[str, ca.Function], robot_name: str) -> str:
 
 CasADi-generated C of every Function of this package (`<fn>.c` and `<fn>.h` per
 Function, `{robot_name}.h` includes them all), written by `flexjoint-gen generate --c`.
+A sub-Function that several Functions call (CasADi call nodes) is compiled once, in the
+`<fn>.c` of its own Function or in a `<sub>.c` of its own, and only called elsewhere.
 Do not edit: regenerate.
 
 ## Build
 
-    make -j2             # cc -O1 -fPIC -c <fn>.c per Function, then cc -shared *.o -o lib{robot_name}.so -lm
+    make -j2             # cc {OPT} -fPIC -c per file (largest first), then cc -shared *.o -o lib{robot_name}.so -lm
     make OPT=-O2         # optional: slower to compile, usually a little faster to run
 
 From Python, `flexjoint_gen.codegen.c_export.compile_shared_library(Path("c"))` does the
@@ -147,7 +189,7 @@ Every Function `<fn>` has the CasADi C API (declared in `{robot_name}.h`):
     int <fn>_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w);
 
 `casadi_real` is `double`. `arg[i]` points to input i, `res[i]` to output i
-(NULL skips that output); `iw` and `w` are work arrays of at least the sizes
+(NULL skips that output; arrays of n_in and n_out pointers suffice); `iw` and `w` are work arrays of at least the sizes
 `<fn>_work` reports (also the macros `<fn>_SZ_IW`, `<fn>_SZ_W`); `mem` is 0.
 Vectors are plain arrays; a matrix output is stored column by column as the
 nonzeros of its pattern (`<fn>_sparsity_out(i)`, CasADi's compressed column
@@ -164,7 +206,7 @@ int call_{fn}(const casadi_real** arg, casadi_real** res) {{
 }}
 ```
 
-    cc -O1 my_program.c -L. -l{robot_name} -Wl,-rpath,. -lm
+    cc {OPT} my_program.c -L. -l{robot_name} -Wl,-rpath,. -lm
 
 ## Functions
 
@@ -177,11 +219,11 @@ int call_{fn}(const casadi_real** arg, casadi_real** res) {{
 # ------------------------------------------------------------- compiling
 
 
-def compile_shared_library(c_dir: Path, opt: str = "-O1") -> Path:
-    """Build `lib<robot>.so` in `c_dir` as the Makefile does (objects in parallel); returns its path."""
+def compile_shared_library(c_dir: Path, opt: str = OPT) -> Path:
+    """Build `lib<robot>.so` in `c_dir` as the Makefile does (objects in parallel, largest first); returns its path."""
     c_dir = Path(c_dir)
     headers = [h for h in sorted(c_dir.glob("*.h")) if not (c_dir / f"{h.stem}.c").exists()]
-    sources = sorted(c_dir.glob("*.c"))
+    sources = sorted(c_dir.glob("*.c"), key=lambda path: (-path.stat().st_size, path.name))
     if len(headers) != 1 or not sources:
         raise CCompileError(f"{c_dir}: expected generated <fn>.c files and one umbrella header")
     return build_shared_library(sources, c_dir / f"lib{headers[0].stem}.so", opt)
