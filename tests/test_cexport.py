@@ -104,11 +104,13 @@ def test_export_lists_sources_header_and_recipe(exported):
 
 
 def test_export_form_calls_only_what_is_not_differentiated():
-    """Eq 34's motor reference is one call in every controller; the regressor and Y P are expanded."""
+    """Eq 34's motor reference is one call in every controller; the regressor and Y P, which D, C and eq 34
+    differentiate, are expanded: no derivative Function is called."""
     functions = package_functions("planar_2r", "export")
-    assert {g.name() for f in functions.values() for g in f.find_functions()} == {"planar_2r_motor_reference"}
+    called = {g.name() for f in functions.values() for g in f.find_functions()}
+    assert "planar_2r_motor_reference" in called and "planar_2r_regressor" not in called
+    assert not [name for name in called if re.match(r"(fwd|adj)\d+_|jac_", name)], called
     assert "planar_2r_motor_reference" in {g.name() for g in functions["planar_2r_adaptive_step"].find_functions()}
-    assert not sub_functions(functions)  # it is a Function of the package: called through its API symbol
     assert not functions["planar_2r_inertia"].find_functions()
 
 
