@@ -26,7 +26,6 @@ across runs and can be committed and checked like the rest of the package.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -46,19 +45,6 @@ _UNSTABLE = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{2}:\d{2}:\d{2}\b")
 # ------------------------------------------------------------- sources
 
 
-@dataclass(frozen=True)
-class _ExportContext(LawContext):
-    """A LawContext whose shared sub-Functions are inlined except those named in `calls` (never_inline)."""
-
-    calls: frozenset[str] = frozenset()
-
-    def shared(self, quantity, terms):
-        if quantity not in self._shared:
-            options = {"never_inline": True} if quantity in self.calls else {}
-            self._shared[quantity] = self.fn(quantity, *terms(self), options)
-        return self._shared[quantity]
-
-
 def c_functions(context: LawContext, functions: dict[str, ca.Function]) -> dict[str, ca.Function]:
     """The Functions to export as C: `functions` (the package's, with their sub-Function calls) rebuilt with
     calls kept only of the sub-Functions that no Function differentiates.
@@ -72,9 +58,7 @@ def c_functions(context: LawContext, functions: dict[str, ca.Function]) -> dict[
     derived = {_DERIVATIVE.sub("", name) for name in called if _DERIVATIVE.match(name)}
     prefix = f"{context.name}_"
     calls = frozenset(name[len(prefix):] for name in called - derived if name.startswith(prefix))
-    export = _ExportContext(context.name, context.regressor, context.forward_dynamics, context.n, context.r,
-                            True, calls)
-    return build_functions(export)
+    return build_functions(context.with_inline(True, calls))
 
 
 def c_export_files(functions: dict[str, ca.Function], robot_name: str,

@@ -33,7 +33,8 @@ class LawContext:
     forward_dynamics: ca.Function  # (q, dq, tau, P) -> ddq of eq 1's rigid part (ABA), from the symbolic stage
     n: int
     r: int
-    inline: bool = False  # True: shared sub-Functions expand into every law (for compiled C)
+    inline: bool = False  # True: shared sub-Functions expand into every law (for compiled C) ...
+    calls: frozenset[str] = frozenset()  # ... except these quantities, kept as never_inline calls
     _shared: dict[str, ca.Function] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def fn(self, quantity: str, inputs: dict[str, SX], outputs: dict[str, SX],
@@ -44,15 +45,16 @@ class LawContext:
                            list(inputs), list(outputs), options or {})
 
     def shared(self, quantity: str, terms: Callable[[LawContext], Terms]) -> ca.Function:
-        """The sub-Function `<robot>_<quantity>` of `terms(ctx)`, built once; `never_inline` unless `inline`."""
+        """The sub-Function `<robot>_<quantity>` of `terms(ctx)`, built once; `never_inline` unless `inline`
+        (and the quantity is not one of `calls`)."""
         if quantity not in self._shared:
-            options = {} if self.inline else {"never_inline": True}
+            options = {} if self.inline and quantity not in self.calls else {"never_inline": True}
             self._shared[quantity] = self.fn(quantity, *terms(self), options)
         return self._shared[quantity]
 
-    def with_inline(self, inline: bool) -> LawContext:
-        """The same robot with its own, empty set of shared sub-Functions."""
-        return LawContext(self.name, self.regressor, self.forward_dynamics, self.n, self.r, inline)
+    def with_inline(self, inline: bool, calls: frozenset[str] = frozenset()) -> LawContext:
+        """The same robot with its own, empty set of shared sub-Functions (inline but `calls`)."""
+        return LawContext(self.name, self.regressor, self.forward_dynamics, self.n, self.r, inline, frozenset(calls))
 
     def vec(self, name: str, size: int | None = None) -> SX:
         return SX.sym(name, self.n if size is None else size)

@@ -192,9 +192,10 @@ def backstepping_gains(th: dict[str, SX]) -> dict[str, SX]:
     w1 = ca.fmin(th["bs_bandwidth_max"], th["bs_bandwidth_ratio"] * ca.sqrt(k0 / th["D0"]))
     w_f = ca.sqrt(k0 * (1 / th["D0"] + 1 / th["Dm"]))  # the spring mode of the initial estimate
     alias = 1 / (1 + (w_f * ts / th["bs_alias_ratio"]) ** 4)
-    return {"kv1": w1, "k": th["D0"] * w1, "kv2": th["bs_motor_bandwidth"] * SX.ones(k0.numel()),
-            "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts * alias, "wc": th["bs_filter_Ts"] / ts * SX.ones(k0.numel()),
-            "zeta": SX.ones(k0.numel()), "Gamma_P": g * th["P_scale"] ** 2 / ca.mmax(tau_ref),
+    ones = SX.ones(k0.numel())
+    return {"kv1": w1, "k": th["D0"] * w1, "kv2": th["bs_motor_bandwidth"] * ones,
+            "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts * alias, "wc": th["bs_filter_Ts"] / ts * ones,
+            "zeta": ones, "Gamma_P": g * th["P_scale"] ** 2 / ca.mmax(tau_ref),
             "Gamma_th": g / (k0 ** 2 * tau_ref), "Gamma_K": g * k0 ** 2 / tau_ref}
 
 
