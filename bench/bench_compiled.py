@@ -71,7 +71,8 @@ def package_rows(tmp: Path) -> list[tuple]:
     shutil.copytree(PACKAGE, copy / "panda")
     for bytecode in (True, False):
         m = measure(copy, "panda", "light", bytecode, repeat=3)
-        rows.append(("import panda; panda.functions()", f"fresh process, {'with' if bytecode else 'no'} .pyc",
+        cache = "with" if bytecode else "no"
+        rows.append(("import panda; every Function of panda.functions()", f"fresh process, {cache} .pyc",
                      f"{m['import'] + m['build']:.3f}", "s", f"beyond import casadi ({m['casadi']:.2f} s); "
                      "target < 0.3 s"))
     start = time.perf_counter()

@@ -2,7 +2,8 @@
 
 For each package: functions.py in lines and bytes, then, each in a fresh Python process
 (best of `--repeat`): the time to `import casadi`, to `import <package>` on top of it and to
-build `functions()` (the default, sub-Functions called) and `functions(inline=True)` (every
+build every Function of `functions()` (the default, sub-Functions called; it builds each on
+first look-up, so all are looked up) and of `functions(inline=True)` (every
 call expanded, what the simulation compiles), and the process's peak RSS after it.  The package
 is copied to a temporary directory and imported once without and once with its bytecode
 cache (`.pyc`, what an installed package has after its first import).
@@ -37,6 +38,7 @@ package = __import__(sys.argv[2])
 import_s = time.perf_counter() - start
 start = time.perf_counter()
 functions = package.functions(inline=True) if sys.argv[3] == "inline" else package.functions()
+built = [functions[name] for name in functions]  # functions() builds lazily: look every one up
 build_s = time.perf_counter() - start
 print(json.dumps({"casadi": casadi_s, "import": import_s, "build": build_s, "n": len(functions),
                   "casadi_rss": casadi_rss / 1024, "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))

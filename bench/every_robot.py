@@ -2,8 +2,9 @@
 
 What a new user gets from `flexjoint-gen simulate ROBOT.toml --case CASE --controller C`: each
 description's `[controller]` table, robot-scaled defaults where it has none (Ts included), the
-description's torque limits. Per run: final error (mean |e| over the last 2 s), max |tau| against the
-tightest limit, the time spent with a joint at its limit, and whether (and when) it diverged.
+description's torque limits. Per run: final error (mean |e| over the last 2 s; rad or m), max |tau|,
+the largest |tau_i| / limit_i (1: a joint reached its limit), the time spent with a joint at its
+limit, and whether (and when) it diverged.
 
     python bench/every_robot.py [--robots single_link planar_2r ...] [--controllers ...] [--t-end 5]
 """
@@ -12,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 import math
+
+import numpy as np
 
 from flexjoint_gen.description.controller_table import CONTROLLERS
 from flexjoint_gen.pipeline import cached_package_dir
@@ -30,11 +33,14 @@ def run(pkg, case: str, controller: str, t_end: float) -> str:
     except SimulationDiverged as exc:
         res = exc.result
         status = f"at {res.t[-1]:.2f} s" if res.nsamples else "at 0 s"
+    if res.nsamples == 0:
+        return f"- | - | - | {status}"
     m = res.metrics
-    limits = [v for v in m.get("torque_limit") or [] if v is not None]
-    limit = f" / {min(limits):g}" if limits else ""
+    peak = np.max(np.abs(res.tau), axis=0)
+    share = peak / res.torque_limit  # inf limit: 0
+    limit = f"{np.max(share):.2f}" if np.any(np.isfinite(res.torque_limit)) else "no limit"
     final = "-" if status != "no" or not math.isfinite(m["final_error"]) else f"{m['final_error']:.1e}"
-    return f"{final} | {m['max_abs_torque']:.3g}{limit} | {m.get('time_saturated', 0.0):.2f} s | {status}"
+    return f"{final} | {np.max(peak):.3g} | {limit} | {m.get('time_saturated', 0.0):.2f} s | {status}"
 
 
 def main() -> None:
@@ -43,9 +49,9 @@ def main() -> None:
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
     parser.add_argument("--t-end", type=float, default=None, help="default: 20 s for 1-2 joints, else 5 s")
     args = parser.parse_args()
-    print("| robot | Ts [s] | case | controller | final error [rad] | max abs tau [N m] / limit | time at a limit "
-          "| diverged |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| robot | Ts [s] | case | controller | final error [rad] | max abs tau [N m] | max_i abs tau_i / limit_i "
+          "| time at a limit | diverged |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in args.robots:
         pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
         t_end = args.t_end or (20.0 if pkg.N_JOINTS <= 2 else 5.0)

@@ -173,6 +173,25 @@ def test_batched_runner_matches_simulate_two_joints():
     _assert_rows_match_simulate(pkg, spec, samples, sw.run_batch(job))
 
 
+@pytest.mark.slow
+def test_every_controller_and_safeguard_set_in_a_batch(robot):
+    """The switching-free controllers' own z/theta layouts and the safeguards axis reach the batches:
+    rows equal simulate() of the same sample, and each set's table is the one its name says."""
+    pkg = cached_package(robot)
+    controllers = ["adaptive", "known", "pd_gravity", "singular_perturbation", "backstepping"]
+    spec = sw.parse_spec({"t_end": 2.0, "axes": {"controller": controllers, "safeguards": ["paper", "default"],
+                                                 "estimate_error": {"uniform": [-0.3, 0.3]}}}).for_robot(pkg)
+    samples = sw.sample_inputs(spec, pkg)
+    assert len(samples) == 10 and {s.safeguards for s in samples} == {"paper", "default"}
+    rows = sorted((row for job in sw.batch_jobs(spec, str(Path(pkg.__file__).parent), samples)
+                   for row in sw.run_batch(job)), key=lambda row: row["sample"])
+    assert [row["safeguards"] for row in rows] == [s.safeguards for s in samples]
+    _assert_rows_match_simulate(pkg, spec, samples, rows)
+    paper, default = (sw.sample_config(pkg, next(s for s in samples if s.safeguards == name))
+                      for name in ("paper", "default"))
+    assert (paper.estimate_box, paper.gain_cap) == (0.0, 0.0) and (default.estimate_box, default.gain_cap) == (1.0, 0.5)
+
+
 def _assert_rows_match_simulate(pkg, spec, samples, rows) -> None:
     for sample, row in zip(samples, rows, strict=True):
         res = sw.replay(pkg, spec, sample)

@@ -127,3 +127,32 @@ def test_backstepping_lyapunov_identity(bs, seed):
         if tested == N_STATES:
             break
     assert tested == N_STATES, f"{bs.name}: only {tested} random states kept the estimates in their box (seed={seed})"
+
+
+@pytest.mark.parametrize("table, words", [
+    ({"backstepping": {"bandwidth_max": -1.0}}, ["controller.backstepping.bandwidth_max", "> 0"]),
+    ({"singular_perturbation": {"filter_bandwidth": 0.0}}, ["singular_perturbation.filter_bandwidth", "> 0"]),
+    ({"singular_perturbation": {"composite": float("nan")}}, ["singular_perturbation.composite", ">= 0"]),
+    ({"backstepping": {"speed": 1.0}}, ["controller.backstepping.speed", "unknown field", "bandwidth_max"]),
+    ({"backstepping": 3.0}, ["controller.backstepping", "must be a table"]),
+], ids=["negative", "zero", "nan", "unknown", "not-a-table"])
+def test_bad_rules_are_config_errors(table, words):
+    from flexjoint_gen.errors import ConfigError
+    from flexjoint_gen.runtime.config import controller_config
+
+    with pytest.raises(ConfigError) as info:
+        controller_config(generated("single_link"), table)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_rules_round_trip_through_the_table():
+    """The resolved rules are written back as `[controller.<name>]` (model.json) and resolve to the same theta."""
+    from flexjoint_gen.runtime.config import controller_config
+
+    pkg = generated("planar_2r")
+    cfg = controller_config(pkg, {"singular_perturbation": {"composite": 0.0}, "backstepping": {"box": 3.0}})
+    again = controller_config(pkg, cfg.to_table())
+    assert again.rules == cfg.rules and cfg.rules["sp_composite"] == 0.0 and cfg.rules["bs_box"] == 3.0
+    stored = pkg.MODEL["controller"]["table"]
+    assert stored["singular_perturbation"]["alias_ratio"] == 3.0 and stored["backstepping"]["alias_ratio"] == 1.5

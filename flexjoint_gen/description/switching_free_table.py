@@ -28,7 +28,7 @@ RULES: dict[str, dict[str, tuple[float, bool, str]]] = {
         "bandwidth_Ts": (0.1, False, "w_s <= this / Ts"),
         "spring_ratio": (3.0, False, "w_s <= w_f / this (w_f: the spring mode from K^)"),
         "damping_ratio": (0.7, False, "fast damping k_f = 2 (this) D_m w_f ..."),
-        "damping_Ts": (0.5, False, "... capped at (this) mu / Ts, mu = D_m D0 / (D_m + D0) ..."),
+        "damping_Ts": (0.5, False, "... capped at (this) D_m / Ts ..."),
         "alias_ratio": (3.0, False, "... times 1 / (1 + (w_f Ts / this)^4): less damping near or above pi / Ts"),
         "adaptation": (0.1, True, "tracking adaptation: Lambda = (this) P_scale^2 / tau_ref"),
         "composite": (30.0, True, "prediction-error adaptation gain of P^ (Ts composite well below 2)"),

@@ -158,14 +158,13 @@ def errors(ctx: LawContext, x: SX, ref: dict[str, SX], kv1: SX) -> dict[str, SX]
 
 def singular_perturbation_gains(k_hat: SX, th: dict[str, SX]) -> dict[str, SX]:
     """Gains scheduled on K^: w_f = sqrt(K^ (1/D0 + 1/D_m)), w_s = min(bandwidth_max, w_f / spring_ratio,
-    bandwidth_Ts / Ts), k_v1 = w_s, k_D = (D0 + D_m) w_s, k_f = min(2 damping_ratio D_m w_f, damping_Ts mu / Ts) a,
-    mu = D_m D0 / (D_m + D0) the inertia of the spring mode, a = 1 / (1 + (w_f Ts / alias_ratio)^4)."""
+    bandwidth_Ts / Ts), k_v1 = w_s, k_D = (D0 + D_m) w_s, k_f = min(2 damping_ratio D_m w_f, damping_Ts D_m / Ts) a,
+    a = 1 / (1 + (w_f Ts / alias_ratio)^4)."""
     dm, ts = th["Dm"], th["Ts"]
     w_f = ca.sqrt(k_hat * (1 / th["D0"] + 1 / dm))
     w_s = ca.fmin(ca.fmin(th["sp_bandwidth_max"], w_f / th["sp_spring_ratio"]), th["sp_bandwidth_Ts"] / ts)
     alias = 1 / (1 + (w_f * ts / th["sp_alias_ratio"]) ** 4)
-    reduced = dm * th["D0"] / (dm + th["D0"])  # the spring mode's inertia
-    k_f = ca.fmin(2 * th["sp_damping_ratio"] * dm * w_f, th["sp_damping_Ts"] * reduced / ts) * alias
+    k_f = ca.fmin(2 * th["sp_damping_ratio"] * dm * w_f, th["sp_damping_Ts"] * dm / ts) * alias
     return {"kv1": w_s, "kD": (th["D0"] + dm) * w_s, "kf": k_f}
 
 
