@@ -34,7 +34,7 @@ def run(pkg, case: str, controller: str, t_end: float) -> str:
         res = exc.result
         status = f"at {res.t[-1]:.2f} s" if res.nsamples else "at 0 s"
     if res.nsamples == 0:
-        return f"- | - | - | {status}"
+        return f"- | - | - | - | {status}"
     m = res.metrics
     peak = np.max(np.abs(res.tau), axis=0)
     share = peak / res.torque_limit  # inf limit: 0

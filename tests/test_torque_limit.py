@@ -105,5 +105,5 @@ def test_divergence_message_says_what_to_try():
         simulate(generated("single_link"), 1.0, gains={"gamma": 50.0, "kd2": 0.5, "kv2": 10.0}, t_end=20.0,
                  progress=False)
     message = str(info.value)
-    for words in ("smaller Ts", "lower gains", "point_to_point"):
+    for words in ("smaller Ts", "lower gains", "point_to_point", "singular_perturbation"):
         assert words in message, message

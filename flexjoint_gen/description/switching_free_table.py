@@ -92,5 +92,7 @@ def gravity_scale(gravity: Callable[[np.ndarray], np.ndarray], n: int) -> np.nda
 
 
 def torque_scale(gravity: np.ndarray, inertia_at_zero: np.ndarray) -> np.ndarray:
-    """tau_ref_i = max |G_i| + D_ii(0) x 1 rad/s^2 (never below 1e-6): normalises the adaptation gains."""
-    return np.maximum(np.asarray(gravity, dtype=float) + np.diag(inertia_at_zero), 1e-6)
+    """tau_ref_i = max |G_i| + D_ii(0) x 1 rad/s^2, at least 1 % of the arm's largest (a wrist joint with
+    neither gravity nor inertia at q = 0 would otherwise get adaptation gains without bound)."""
+    scale = np.asarray(gravity, dtype=float) + np.diag(inertia_at_zero)
+    return np.maximum(scale, max(1e-2 * float(np.max(scale, initial=0.0)), 1e-6))

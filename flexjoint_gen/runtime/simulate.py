@@ -195,7 +195,13 @@ def estimates(fields: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
 
 def divergence_hint(Ts: float, controller: str) -> str:
     """What to try when a run blows up (the usual causes, most likely first)."""
-    hint = (f"try a smaller Ts (now {Ts:g} s; the gains are tied to it: keep kd2 Ts / J_m well below 2), "
+    if controller in ("singular_perturbation", "backstepping"):
+        other = "backstepping" if controller == "singular_perturbation" else "singular_perturbation"
+        return (f"try a smaller Ts (now {Ts:g} s), the other switching-free controller ({other}), "
+                f"lower adaptation ([controller.{controller}] adaptation, composite), "
+                "or the point_to_point case (a smooth start; regulation and tracking start 1 rad off)")
+    hint = (f"try the switching-free controller singular_perturbation (it held every case on every bundled "
+            f"robot), a smaller Ts (now {Ts:g} s; the gains are tied to it: keep kd2 Ts / J_m well below 2), "
             "lower gains (kv1, kv2, kd2, gamma), ")
     if controller == "adaptive":
         hint += "switching = \"hysteresis\", "
