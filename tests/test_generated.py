@@ -57,7 +57,7 @@ CONTRACT = {
 
 
 def state_size(n: int, r: int, quantity: str = "adaptive_step") -> int:
-    filters = 2 * n * r + 3 * n  # identification filters: Ya_f, Yb_f (n x r each), dqm_f, tau_f, w_f
+    filters = n * r + 3 * n  # identification filters: Yw_f (n x r), dqm_f, tau_f, w_f
     return {"singular_perturbation_step": r + n + filters,  # P^, K^
             "backstepping_step": r + 4 * n + 1 + filters,  # P^, theta^, K_m^, d_c, v_c, started
             }.get(quantity, r + 3 * n + 1)  # xi, P^, K_l^, K_m^, stage

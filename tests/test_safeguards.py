@@ -84,11 +84,11 @@ def test_controller_runs_the_same_safeguards():
 
 
 def test_defaults_hold_the_nominal_point():
-    """The default safeguards (box 1, gain cap 0.5) keep the paper's single-link results within the targets of
-    issue 11 (regulation < 1e-2 rad, tracking < 2e-2 rad at 20 s; measured 6.5e-3 and 4.4e-3)."""
+    """The default safeguards (box 1, gain cap 2) keep the paper's single-link results within the targets of
+    issue 11 (regulation < 1e-2 rad, tracking < 2e-2 rad at 20 s; measured 7.1e-3 and 8.1e-3)."""
     pkg = generated("single_link")
     cfg = controller_config(pkg, pkg.MODEL["controller"]["table"] | {"safeguards": safeguard_set("default")})
-    assert cfg.estimate_box == 1.0 and cfg.gain_cap == 0.5 and cfg.sigma == 0.0
+    assert cfg.estimate_box == 1.0 and cfg.gain_cap == 2.0 and cfg.sigma == 0.0
     for case, bound in (("regulation", 1e-2), ("tracking", 2e-2)):
         res = simulate(pkg, reference(case, 1, 20.0), config=cfg, t_end=20.0, progress=False)
         assert res.metrics["final_error"] < bound, case

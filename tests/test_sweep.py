@@ -189,7 +189,7 @@ def test_every_controller_and_safeguard_set_in_a_batch(robot):
     _assert_rows_match_simulate(pkg, spec, samples, rows)
     paper, default = (sw.sample_config(pkg, next(s for s in samples if s.safeguards == name))
                       for name in ("paper", "default"))
-    assert (paper.estimate_box, paper.gain_cap) == (0.0, 0.0) and (default.estimate_box, default.gain_cap) == (1.0, 0.5)
+    assert (paper.estimate_box, paper.gain_cap) == (0.0, 0.0) and (default.estimate_box, default.gain_cap) == (1.0, 2.0)
 
 
 def _assert_rows_match_simulate(pkg, spec, samples, rows) -> None:

@@ -146,7 +146,7 @@ class ControllerConfig:
         zero = np.zeros(n)
         return {"xi": zero, "P_hat": self.P_hat0, "Kl_hat": self.K_hat0, "Km_hat": self.K_hat0,
                 "stage": np.array([1.0]), "K_hat": self.K_hat0, "Kinv_hat": 1.0 / self.K_hat0, "d_c": zero,
-                "v_c": zero, "started": np.zeros(1), "Ya_f": np.zeros(n * r), "Yb_f": np.zeros(n * r),
+                "v_c": zero, "started": np.zeros(1), "Yw_f": np.zeros(n * r),
                 "dqm_f": zero, "tau_f": zero, "w_f": zero}
 
 
@@ -283,7 +283,7 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
 SAFEGUARD_NUMBERS = ("estimate_box", "gain_cap", "sigma")  # each >= 0, 0: off
 # on by default: they keep the paper's law bounded to 13x stiffness and cost little at the nominal point
 # (docs/method.md, "Safeguards"); xi_in_stage2 = "freeze" and sigma cost at the nominal point: off
-SAFEGUARD_DEFAULTS = {"xi_in_stage2": "integrate", "estimate_box": 1.0, "gain_cap": 0.5, "sigma": 0.0}
+SAFEGUARD_DEFAULTS = {"xi_in_stage2": "integrate", "estimate_box": 1.0, "gain_cap": 2.0, "sigma": 0.0}
 SAFEGUARD_SETS = ("description", "paper", "default")  # a sweep's `safeguards` axis
 
 

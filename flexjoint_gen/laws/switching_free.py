@@ -31,11 +31,11 @@ from .two_stage import motor_reference
 
 __all__ = ["SWITCHING_FREE", "state_fields", "setting_fields", "singular_perturbation_step", "backstepping_step"]
 
-FILTERS = ("Ya_f", "Yb_f", "dqm_f", "tau_f", "w_f")
+FILTERS = ("Yw_f", "dqm_f", "tau_f", "w_f")
 
 
 def _filter_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
-    return (("Ya_f", n * r), ("Yb_f", n * r), ("dqm_f", n), ("tau_f", n), ("w_f", n))
+    return (("Yw_f", n * r), ("dqm_f", n), ("tau_f", n), ("w_f", n))
 
 
 def state_fields(controller: str, n: int, r: int) -> tuple[tuple[str, int], ...]:
@@ -111,22 +111,22 @@ def split_regressor(ctx: LawContext) -> ca.Function:
 def _identification_terms(ctx: LawContext) -> Terms:
     """Exactly filtered equations, H = lam / (p + lam), zero initial state (rest):
 
-        sum of eqs 1 and 2:  Yf P = y,   Yf = lam (Ya - Ya_f) + Yb_f
+        sum of eqs 1 and 2:  Yf P = y,   Yf = lam (Ya - H Ya) + H Yb = lam Ya - Yw_f,  Yw_f = H (lam Ya - Yb)
         eq 2:                K w_f = y,  y = tau_f - D_m lam (q_m' - q_m'_f) - B_m q_m'_f
 
     Out: the filters after one Euler step at Ts (tau: the applied torque), the normalised gradient
     P_rate = P_scale^2 Yf^T (y - Yf P^) / (|0.1 tau_ref|^2 + |Yf diag P_scale|^2) of the prediction error, y, w_f.
     """
     n, r = ctx.n, ctx.r
-    i = {"x": ctx.vec("x", 4 * n), "filters": ctx.vec("filters", 2 * n * r + 3 * n), "tau": ctx.vec("tau"),
+    i = {"x": ctx.vec("x", 4 * n), "filters": ctx.vec("filters", n * r + 3 * n), "tau": ctx.vec("tau"),
          "P_hat": ctx.vec("P_hat", r), "Dm": ctx.vec("Dm"), "Bm": ctx.vec("Bm"), "lam": SX.sym("lam"),
          "Ts": SX.sym("Ts"), "P_scale": ctx.vec("P_scale", r), "tau_ref": ctx.vec("tau_ref")}
     f, lam = split(i["filters"], _filter_fields(n, r)), i["lam"]
     q, dq, qm, dqm = split_state(i["x"], n)
     ya, yb = split_regressor(ctx)(q, dq)
-    yf = lam * (ya - ca.reshape(f["Ya_f"], n, r)) + ca.reshape(f["Yb_f"], n, r)
+    yf = lam * ya - ca.reshape(f["Yw_f"], n, r)  # one filtered matrix, not H Ya and H Yb apart
     y = f["tau_f"] - i["Dm"] * lam * (dqm - f["dqm_f"]) - i["Bm"] * f["dqm_f"]
-    rates = {"Ya_f": lam * (ca.vec(ya) - f["Ya_f"]), "Yb_f": lam * (ca.vec(yb) - f["Yb_f"]),
+    rates = {"Yw_f": lam * (ca.vec(lam * ya - yb) - f["Yw_f"]),
              "dqm_f": lam * (dqm - f["dqm_f"]), "tau_f": lam * (i["tau"] - f["tau_f"]),
              "w_f": lam * ((qm - q) - f["w_f"])}
     ps = i["P_scale"]

@@ -66,10 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
     "pd_gravity_step": ("gantry_pppr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 23, 112],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [23, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "singular_perturbation_step": ("gantry_pppr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 106, 70],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [106, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "backstepping_step": ("gantry_pppr_backstepping_step", ['y', 'ref', 'z', 'theta'], [16, 20, 119, 69],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [119, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "singular_perturbation_step": ("gantry_pppr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 66, 70],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [66, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "backstepping_step": ("gantry_pppr_backstepping_step", ['y', 'ref', 'z', 'theta'], [16, 20, 79, 69],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [79, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
 }
 
 
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """gantry_pppr_singular_perturbation_step(y[16], ref[20], z[106], theta[70]) -> tau (4,), z_next (106,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """gantry_pppr_singular_perturbation_step(y[16], ref[20], z[66], theta[70]) -> tau (4,), z_next (66,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """gantry_pppr_backstepping_step(y[16], ref[20], z[119], theta[69]) -> tau (4,), z_next (119,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """gantry_pppr_backstepping_step(y[16], ref[20], z[79], theta[69]) -> tau (4,), z_next (79,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

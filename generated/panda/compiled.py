@@ -66,10 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
     "pd_gravity_step": ("panda_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "singular_perturbation_step": ("panda_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [28, 35, 778, 211],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [778, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "backstepping_step": ("panda_backstepping_step", ['y', 'ref', 'z', 'theta'], [28, 35, 800, 210],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [800, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "singular_perturbation_step": ("panda_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [28, 35, 428, 211],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [428, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "backstepping_step": ("panda_backstepping_step", ['y', 'ref', 'z', 'theta'], [28, 35, 450, 210],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [450, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
 }
 
 
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """panda_singular_perturbation_step(y[28], ref[35], z[778], theta[211]) -> tau (7,), z_next (778,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_singular_perturbation_step(y[28], ref[35], z[428], theta[211]) -> tau (7,), z_next (428,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """panda_backstepping_step(y[28], ref[35], z[800], theta[210]) -> tau (7,), z_next (800,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_backstepping_step(y[28], ref[35], z[450], theta[210]) -> tau (7,), z_next (450,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

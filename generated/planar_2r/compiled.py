@@ -66,10 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
     "pd_gravity_step": ("planar_2r_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [8, 10, 15, 72],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [15, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
-    "singular_perturbation_step": ("planar_2r_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [8, 10, 48, 50],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [48, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
-    "backstepping_step": ("planar_2r_backstepping_step", ['y', 'ref', 'z', 'theta'], [8, 10, 55, 49],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [55, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
+    "singular_perturbation_step": ("planar_2r_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [8, 10, 32, 50],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [32, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
+    "backstepping_step": ("planar_2r_backstepping_step", ['y', 'ref', 'z', 'theta'], [8, 10, 39, 49],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[2, 1], [39, 1], [1, 1], [2, 1], [2, 1], [2, 1]]),
 }
 
 
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """planar_2r_singular_perturbation_step(y[8], ref[10], z[48], theta[50]) -> tau (2,), z_next (48,), stage (1,), qmd (2,), s (2,), sm (2,).
+        """planar_2r_singular_perturbation_step(y[8], ref[10], z[32], theta[50]) -> tau (2,), z_next (32,), stage (1,), qmd (2,), s (2,), sm (2,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """planar_2r_backstepping_step(y[8], ref[10], z[55], theta[49]) -> tau (2,), z_next (55,), stage (1,), qmd (2,), s (2,), sm (2,).
+        """planar_2r_backstepping_step(y[8], ref[10], z[39], theta[49]) -> tau (2,), z_next (39,), stage (1,), qmd (2,), s (2,), sm (2,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

@@ -66,10 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [61, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
     "pd_gravity_step": ("puma560_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [24, 30, 61, 272],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [61, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
-    "singular_perturbation_step": ("puma560_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [24, 30, 570, 180],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [570, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
-    "backstepping_step": ("puma560_backstepping_step", ['y', 'ref', 'z', 'theta'], [24, 30, 589, 179],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [589, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
+    "singular_perturbation_step": ("puma560_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [24, 30, 318, 180],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [318, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
+    "backstepping_step": ("puma560_backstepping_step", ['y', 'ref', 'z', 'theta'], [24, 30, 337, 179],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[6, 1], [337, 1], [1, 1], [6, 1], [6, 1], [6, 1]]),
 }
 
 
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """puma560_singular_perturbation_step(y[24], ref[30], z[570], theta[180]) -> tau (6,), z_next (570,), stage (1,), qmd (6,), s (6,), sm (6,).
+        """puma560_singular_perturbation_step(y[24], ref[30], z[318], theta[180]) -> tau (6,), z_next (318,), stage (1,), qmd (6,), s (6,), sm (6,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """puma560_backstepping_step(y[24], ref[30], z[589], theta[179]) -> tau (6,), z_next (589,), stage (1,), qmd (6,), s (6,), sm (6,).
+        """puma560_backstepping_step(y[24], ref[30], z[337], theta[179]) -> tau (6,), z_next (337,), stage (1,), qmd (6,), s (6,), sm (6,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

@@ -66,10 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
     "pd_gravity_step": ("scara_rrpr_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [16, 20, 25, 120],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [25, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "singular_perturbation_step": ("scara_rrpr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 124, 76],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [124, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
-    "backstepping_step": ("scara_rrpr_backstepping_step", ['y', 'ref', 'z', 'theta'], [16, 20, 137, 75],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [137, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "singular_perturbation_step": ("scara_rrpr_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [16, 20, 76, 76],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [76, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
+    "backstepping_step": ("scara_rrpr_backstepping_step", ['y', 'ref', 'z', 'theta'], [16, 20, 89, 75],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[4, 1], [89, 1], [1, 1], [4, 1], [4, 1], [4, 1]]),
 }
 
 
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """scara_rrpr_singular_perturbation_step(y[16], ref[20], z[124], theta[76]) -> tau (4,), z_next (124,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """scara_rrpr_singular_perturbation_step(y[16], ref[20], z[76], theta[76]) -> tau (4,), z_next (76,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """scara_rrpr_backstepping_step(y[16], ref[20], z[137], theta[75]) -> tau (4,), z_next (137,), stage (1,), qmd (4,), s (4,), sm (4,).
+        """scara_rrpr_backstepping_step(y[16], ref[20], z[89], theta[75]) -> tau (4,), z_next (89,), stage (1,), qmd (4,), s (4,), sm (4,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

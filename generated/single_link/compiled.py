@@ -66,10 +66,10 @@ SPECS = {
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [7, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
     "pd_gravity_step": ("single_link_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [4, 5, 7, 36],
         ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [7, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
-    "singular_perturbation_step": ("single_link_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [4, 5, 13, 28],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [13, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
-    "backstepping_step": ("single_link_backstepping_step", ['y', 'ref', 'z', 'theta'], [4, 5, 17, 27],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [17, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
+    "singular_perturbation_step": ("single_link_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [4, 5, 10, 28],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [10, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
+    "backstepping_step": ("single_link_backstepping_step", ['y', 'ref', 'z', 'theta'], [4, 5, 14, 27],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[1, 1], [14, 1], [1, 1], [1, 1], [1, 1], [1, 1]]),
 }
 
 
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """single_link_singular_perturbation_step(y[4], ref[5], z[13], theta[28]) -> tau (1,), z_next (13,), stage (1,), qmd (1,), s (1,), sm (1,).
+        """single_link_singular_perturbation_step(y[4], ref[5], z[10], theta[28]) -> tau (1,), z_next (10,), stage (1,), qmd (1,), s (1,), sm (1,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """single_link_backstepping_step(y[4], ref[5], z[17], theta[27]) -> tau (1,), z_next (17,), stage (1,), qmd (1,), s (1,), sm (1,).
+        """single_link_backstepping_step(y[4], ref[5], z[14], theta[27]) -> tau (1,), z_next (14,), stage (1,), qmd (1,), s (1,), sm (1,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
