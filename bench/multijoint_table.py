@@ -2,8 +2,8 @@
 
 For planar_2r and panda: the adaptive two-stage controller, the known-parameter one, the
 PD + gravity baseline and the two switching-free controllers on the septic point-to-point move
-(0 -> 0.5 rad on every joint over the first half of the run) and on the sum of sines; Ts, eps and gains from each robot's
-[controller] table (the panda runs at 1 kHz, see docs/panda_notes.md).
+(0 -> 0.5 rad on every joint over the first half of the run) and on the sum of sines; Ts, eps and
+gains from each robot's [controller] table (the panda runs at 1 kHz, see docs/panda_notes.md).
 
     .venv/bin/python bench/multijoint_table.py
 """
@@ -18,6 +18,7 @@ from flexjoint_gen.runtime.config import controller_config
 
 RUNS = {"planar_2r": (("point_to_point", 10.0), ("sines", 20.0)), "panda": (("point_to_point", 8.0), ("sines", 10.0))}
 CONTROLLERS = ("adaptive", "known", "pd_gravity", "singular_perturbation", "backstepping")
+STAGED = ("adaptive", "known")  # the controllers that switch stages
 
 
 def main() -> None:
@@ -36,7 +37,7 @@ def main() -> None:
                     m = exc.result.metrics
                 print(f"| {name} | {ts:g} | {case} | {t_end:g} | {controller} | {m['final_error']:.3e} | "
                       f"{m['rms_error']:.3e} | {m['max_abs_torque']:.1f} | {m['max_deflection']:.3e} | "
-                      f"{m['stage_switches'] if controller in ('adaptive', 'known') else '-'} | {m['diverged']} |", flush=True)
+                      f"{m['stage_switches'] if controller in STAGED else '-'} | {m['diverged']} |", flush=True)
 
 
 if __name__ == "__main__":

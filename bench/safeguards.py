@@ -19,7 +19,8 @@ from flexjoint_gen.runtime.config import controller_config
 SCALES = (1.0, 2.0, 4.2, 6.0, 8.0, 13.0, 30.0)
 NONE = safeguard_set("paper")
 VARIANTS = {"none (the paper)": NONE, "xi frozen in stage 2": NONE | {"xi_in_stage2": "freeze"},
-            "estimate box 1": NONE | {"estimate_box": 1.0}, "gain cap 0.5": NONE | {"gain_cap": 0.5}, "gain cap 2": NONE | {"gain_cap": 2.0},
+            "estimate box 1": NONE | {"estimate_box": 1.0}, "gain cap 0.5": NONE | {"gain_cap": 0.5},
+            "gain cap 2": NONE | {"gain_cap": 2.0},
             "sigma 0.1": NONE | {"sigma": 0.1},
             "defaults (box 1, cap 2)": safeguard_set("default"),
             "all four": {"xi_in_stage2": "freeze", "estimate_box": 1.0, "gain_cap": 2.0, "sigma": 0.1}}
