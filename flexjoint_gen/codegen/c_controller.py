@@ -20,12 +20,18 @@ def _array(values: list[float | None]) -> str:
     return "{" + ", ".join("HUGE_VAL" if v is None else repr(float(v)) for v in values) + "}"
 
 
-def _offsets(fields: list, prefix: str) -> list[str]:
-    lines, k = [], 0
+def _field_offsets(fields: list) -> dict[str, int]:
+    """Each field's offset in the packed vector."""
+    offsets, k = {}, 0
     for name, size in fields:
-        lines.append(f"#define {prefix}_{name.upper()} {k}  /* {size} */")
+        offsets[name] = k
         k += size
-    return lines
+    return offsets
+
+
+def _offsets(fields: list, prefix: str) -> list[str]:
+    offsets = _field_offsets(fields)
+    return [f"#define {prefix}_{name.upper()} {offsets[name]}  /* {size} */" for name, size in fields]
 
 
 def _size(fields: list) -> int:
@@ -88,15 +94,6 @@ def controller_header(robot: str, n: int, controller: dict) -> str:
         "", "#endif", ""])
 
 
-def _offset(fields: list, name: str) -> int:
-    k = 0
-    for field, size in fields:
-        if field == name:
-            return k
-        k += size
-    raise KeyError(name)
-
-
 def _max_macro(up: str, names: list[str]) -> str:
     expr = names[0]
     for name in names[1:]:
@@ -123,7 +120,7 @@ def controller_source(robot: str, controller: dict, plant: dict, inputs: list[st
                       for kind in kinds)
     picks = "\n".join(f"  if (kind == {up}_{kind.upper()}) {{ z0 = z_{kind}; theta0 = theta_{kind}; "
                       f"nz = {len(states[kind])}; ntheta = {len(settings[kind])}; }}" for kind in kinds)
-    ts_offsets = {kind: _offset(step["settings"][kind], "Ts") for kind in kinds}
+    ts_offsets = {kind: _field_offsets(step["settings"][kind])["Ts"] for kind in kinds}
     ts_cases = "\n".join([f"  if (c->kind == {up}_{kind.upper()}) return c->theta[{ts_offsets[kind]}];"
                           for kind in kinds] + ["  return -1.0;"])
     return f"""/* The sampled controller of {robot} as a plain C struct (flexjoint_gen; do not edit). */

@@ -16,8 +16,7 @@ import numpy as np
 
 from .. import __version__
 from ..description import Robot
-from ..description.controller_table import CONTROLLERS, SWITCHING_RULES, ControllerConfig
-from ..description.switching_free_table import PREFIX
+from ..description.controller_table import CONTROLLERS, PREFIX, SWITCHING_RULES, ControllerConfig, zero_allowed
 from ..laws import setting_fields, state_fields
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
@@ -118,6 +117,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "joint_identifiers": _tuple([j.identifier for j in robot.joints]),
         "joint_types": _tuple([j.kind for j in robot.joints]),
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
+        "zero_allowed_rules": _tuple(list(zero_allowed())),
     }
     files = {}
     for template in ("__init__.py", "functions.py", "controller.py", "compiled.py", "README.md"):

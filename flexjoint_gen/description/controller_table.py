@@ -27,6 +27,7 @@ from .switching_free_table import (  # noqa: F401
     rules_table,
     setting_names,
     torque_scale,
+    zero_allowed,
 )
 
 SWITCHING_RULES = ("literal", "hysteresis", "blend")
@@ -275,8 +276,7 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
                             np.asarray(arm.base_values, dtype=float),
                             np.asarray(arm.stiffness, dtype=float), resolve_rules(table, source),
                             np.diag(arm.inertia_at_zero).copy(), torque_scale(gravity, arm.inertia_at_zero),
-                            np.array([0.0 if name in known else 1.0 for name in arm.base_names]
-                                     + [0.0 if "stiffness" in known else 1.0] * n),
+                            np.where(known_entries(arm.base_names, n, known), 0.0, 1.0),
                             gain_cap=safeguards["gain_cap"], sigma=safeguards["sigma"])
 
 
@@ -322,6 +322,11 @@ def _check_known(known, arm: ArmData, source: str) -> None:
     for required in ("motor_inertia", "motor_damping"):
         if required not in known:
             raise ConfigError([f"{source}.known: must include {required} (the laws use D_m and B_m, ERRATA 4-5)"])
+
+
+def known_entries(base_names, n: int, known) -> np.ndarray:
+    """The entries of [P; K] the description lists as known (never adapted, no initial error)."""
+    return np.array([name in known for name in base_names] + ["stiffness" in known] * n)
 
 
 def _freeze_known(gamma: np.ndarray, lam: np.ndarray, known, arm: ArmData) -> tuple[np.ndarray, np.ndarray]:

@@ -56,6 +56,12 @@ def setting_names(controller: str) -> tuple[str, ...]:
     return tuple(f"{PREFIX[controller]}_{key}" for key in RULES[controller])
 
 
+def zero_allowed() -> tuple[str, ...]:
+    """theta's rule fields that may be 0 (adaptation gains: 0 switches that adaptation off)."""
+    return tuple(f"{PREFIX[c]}_{key}" for c, rules in RULES.items() for key, (_, zero_ok, _) in rules.items()
+                 if zero_ok)
+
+
 def resolve_rules(table: dict, source: str) -> dict[str, float]:
     """theta's rule fields (prefixed) of both controllers from the `[controller]` table's subtables."""
     out = {}

@@ -27,7 +27,7 @@ from ..description.controller_table import SWITCHING_FREE, setting_names
 from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
 from .rigid import regressor, torque
 from .sample import Sample, saturate, split
-from .two_stage import motor_reference
+from .two_stage import link_errors, motor_reference
 
 __all__ = ["SWITCHING_FREE", "state_fields", "setting_fields", "singular_perturbation_step", "backstepping_step"]
 
@@ -149,13 +149,6 @@ def identification_function(ctx: LawContext) -> ca.Function:
 # ------------------------------------------------------------- the two laws
 
 
-def errors(ctx: LawContext, x: SX, ref: dict[str, SX], kv1: SX) -> dict[str, SX]:
-    """e = q_d - q, s = e' + k_v1 e, eta = q_d' + k_v1 e, eta' = q_d'' + k_v1 e' (eqs 7-9)."""
-    q, dq, _, _ = split_state(x, ctx.n)
-    e, de = ref["qd"] - q, ref["dqd"] - dq
-    return {"s": de + kv1 * e, "eta": ref["dqd"] + kv1 * e, "deta": ref["ddqd"] + kv1 * de}
-
-
 def singular_perturbation_gains(k_hat: SX, th: dict[str, SX]) -> dict[str, SX]:
     """Gains scheduled on K^: w_f = sqrt(K^ (1/D0 + 1/D_m)), w_s = min(bandwidth_max, w_f / spring_ratio,
     bandwidth_Ts / Ts), k_v1 = w_s, k_D = (D0 + D_m) w_s, k_f = min(2 damping_ratio D_m w_f, damping_Ts D_m / Ts) a,
@@ -176,7 +169,7 @@ def singular_perturbation_torque(ctx: LawContext, x: SX, ref: dict[str, SX], p_h
     g = singular_perturbation_gains(k_hat, th)
     qmd, dqmd, ddqmd = motor_reference(ctx)(*(ref[k] for k in REFERENCE_INPUTS), p_hat, k_hat)
     d1, d2 = dqmd - ref["dqd"], ddqmd - ref["ddqd"]
-    err = errors(ctx, x, ref, g["kv1"])
+    err = link_errors(q, dq, ref, g["kv1"])
     tau = (torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + th["Dm"] * (err["deta"] + d2)
            + th["Bm"] * (err["eta"] + d1) + g["kD"] * err["s"] + g["kf"] * (d1 - (dqm - dq)))
     return {"tau": tau, "s": err["s"], "ybar": regressor(ctx)(q, dq, err["eta"], err["deta"]), "qmd": qmd,
@@ -202,7 +195,7 @@ def backstepping_virtual(ctx: LawContext, x: SX, ref: dict[str, SX], p_hat: SX, 
                          g: dict[str, SX]) -> dict[str, SX]:
     """u = Ybar P^ + k s, the desired spring torque, and delta* = theta^ o u, the virtual deflection."""
     q, dq, _, _ = split_state(x, ctx.n)
-    err = errors(ctx, x, ref, g["kv1"])
+    err = link_errors(q, dq, ref, g["kv1"])
     u = torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + g["k"] * err["s"]
     return err | {"ybar": regressor(ctx)(q, dq, err["eta"], err["deta"]), "u": u, "delta": kinv_hat * u}
 

@@ -53,14 +53,20 @@ class Signals:
     qmd: SX  # q_md^ of eq 34 (q_md of eq 4 with the true values)
 
 
+def link_errors(q: SX, dq: SX, ref: dict[str, SX], kv1: SX) -> dict[str, SX]:
+    """e = q_d - q, s = e' + k_v1 e, eta = q_d' + k_v1 e, eta' = q_d'' + k_v1 e' (eqs 7-9)."""
+    e, de = ref["qd"] - q, ref["dqd"] - dq
+    return {"s": de + kv1 * e, "eta": ref["dqd"] + kv1 * e, "deta": ref["ddqd"] + kv1 * de}
+
+
 def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, kv2: SX) -> Signals:
     q, dq, qm, dqm = split_state(x, ctx.n)
     qmd, dqmd, ddqmd = motor_reference(ctx)(*(ref[k_] for k_ in REFERENCE_INPUTS), p, k)
-    e, de = ref["qd"] - q, ref["dqd"] - dq
     em, dem = qmd - qm, dqmd - dqm
-    eta, deta = ref["dqd"] + kv1 * e, ref["ddqd"] + kv1 * de
+    err = link_errors(q, dq, ref, kv1)
+    eta, deta = err["eta"], err["deta"]
     ybar, ybar_p = regressor(ctx)(q, dq, eta, deta), torque(ctx)(q, dq, eta, deta, p)
-    return Signals(q, dq, qm, dqm, de + kv1 * e, dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar, ybar_p, qmd)
+    return Signals(q, dq, qm, dqm, err["s"], dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar, ybar_p, qmd)
 
 
 def stage1_torque(sig: Signals, xi: SX, kl: SX, km: SX, dm: SX, bm: SX, kd1: SX, kd2: SX,

@@ -2,7 +2,7 @@
 
 The schema and the rules are the description's (`description/controller_table.py`);
 this module only reads the numbers they need from the package's contract:
-its dimensions, nominal values, `[controller]` table (model.json) and D(0).
+its dimensions, nominal values, `[controller]` table (model.json), D(0) and its gravity scale.
 """
 
 from __future__ import annotations
@@ -11,10 +11,21 @@ import numpy as np
 
 from ..description.controller_table import ArmData, ControllerConfig, gravity_scale
 from ..description.controller_table import controller_config as resolve_table
+from .engine import package_identity
+
+_ARMS: dict[tuple, ArmData] = {}  # package_identity -> its ArmData
 
 
 def arm_data(pkg) -> ArmData:
-    """The numbers the controller defaults depend on, read off a generated package."""
+    """The numbers the controller defaults depend on, read off a generated package (once per package
+    state: D(0) and the gravity scale cost 25 gravity evaluations, and a sweep resolves a table per sample)."""
+    key = package_identity(pkg)
+    if key not in _ARMS:
+        _ARMS[key] = _read_arm_data(pkg)
+    return _ARMS[key]
+
+
+def _read_arm_data(pkg) -> ArmData:
     n = pkg.N_JOINTS
     fns, p = pkg.functions(), np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
     inertia = np.array(fns[f"{pkg.NAME}_inertia"](q=np.zeros(n), P=p)["D"])

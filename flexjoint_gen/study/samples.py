@@ -46,7 +46,7 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     cells = list(itertools.product(*(a.values for a in grid_axes)))
     n, r = pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES)
     default_error = _default_estimate_error(pkg, base)
-    frozen = _known_mask(pkg, base)
+    frozen = base.adapted == 0  # the known entries of [P; K]: their initial estimate has no error
     omega, nominal = fastest_mode(arm_data(pkg)), default_substeps(pkg, spec.Ts)
     samples = []
     for i in range(spec.samples):
@@ -70,12 +70,6 @@ def _default_estimate_error(pkg, base: ControllerConfig) -> np.ndarray:
     p_true = np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
     p_error = np.divide(base.P_hat0, p_true, out=np.ones_like(p_true), where=p_true != 0) - 1.0
     return np.concatenate([p_error, base.K_hat0 / np.asarray(pkg.STIFFNESS) - 1.0])
-
-
-def _known_mask(pkg, base: ControllerConfig) -> np.ndarray:
-    """Entries of [P; K] the controller knows exactly: their initial estimate has no error."""
-    n = pkg.N_JOINTS
-    return np.array([name in base.known for name in pkg.BASE_PARAMETER_NAMES] + ["stiffness" in base.known] * n)
 
 
 def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) -> tuple[int, bool]:

@@ -38,8 +38,7 @@ _N = _MODEL["n_joints"]
 _FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_scale", "D0", "tau_ref", "P_initial",
           "K_initial", "adapt_mask")  # the description's, or set through initial_estimates
 _ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
-_NONNEGATIVE = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask", "sp_adaptation", "sp_composite", "sp_stiffness_adaptation",
-                "bs_adaptation", "bs_composite")
+_NONNEGATIVE = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask") + ('sp_adaptation', 'sp_composite', 'sp_stiffness_adaptation', 'bs_adaptation', 'bs_composite',)  # may be 0
 _ANY_SIGN = ("mu_min", "mu_max", "P_initial")
 _MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
 K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (ERRATA 3)
