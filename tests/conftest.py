@@ -40,6 +40,15 @@ def assert_close(actual, expected, rtol: float, what: str, seed: int | None = No
                                     if seed is not None else ""))
 
 
+def link_friction(robot, v):
+    """The description's link friction at velocity v, written out here as the oracle's side of it:
+    viscous F_l v plus Coulomb F_c tanh(v / v_s) (zero where the description gives none)."""
+    fl = robot.flexibility("link_damping")
+    fc = np.array([j.coulomb_friction or 0.0 for j in robot.joints])
+    vs = np.array([j.friction_velocity_scale for j in robot.joints])
+    return fl * v + fc * np.tanh(v / vs)
+
+
 @pytest.fixture(params=[0, 1, 2], ids=lambda s: f"seed{s}")
 def seed(request) -> int:
     return request.param

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import BUNDLED, ROBOTS, assert_close, generated
+from conftest import BUNDLED, ROBOTS, assert_close, generated, link_friction
 from support.symbolic import derive_regressor
 
 from flexjoint_gen.description import load_robot
@@ -38,7 +38,6 @@ def test_generated_dynamics_match_pinocchio(case, seed):
     f = pkg.functions()
     name, n = robot.name, robot.n_joints
     model, data = pinocchio_model(robot)
-    fl = robot.flexibility("link_damping")
     p = pkg.BASE_PARAMETER_VALUES
     rng = np.random.default_rng(seed)
     for _ in range(N_STATES):
@@ -50,7 +49,8 @@ def test_generated_dynamics_match_pinocchio(case, seed):
         cv = np.array(f[f"{name}_coriolis"](q=q, dq=v, P=p)["C"]) @ v
         assert_close(cv, pin.nonLinearEffects(model, data, q, v) - g, RTOL, "C q' vs nle - G", seed)
         y = np.array(f[f"{name}_regressor"](q=q, dq=v, dq_ref=v, ddq_ref=a)["Y"])
-        assert_close(y @ p, pin.rnea(model, data, q, v, a) + fl * v, RTOL, "Y P vs rnea + F_l q'", seed)
+        assert_close(y @ p, pin.rnea(model, data, q, v, a) + link_friction(robot, v), RTOL,
+                     "Y P vs rnea + F_l q' + F_c tanh(q' / v_s)", seed)
 
 
 def test_sympy_regressor_matches_pinocchio_regressor(case, seed):
@@ -63,18 +63,18 @@ def test_sympy_regressor_matches_pinocchio_regressor(case, seed):
     q, v, vr, a = random_states(n, N_STATES, rng)
     raw = model_s.numeric(model_s.raw_columns)(q, v, v, a)
     base = model_s.numeric(model_s.base_columns())(q, v, v, a)
-    fl = robot.flexibility("link_damping")
     for k in range(N_STATES):
-        tau = pin.rnea(model, data, q[k], v[k], a[k]) + fl * v[k]
+        tau = pin.rnea(model, data, q[k], v[k], a[k]) + link_friction(robot, v[k])
         assert_close(raw[k] @ model_s.raw_values, tau, RTOL, "Y_raw P_raw vs rnea", seed)
         assert_close(base[k] @ model_s.base.values, raw[k] @ model_s.raw_values, RTOL, "Y_base P_base", seed)
         y_pin = pin.computeJointTorqueRegressor(model, data, q[k], v[k], a[k])
         pi_pin = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
-        assert_close(y_pin @ pi_pin, tau - fl * v[k], RTOL, "pinocchio regressor sanity", seed)
+        assert_close(y_pin @ pi_pin, tau - link_friction(robot, v[k]), RTOL, "pinocchio regressor sanity", seed)
 
 
 def test_base_parameter_count_is_regressor_rank(case):
-    """Count = numerical rank of our stacked raw regressor = rank of Pinocchio's (+ one friction per joint)."""
+    """Count = numerical rank of our stacked raw regressor = rank of Pinocchio's (+ one viscous friction per
+    joint, + one Coulomb friction per joint where the description gives Coulomb friction)."""
     robot, _ = case
     model_s = derive_regressor(robot)
     model, data = pinocchio_model(robot)
@@ -86,7 +86,7 @@ def test_base_parameter_count_is_regressor_rank(case):
     assert np.linalg.matrix_rank(stacked, tol=1e-8 * np.linalg.norm(stacked, 2)) == r
     y_pin = np.vstack([pin.computeJointTorqueRegressor(model, data, q[k], v[k], a[k]) for k in range(60)])
     pin_rank = np.linalg.matrix_rank(y_pin, tol=1e-8 * np.linalg.norm(y_pin, 2))
-    assert pin_rank + n - _symmetry_zeros_with_rank(robot) == r
+    assert pin_rank + n * (2 if robot.has_coulomb else 1) - _symmetry_zeros_with_rank(robot) == r
 
 
 def _symmetry_zeros_with_rank(robot) -> int:
@@ -175,6 +175,6 @@ def test_panda_urdf_merging_matches_pinocchio_reduced_model(seed):
     rng = np.random.default_rng(seed)
     for _ in range(N_STATES):
         q, v, a = rng.uniform(-2.5, 2.5, 7), rng.normal(size=7), rng.normal(size=7)
-        tau = pin.rnea(model, data, q, v, a) + robot.flexibility("link_damping") * v
+        tau = pin.rnea(model, data, q, v, a) + link_friction(robot, v)
         y = np.array(f["panda_regressor"](q, v, v, a))
         assert_close(y @ pkg.BASE_PARAMETER_VALUES, tau, RTOL, "panda Y P vs reduced-model rnea", seed)

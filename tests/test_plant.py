@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import BUNDLED, ROBOTS, assert_close, generated
+from conftest import BUNDLED, ROBOTS, assert_close, generated, link_friction
 
 from flexjoint_gen.description import load_robot
 from flexjoint_gen.description.export import to_urdf
@@ -49,8 +49,8 @@ def _regressor_ddq(pkg, x, p):
 def _pinocchio_dx(model, robot, x, tau):
     n = robot.n_joints
     q, dq, qm, dqm = np.split(x, 4)
-    k, dm, bm, fl = (robot.flexibility(key) for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping"))
-    ddq = pin.aba(model, model.createData(), q, dq, -fl * dq - k * (q - qm))
+    k, dm, bm = (robot.flexibility(key) for key in ("stiffness", "motor_inertia", "motor_damping"))
+    ddq = pin.aba(model, model.createData(), q, dq, -link_friction(robot, dq) - k * (q - qm))
     return np.concatenate([dq, ddq, dqm, (tau - bm * dqm + k * (q - qm)) / dm])[:4 * n]
 
 

@@ -86,6 +86,12 @@ def model_description(model: RegressorModel, sources: list[FunctionSource], cont
         "flexibility": {key: [float(v) for v in robot.flexibility(key)]
                         for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
         "torque_limit": [j.torque_limit for j in robot.joints],
+        "position_limits": [list(j.limits) if j.limits is not None else None for j in robot.joints],
+        "home": [float(v) for v in robot.home],
+        "coulomb_friction": [j.coulomb_friction for j in robot.joints] if robot.has_coulomb else None,
+        "friction_velocity_scale": [j.friction_velocity_scale for j in robot.joints],
+        "tip_pose": [[float(v) for v in row] for row in robot.tip_pose],
+        "conditions": robot.conditions,
         "controller": controller_description(model, controller),
         "notes": list(robot.notes) + [f"warning: {w}" for w in robot.warnings],
         "functions": {
@@ -117,6 +123,8 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "joint_identifiers": _tuple([j.identifier for j in robot.joints]),
         "joint_types": _tuple([j.kind for j in robot.joints]),
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
+        "position_limits": _tuple([tuple(j.limits) if j.limits is not None else None for j in robot.joints]),
+        "home": _array(robot.home),
         "zero_allowed_rules": _tuple(list(zero_allowed())),
     }
     files = {}

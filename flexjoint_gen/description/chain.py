@@ -21,7 +21,8 @@ import numpy as np
 from ..errors import DescriptionError
 from .model import JOINT_FIELDS, Body, Joint, Robot
 from .physics import check_chain
-from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values, strict_flag
+from .conditions import resolve_conditions
+from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values, home_pose, strict_flag
 from .tables import with_identifiers
 from .urdf import UrdfJoint, UrdfTree, read_urdf
 
@@ -52,6 +53,13 @@ def _urdf_defaults(joint: UrdfJoint) -> dict:
     if joint.effort is not None:
         values["torque_limit"] = joint.effort
     return values
+
+
+def _urdf_range(joint: UrdfJoint) -> tuple[float, float] | None:
+    """`<limit lower upper>` as the position range; lower >= upper (both absent: "0", "0") is none."""
+    if joint.limits is None or joint.limits[0] >= joint.limits[1]:
+        return None
+    return joint.limits
 
 
 def load_urdf_description(data: dict, path: Path, label: str, digest: str, strict: bool = False) -> Robot:
@@ -94,13 +102,16 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
         table = flex_defaults | _urdf_defaults(uj) | override
         flex = flex_values(problems, table, f"flexibility/joints.{uj.name}", {})
         kind = "prismatic" if uj.kind == "prismatic" else "revolute"
-        joints.append(Joint(uj.name, origin[:3, :3], origin[:3, 3], uj.axis, body, limits=uj.limits, kind=kind,
-                            **flex))
+        joints.append(Joint(uj.name, origin[:3, :3], origin[:3, 3], uj.axis, body, kind=kind,
+                            **({"limits": _urdf_range(uj)} | flex)))
+    home = home_pose(problems, data, joints)
     problems.raise_if_any()
     check_chain(chain_problems, joints, chain.body_labels)
     chain_problems.raise_if_any()
     return Robot(name, with_identifiers(joints), gravity, label, digest, controller, zero, chain.notes,
-                 tuple(problems.warnings + chain_problems.warnings))
+                 tuple(problems.warnings + chain_problems.warnings),
+                 conditions=resolve_conditions(data.get("conditions", {}), label), home=home,
+                 tip_pose=chain.tip_pose)
 
 
 @dataclass
@@ -112,6 +123,7 @@ class UrdfChain:
     origins: list[np.ndarray]  # joint frame in the previous movable joint's frame (or the base)
     notes: tuple[str, ...]
     body_labels: list[str]  # `body of joint 'X' (links a, b)`, for the problems of merged bodies
+    tip_pose: np.ndarray  # the tip link's frame in the last movable joint's frame
 
 
 def _path(tree: UrdfTree, base: str, tip: str, problems: Problems) -> list[UrdfJoint]:
@@ -144,7 +156,7 @@ def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) ->
     movable = [j for j in path if j.kind != "fixed"]
     if not movable:
         problems.add("tip_link", "the base-to-tip path has no revolute, continuous or prismatic joint")
-        return UrdfChain([], [], [], (), [])
+        return UrdfChain([], [], [], (), [], np.eye(4))
     on_path = {j.name for j in path}
     notes: list[str] = []
     # owner frame of each link: (index of movable joint or -1 for base, pose of link in that frame)
@@ -185,7 +197,7 @@ def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) ->
     bodies = [merge_bodies(p) for p in parts]
     origins = [owner[m.parent][1] @ m.transform for m in movable]
     labels = [f"body of joint {m.name!r} (links {', '.join(names)})" for m, names in zip(movable, members)]
-    return UrdfChain(movable, bodies, origins, tuple(notes), labels)
+    return UrdfChain(movable, bodies, origins, tuple(notes), labels, owner[tip][1])
 
 
 def _owner_name(idx: int, movable: list[UrdfJoint], base: str) -> str:

@@ -8,7 +8,8 @@ frame is the joint frame.  DH and modified-DH tables (tables.py) and URDF chains
 converted to that form on load, so the rest of the pipeline sees one
 convention.  Each joint also carries the flexible-joint data of ERRATA
 section 1: stiffness K, motor inertia D_m, motor damping B_m and link viscous
-damping F_l (eqs 1-2).
+damping F_l (eqs 1-2), and optionally link-side Coulomb friction (friction.py)
+and a position range.
 """
 
 from __future__ import annotations
@@ -19,8 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .friction import DEFAULT_VELOCITY_SCALE
+
 FLEX_FIELDS = ("stiffness", "motor_inertia", "motor_damping", "link_damping")
-JOINT_FIELDS = FLEX_FIELDS + ("torque_limit",)  # per joint, in [flexibility], [joints.X] and DH rows
+FRICTION_FIELDS = ("coulomb_friction", "friction_velocity_scale")  # optional, link side (friction.py)
+# per joint, in [flexibility], [joints.X] and DH rows; `range` = [lower, upper] position limits (rad or m)
+JOINT_FIELDS = FLEX_FIELDS + ("torque_limit",) + FRICTION_FIELDS + ("range",)
 LINK_FIELDS = ("type", "a", "alpha", "d", "theta_offset", "mass", "com", "inertia") + JOINT_FIELDS
 JOINT_KINDS = ("revolute", "prismatic")
 
@@ -61,6 +66,8 @@ class Joint:
     kind: str = "revolute"
     torque_limit: float | None = None  # N m (revolute) or N (prismatic); None: no limit known
     identifier: str = ""
+    coulomb_friction: float | None = None  # link-side F_c (friction.py); None: the description gives none
+    friction_velocity_scale: float = DEFAULT_VELOCITY_SCALE  # v_s of tanh(q' / v_s)
 
 
 @dataclass(frozen=True)
@@ -76,10 +83,18 @@ class Robot:
     zero_parameters: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()  # what real data breaks without harm (an error under --strict)
+    conditions: dict = field(default_factory=dict)  # resolved run-condition profiles (conditions.py)
+    home: np.ndarray | None = None  # the pose the built-in cases move about (problems.home_pose)
+    tip_pose: np.ndarray = field(default_factory=lambda: np.eye(4))  # tip frame in the last joint's frame
 
     @property
     def n_joints(self) -> int:
         return len(self.joints)
+
+    @property
+    def has_coulomb(self) -> bool:
+        """Does the description give Coulomb friction (any joint)?  Then every joint has an FC parameter."""
+        return any(j.coulomb_friction is not None for j in self.joints)
 
     def flexibility(self, key: str) -> np.ndarray:
         """Per-joint vector of one of FLEX_FIELDS (K, D_m, B_m, F_l diagonals)."""

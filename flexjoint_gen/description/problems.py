@@ -14,12 +14,12 @@ import math
 import numpy as np
 
 from ..errors import DescriptionError
-from .model import FLEX_FIELDS
+from .model import FLEX_FIELDS, FRICTION_FIELDS
 
 TOP_DH_FIELDS = ("name", "convention", "gravity", "links", "controller", "zero_parameters", "description",
-                 "strict")
+                 "strict", "conditions", "home")
 TOP_URDF_FIELDS = ("name", "urdf", "base_link", "tip_link", "gravity", "flexibility", "joints",
-                   "controller", "zero_parameters", "description", "strict")
+                   "controller", "zero_parameters", "description", "strict", "conditions", "home")
 
 
 class Problems:
@@ -118,7 +118,8 @@ def check_plain_values(problems: Problems, value, where: str) -> None:
 
 
 def flex_values(problems: Problems, table: dict, where: str, defaults: dict) -> dict:
-    """The four FLEX_FIELDS and the optional torque_limit (> 0) of one joint."""
+    """The four FLEX_FIELDS, the optional torque_limit (> 0), Coulomb friction (>= 0, velocity scale
+    > 0: friction.py) and position range (`range` = [lower, upper], lower < upper) of one joint."""
     values = {}
     for key in FLEX_FIELDS:
         positive = key in ("stiffness", "motor_inertia")
@@ -128,6 +129,15 @@ def flex_values(problems: Problems, table: dict, where: str, defaults: dict) -> 
     if "torque_limit" in table or defaults.get("torque_limit") is not None:
         values["torque_limit"] = problems.number(table, "torque_limit", where, positive=True,
                                                  default=defaults.get("torque_limit"))
+    for key in FRICTION_FIELDS:
+        if key in table:
+            scale = key == "friction_velocity_scale"
+            values[key] = problems.number(table, key, where, positive=scale, nonneg=not scale)
+    if "range" in table:
+        lower, upper = problems.vector(table, "range", where, 2)
+        if lower >= upper:
+            problems.add(f"{where}.range", f"must be [lower, upper] with lower < upper, got {table['range']!r}")
+        values["limits"] = (float(lower), float(upper))
     return values
 
 
@@ -163,3 +173,17 @@ def common_top(problems: Problems, data: dict,
     check_plain_values(problems, controller, "controller")
     return name, gravity, tuple(zero), controller
 
+
+
+def home_pose(problems: Problems, data: dict, joints) -> np.ndarray:
+    """`home = [..]` (one position per joint, inside its range): the pose the built-in cases move about.
+
+    Default: 0 for a joint whose range holds 0 (or that has none), else the middle of its range.
+    """
+    default = [0.0 if j.limits is None or j.limits[0] <= 0.0 <= j.limits[1] else 0.5 * (j.limits[0] + j.limits[1])
+               for j in joints]
+    home = problems.vector(data, "home", "", len(joints), tuple(default))
+    for j, value in zip(joints, home):
+        if j.limits is not None and np.isfinite(value) and not j.limits[0] <= value <= j.limits[1]:
+            problems.add("home", f"{value:g} is outside joint {j.name!r}'s range [{j.limits[0]:g}, {j.limits[1]:g}]")
+    return home

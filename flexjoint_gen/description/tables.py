@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .conditions import resolve_conditions
 from .frames import homogeneous, rot
 from .model import JOINT_KINDS, LINK_FIELDS, Body, Joint, Robot, identifiers
 from .physics import check_chain, negative_moment_problem
@@ -23,6 +24,7 @@ from .problems import (
     check_unique_names,
     common_top,
     flex_values,
+    home_pose,
     inertia_matrix,
     strict_flag,
 )
@@ -97,8 +99,10 @@ def load_table_description(data: dict, label: str, digest: str, strict: bool = F
                             **flex))
         previous_post = post
     check_unique_names(problems, [j.name for j in joints])
+    home = home_pose(problems, data, joints)
     if not problems.items:
         check_chain(problems, joints, [f"links[{i}] ({j.name})" for i, j in enumerate(joints)])
     problems.raise_if_any()
     return Robot(name, with_identifiers(joints), gravity, label, digest, controller, zero,
-                 warnings=tuple(problems.warnings))
+                 warnings=tuple(problems.warnings), conditions=resolve_conditions(data.get("conditions", {}), label),
+                 home=home, tip_pose=previous_post)

@@ -1,6 +1,6 @@
 """Stage 2 (symbolic): `Robot` + base parameters -> the forward dynamics q'' of the rigid chain, O(n), as CasADi SX.
 
-    D(q) q'' + C(q, q') q' + G(q) + F_l q' = tau                                   (eq 1, rigid part)
+    D(q) q'' + C(q, q') q' + G(q) + F_l q' + F_c tanh(q' / v_s) = tau              (eq 1, rigid part)
 
 solved for q'' by Featherstone's Articulated-Body Algorithm (R. Featherstone, *Rigid Body
 Dynamics Algorithms*, Springer 2008, section 7.3, Table 7.1) on the description's own joint
@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
+from ..description.friction import COULOMB_PARAMETER, friction_torque
 from .base_parameters import BaseParameters
 from .kinematics import SNAP
 from .newton_euler import FRICTION_PARAMETER, INERTIAL_PARAMETERS, inertial_parameter_values
@@ -282,15 +283,18 @@ def articulated_body_algorithm(robot: Robot, q, dq, tau, inertial) -> list:
 
 
 def raw_parameter_names(robot: Robot) -> tuple[str, ...]:
-    """XX1 .. M1, FV1, XX2, ...: every raw parameter, none dropped (11 per joint)."""
+    """XX1 .. M1, FV1, XX2, ...: every raw parameter, none dropped (11 per joint), then FC1..FCn
+    when the description gives Coulomb friction (symbolic/regressor.py)."""
     per_joint = INERTIAL_PARAMETERS + (FRICTION_PARAMETER,)
-    return tuple(f"{p}{j + 1}" for j in range(robot.n_joints) for p in per_joint)
+    coulomb = tuple(f"{COULOMB_PARAMETER}{j + 1}" for j in range(robot.n_joints)) if robot.has_coulomb else ()
+    return tuple(f"{p}{j + 1}" for j in range(robot.n_joints) for p in per_joint) + coulomb
 
 
 def raw_parameter_values(robot: Robot) -> np.ndarray:
     """The description's raw parameters in `raw_parameter_names` order."""
+    coulomb = [j.coulomb_friction or 0.0 for j in robot.joints] if robot.has_coulomb else []
     return np.concatenate([np.append(inertial_parameter_values(joint.body), joint.link_damping)
-                           for joint in robot.joints])
+                           for joint in robot.joints] + [np.array(coulomb, dtype=float)])
 
 
 def base_lift(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters) -> np.ndarray:
@@ -303,7 +307,7 @@ def base_lift(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters) ->
 
 
 def forward_dynamics_function(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters) -> ca.Function:
-    """`forward_dynamics(q, dq, tau, P) -> ddq`: eq 1's rigid part solved for q'' (ABA), F_l from P.
+    """`forward_dynamics(q, dq, tau, P) -> ddq`: eq 1's rigid part solved for q'' (ABA), F_l and F_c from P.
 
     `raw_names` are the regressor's kept raw columns (base.independent indexes them).
     """
@@ -312,8 +316,12 @@ def forward_dynamics_function(robot: Robot, raw_names: tuple[str, ...], base: Ba
     lift = base_lift(robot, raw_names, base)
     raw = SX(raw_parameter_values(robot)) + ca.mtimes(ca.sparsify(ca.DM(lift)), p - SX(base.values))
     inertial = [raw[RAW_PER_JOINT * j + k] for j in range(n) for k in range(len(INERTIAL_PARAMETERS))]
-    friction = [raw[RAW_PER_JOINT * j + len(INERTIAL_PARAMETERS)] for j in range(n)]
-    joint_force = [tau[j] - friction[j] * dq[j] for j in range(n)]
+    viscous = [raw[RAW_PER_JOINT * j + len(INERTIAL_PARAMETERS)] for j in range(n)]
+    if robot.has_coulomb:
+        joint_force = [tau[j] - friction_torque(dq[j], viscous[j], raw[RAW_PER_JOINT * n + j],
+                                                robot.joints[j].friction_velocity_scale, ca.tanh) for j in range(n)]
+    else:
+        joint_force = [tau[j] - viscous[j] * dq[j] for j in range(n)]
     ddq = articulated_body_algorithm(robot, [q[j] for j in range(n)], [dq[j] for j in range(n)], joint_force,
                                      inertial)
     return ca.Function("forward_dynamics", [q, dq, tau, p], [ca.cse(ca.vertcat(*ddq))],

@@ -1,12 +1,16 @@
 """Stage 2 (symbolic): joint-torque columns -> the regressor Y over the raw and the base parameters.
 
-Y(q, q', q'_ref, q''_ref) P = D q''_ref + C(q, q') q'_ref + G + F_l q'_ref   (P3, eq 3; ERRATA 1)
+Y(q, q', q'_ref, q''_ref) P = D q''_ref + C(q, q') q'_ref + G + F_l q'_ref + F_c tanh(q' / v_s)   (P3, eq 3)
 
 Its two uses in the paper are Y(q_d'', q_d', q_d) = Y(q_d, q_d', q_d', q_d'')
 (eq 4, 34) and Ybar(q_d'', q_d', q_d, q', q) = Y(q, q', eta, eta') (eq 37).
 
 The raw parameters are 10 inertial per body and one viscous friction per
-joint; the base parameters over which Y is emitted come from base_parameters.py.
+joint, then, when the description gives Coulomb friction, one Coulomb level
+FC per joint (the smooth model of description/friction.py, at the measured
+velocity q': linear in F_c, zero at rest, independent of q'_ref, so D, C and G
+read off Y P are unchanged); the base parameters over which Y is emitted come
+from base_parameters.py.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import numpy as np
 import sympy as sp
 
 from ..description import Robot
+from ..description.friction import COULOMB_PARAMETER, coulomb_shape
 from ..errors import DescriptionError
 from .base_parameters import BaseParameters, Evaluate, find_base_parameters, numeric_regressor
 from .kinematics import Intermediates, JointSymbols
@@ -70,6 +75,12 @@ def _raw_columns(robot: Robot, symbols: JointSymbols, torques) -> tuple[list[str
         raw_names.append(f"{FRICTION_PARAMETER}{j + 1}")
         columns.append([symbols.dq_ref[j] if k == j else sp.Integer(0) for k in range(n)])
         values.append(joint.link_damping)
+    if robot.has_coulomb:
+        for j, joint in enumerate(robot.joints):
+            raw_names.append(f"{COULOMB_PARAMETER}{j + 1}")
+            shape = coulomb_shape(symbols.dq[j], sp.Float(joint.friction_velocity_scale), sp.tanh)
+            columns.append([shape if k == j else sp.Integer(0) for k in range(n)])
+            values.append(joint.coulomb_friction or 0.0)
     return raw_names, columns, np.array(values, dtype=float)
 
 

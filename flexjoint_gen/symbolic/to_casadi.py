@@ -21,7 +21,7 @@ class CasadiPrinter:
     """SymPy -> CasADi SX, memoised per node so that shared sub-trees stay shared."""
 
     FUNCTIONS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
-                 sp.Abs: ca.fabs, sp.sign: ca.sign, sp.atan2: ca.atan2}
+                 sp.Abs: ca.fabs, sp.sign: ca.sign, sp.atan2: ca.atan2, sp.tanh: ca.tanh}
 
     def __init__(self, env: dict[sp.Symbol, ca.SX]):
         self.env = dict(env)

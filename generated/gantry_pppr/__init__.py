@@ -31,8 +31,11 @@ MOTOR_INERTIA = np.array([0.5, 0.5, 0.5, 0.01])
 MOTOR_DAMPING = np.array([20.0, 10.0, 10.0, 0.02])
 LINK_DAMPING = np.array([10.0, 5.0, 5.0, 0.01])
 TORQUE_LIMIT = (800.0, 400.0, 300.0, 10.0,)  # |tau| limit per joint, N m or N (None: none given)
+POSITION_LIMITS = (None, None, None, None,)  # (lower, upper) per joint, rad or m (None: no range given)
+HOME = np.array([0.0, 0.0, 0.0, 0.0])  # the pose the built-in cases move about, inside every range
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
 __all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
            "BASE_PARAMETER_VALUES", "STIFFNESS", "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "TORQUE_LIMIT",
+           "POSITION_LIMITS", "HOME",
            "MODEL", "Controller", "functions", "compiled"]

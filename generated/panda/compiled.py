@@ -38,38 +38,38 @@ _WRAPPER_VERSION = "2"  # part of the cache key: bump when the wrapper C below c
 
 # quantity -> (Function name, input names, input sizes, output names, output shapes)
 SPECS = {
-    "inertia": ("panda_inertia", ['q', 'P'], [7, 50],
+    "inertia": ("panda_inertia", ['q', 'P'], [7, 57],
         ['D'], [[7, 7]]),
-    "coriolis": ("panda_coriolis", ['q', 'dq', 'P'], [7, 7, 50],
+    "coriolis": ("panda_coriolis", ['q', 'dq', 'P'], [7, 7, 57],
         ['C'], [[7, 7]]),
-    "gravity": ("panda_gravity", ['q', 'P'], [7, 50],
+    "gravity": ("panda_gravity", ['q', 'P'], [7, 57],
         ['G'], [[7, 1]]),
     "regressor": ("panda_regressor", ['q', 'dq', 'dq_ref', 'ddq_ref'], [7, 7, 7, 7],
-        ['Y'], [[7, 50]]),
-    "plant": ("panda_plant", ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [28, 7, 50, 7, 7, 7],
+        ['Y'], [[7, 57]]),
+    "plant": ("panda_plant", ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [28, 7, 57, 7, 7, 7],
         ['dx'], [[28, 1]]),
-    "motor_reference": ("panda_motor_reference", ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [7, 7, 7, 7, 7, 50, 7],
+    "motor_reference": ("panda_motor_reference", ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [7, 7, 7, 7, 7, 57, 7],
         ['qmd', 'dqmd', 'ddqmd'], [[7, 1], [7, 1], [7, 1]]),
-    "stage1_control": ("panda_stage1_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [28, 7, 7, 7, 7, 7, 7, 50, 7, 7, 7, 7, 7, 7, 7, 7],
+    "stage1_control": ("panda_stage1_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [28, 7, 7, 7, 7, 7, 7, 57, 7, 7, 7, 7, 7, 7, 7, 7],
         ['tau', 's', 'sm'], [[7, 1], [7, 1], [7, 1]]),
-    "stage1_adaptation": ("panda_stage1_adaptation", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'Gamma'], [28, 7, 7, 7, 7, 7, 7, 50, 7, 7, 7, 7, 7, 7, 7, 7, 64],
-        ['dPE_hat'], [[64, 1]]),
-    "stage2_control": ("panda_stage2_control", ['x', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kD', 'mu_min', 'mu_max'], [28, 7, 7, 7, 7, 7, 50, 7, 7, 7, 7, 7, 7, 7, 7],
+    "stage1_adaptation": ("panda_stage1_adaptation", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'Gamma'], [28, 7, 7, 7, 7, 7, 7, 57, 7, 7, 7, 7, 7, 7, 7, 7, 71],
+        ['dPE_hat'], [[71, 1]]),
+    "stage2_control": ("panda_stage2_control", ['x', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kD', 'mu_min', 'mu_max'], [28, 7, 7, 7, 7, 7, 57, 7, 7, 7, 7, 7, 7, 7, 7],
         ['tau', 's', 'sm'], [[7, 1], [7, 1], [7, 1]]),
-    "stage2_adaptation": ("panda_stage2_adaptation", ['x', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kD', 'mu_min', 'mu_max', 'Lambda'], [28, 7, 7, 7, 7, 7, 50, 7, 7, 7, 7, 7, 7, 7, 7, 50],
-        ['dP_hat'], [[50, 1]]),
-    "known_control": ("panda_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [28, 7, 7, 7, 7, 7, 7, 50, 7, 7, 7, 7, 7, 7, 7, 7, 7, 7, 1],
+    "stage2_adaptation": ("panda_stage2_adaptation", ['x', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kD', 'mu_min', 'mu_max', 'Lambda'], [28, 7, 7, 7, 7, 7, 57, 7, 7, 7, 7, 7, 7, 7, 7, 57],
+        ['dP_hat'], [[57, 1]]),
+    "known_control": ("panda_known_control", ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P', 'K', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'kD', 'mu_min', 'mu_max', 'eps'], [28, 7, 7, 7, 7, 7, 7, 57, 7, 7, 7, 7, 7, 7, 7, 7, 7, 7, 1],
         ['tau', 's', 'sm'], [[7, 1], [7, 1], [7, 1]]),
-    "adaptive_step": ("panda_adaptive_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "known_step": ("panda_known_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "pd_gravity_step": ("panda_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [28, 35, 72, 320],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [72, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "singular_perturbation_step": ("panda_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [28, 35, 428, 211],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [428, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
-    "backstepping_step": ("panda_backstepping_step", ['y', 'ref', 'z', 'theta'], [28, 35, 450, 210],
-        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [450, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "adaptive_step": ("panda_adaptive_step", ['y', 'ref', 'z', 'theta'], [28, 35, 79, 348],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [79, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "known_step": ("panda_known_step", ['y', 'ref', 'z', 'theta'], [28, 35, 79, 348],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [79, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "pd_gravity_step": ("panda_pd_gravity_step", ['y', 'ref', 'z', 'theta'], [28, 35, 79, 348],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [79, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "singular_perturbation_step": ("panda_singular_perturbation_step", ['y', 'ref', 'z', 'theta'], [28, 35, 484, 232],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [484, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
+    "backstepping_step": ("panda_backstepping_step", ['y', 'ref', 'z', 'theta'], [28, 35, 506, 231],
+        ['tau', 'z_next', 'stage', 'qmd', 's', 'sm'], [[7, 1], [506, 1], [1, 1], [7, 1], [7, 1], [7, 1]]),
 }
 
 
@@ -302,7 +302,7 @@ def _bind_inertia(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def inertia(q, P, *, out=None):
-        """panda_inertia(q[7], P[50]) -> D (7, 7).
+        """panda_inertia(q[7], P[57]) -> D (7, 7).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -326,7 +326,7 @@ def _bind_coriolis(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def coriolis(q, dq, P, *, out=None):
-        """panda_coriolis(q[7], dq[7], P[50]) -> C (7, 7).
+        """panda_coriolis(q[7], dq[7], P[57]) -> C (7, 7).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -351,7 +351,7 @@ def _bind_gravity(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def gravity(q, P, *, out=None):
-        """panda_gravity(q[7], P[50]) -> G (7,).
+        """panda_gravity(q[7], P[57]) -> G (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -375,7 +375,7 @@ def _bind_regressor(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def regressor(q, dq, dq_ref, ddq_ref, *, out=None):
-        """panda_regressor(q[7], dq[7], dq_ref[7], ddq_ref[7]) -> Y (7, 50).
+        """panda_regressor(q[7], dq[7], dq_ref[7], ddq_ref[7]) -> Y (7, 57).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -401,7 +401,7 @@ def _bind_plant(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def plant(x, tau, P, K, Dm, Bm, *, out=None):
-        """panda_plant(x[28], tau[7], P[50], K[7], Dm[7], Bm[7]) -> dx (28,).
+        """panda_plant(x[28], tau[7], P[57], K[7], Dm[7], Bm[7]) -> dx (28,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -430,7 +430,7 @@ def _bind_motor_reference(k):
     result, new = k.result, tuple.__new__
 
     def motor_reference(qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, *, out=None):
-        """panda_motor_reference(qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[50], Kl_hat[7]) -> qmd (7,), dqmd (7,), ddqmd (7,).
+        """panda_motor_reference(qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[57], Kl_hat[7]) -> qmd (7,), dqmd (7,), ddqmd (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -460,7 +460,7 @@ def _bind_stage1_control(k):
     result, new = k.result, tuple.__new__
 
     def stage1_control(x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2, *, out=None):
-        """panda_stage1_control(x[28], xi[7], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[50], Kl_hat[7], Km_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kd1[7], kd2[7]) -> tau (7,), s (7,), sm (7,).
+        """panda_stage1_control(x[28], xi[7], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[57], Kl_hat[7], Km_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kd1[7], kd2[7]) -> tau (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -498,7 +498,7 @@ def _bind_stage1_adaptation(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def stage1_adaptation(x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2, Gamma, *, out=None):
-        """panda_stage1_adaptation(x[28], xi[7], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[50], Kl_hat[7], Km_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kd1[7], kd2[7], Gamma[64]) -> dPE_hat (64,).
+        """panda_stage1_adaptation(x[28], xi[7], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[57], Kl_hat[7], Km_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kd1[7], kd2[7], Gamma[71]) -> dPE_hat (71,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -538,7 +538,7 @@ def _bind_stage2_control(k):
     result, new = k.result, tuple.__new__
 
     def stage2_control(x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max, *, out=None):
-        """panda_stage2_control(x[28], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[50], Kl_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kD[7], mu_min[7], mu_max[7]) -> tau (7,), s (7,), sm (7,).
+        """panda_stage2_control(x[28], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[57], Kl_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kD[7], mu_min[7], mu_max[7]) -> tau (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -575,7 +575,7 @@ def _bind_stage2_adaptation(k):
     call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
 
     def stage2_adaptation(x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max, Lambda, *, out=None):
-        """panda_stage2_adaptation(x[28], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[50], Kl_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kD[7], mu_min[7], mu_max[7], Lambda[50]) -> dP_hat (50,).
+        """panda_stage2_adaptation(x[28], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P_hat[57], Kl_hat[7], Dm[7], Bm[7], kv1[7], kv2[7], kD[7], mu_min[7], mu_max[7], Lambda[57]) -> dP_hat (57,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -614,7 +614,7 @@ def _bind_known_control(k):
     result, new = k.result, tuple.__new__
 
     def known_control(x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K, Dm, Bm, kv1, kv2, kd1, kd2, kD, mu_min, mu_max, eps, *, out=None):
-        """panda_known_control(x[28], xi[7], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P[50], K[7], Dm[7], Bm[7], kv1[7], kv2[7], kd1[7], kd2[7], kD[7], mu_min[7], mu_max[7], eps[1]) -> tau (7,), s (7,), sm (7,).
+        """panda_known_control(x[28], xi[7], qd[7], dqd[7], ddqd[7], d3qd[7], d4qd[7], P[57], K[7], Dm[7], Bm[7], kv1[7], kv2[7], kd1[7], kd2[7], kD[7], mu_min[7], mu_max[7], eps[1]) -> tau (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -656,7 +656,7 @@ def _bind_adaptive_step(k):
     result, new = k.result, tuple.__new__
 
     def adaptive_step(y, ref, z, theta, *, out=None):
-        """panda_adaptive_step(y[28], ref[35], z[72], theta[320]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_adaptive_step(y[28], ref[35], z[79], theta[348]) -> tau (7,), z_next (79,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -683,7 +683,7 @@ def _bind_known_step(k):
     result, new = k.result, tuple.__new__
 
     def known_step(y, ref, z, theta, *, out=None):
-        """panda_known_step(y[28], ref[35], z[72], theta[320]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_known_step(y[28], ref[35], z[79], theta[348]) -> tau (7,), z_next (79,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -710,7 +710,7 @@ def _bind_pd_gravity_step(k):
     result, new = k.result, tuple.__new__
 
     def pd_gravity_step(y, ref, z, theta, *, out=None):
-        """panda_pd_gravity_step(y[28], ref[35], z[72], theta[320]) -> tau (7,), z_next (72,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_pd_gravity_step(y[28], ref[35], z[79], theta[348]) -> tau (7,), z_next (79,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -737,7 +737,7 @@ def _bind_singular_perturbation_step(k):
     result, new = k.result, tuple.__new__
 
     def singular_perturbation_step(y, ref, z, theta, *, out=None):
-        """panda_singular_perturbation_step(y[28], ref[35], z[428], theta[211]) -> tau (7,), z_next (428,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_singular_perturbation_step(y[28], ref[35], z[484], theta[232]) -> tau (7,), z_next (484,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:
@@ -764,7 +764,7 @@ def _bind_backstepping_step(k):
     result, new = k.result, tuple.__new__
 
     def backstepping_step(y, ref, z, theta, *, out=None):
-        """panda_backstepping_step(y[28], ref[35], z[450], theta[210]) -> tau (7,), z_next (450,), stage (1,), qmd (7,), s (7,), sm (7,).
+        """panda_backstepping_step(y[28], ref[35], z[506], theta[231]) -> tau (7,), z_next (506,), stage (1,), qmd (7,), s (7,), sm (7,).
 
         1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
         if out is None:

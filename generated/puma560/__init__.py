@@ -31,8 +31,11 @@ MOTOR_INERTIA = np.array([0.78403, 2.32481, 0.576873, 0.190791, 0.170706, 0.1940
 MOTOR_DAMPING = np.array([5.8018, 9.4969, 3.9804, 0.41165, 0.42728, 0.21582])
 LINK_DAMPING = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 TORQUE_LIMIT = (None, None, None, None, None, None,)  # |tau| limit per joint, N m or N (None: none given)
+POSITION_LIMITS = (None, None, None, None, None, None,)  # (lower, upper) per joint, rad or m (None: no range given)
+HOME = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # the pose the built-in cases move about, inside every range
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
 __all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
            "BASE_PARAMETER_VALUES", "STIFFNESS", "MOTOR_INERTIA", "MOTOR_DAMPING", "LINK_DAMPING", "TORQUE_LIMIT",
+           "POSITION_LIMITS", "HOME",
            "MODEL", "Controller", "functions", "compiled"]
