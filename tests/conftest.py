@@ -49,6 +49,13 @@ def link_friction(robot, v):
     return fl * v + fc * np.tanh(v / vs)
 
 
+def package_friction(pkg, v):
+    """The same for a generated package, read off its model.json (eq 1's friction in the true plant)."""
+    fc = np.array(pkg.MODEL["coulomb_friction"] or [0.0] * pkg.N_JOINTS, dtype=float)
+    vs = np.array(pkg.MODEL["friction_velocity_scale"], dtype=float)
+    return np.asarray(pkg.LINK_DAMPING) * v + fc * np.tanh(v / vs)
+
+
 @pytest.fixture(params=[0, 1, 2], ids=lambda s: f"seed{s}")
 def seed(request) -> int:
     return request.param

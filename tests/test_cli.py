@@ -97,7 +97,7 @@ def test_list(capsys):
     for line in out.splitlines()[1:]:
         fields = line.split()
         rows[fields[0]] = (int(fields[1]), int(fields[2]))
-    assert rows == {"single_link": (1, 3), "planar_2r": (2, 8), "puma560": (6, 42), "panda": (7, 50),
+    assert rows == {"single_link": (1, 3), "planar_2r": (2, 8), "puma560": (6, 42), "panda": (7, 57),
                     "puma560_textbook": (6, 42), "scara_rrpr": (4, 12), "gantry_pppr": (4, 10)}
 
 

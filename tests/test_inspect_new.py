@@ -261,7 +261,9 @@ def test_new_loads_and_generates(tmp_path, capsys, convention):
     assert run(["new", f"arm_{convention}", f"--{convention}", "--joints", "3", "-o", str(target)]) == 0
     text = target.read_text()
     for key in LINK_FIELDS + ("name",):
-        prefix = "# " if key == "torque_limit" else ""  # optional: a placeholder limit would saturate tau
+        # optional, commented out: a placeholder limit would saturate tau, a placeholder range or Coulomb
+        # friction would describe another arm
+        prefix = "# " if key in ("torque_limit", "coulomb_friction", "friction_velocity_scale", "range") else ""
         assert sum(line.startswith(f"{prefix}{key} = ") for line in text.splitlines()) >= 3, key
     assert "Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)" in text and "Rx(alpha_{i-1}) Tx(a_{i-1})" in text
     robot = load_robot(target)

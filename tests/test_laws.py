@@ -12,7 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import assert_close, generated
+from conftest import assert_close, generated, package_friction
 
 N_STATES = 50
 IDENTITY_RTOL = 1e-8
@@ -101,7 +101,7 @@ def test_stage2_lyapunov_identity_eq54(laws, seed):
         ddqm = rng.normal(size=n)
         d = laws("inertia", q, laws.pkg.BASE_PARAMETER_VALUES)
         p = laws.pkg.BASE_PARAMETER_VALUES
-        h = laws("coriolis", q, dq, p) @ dq + laws("gravity", q, p) + laws.pkg.LINK_DAMPING * dq
+        h = laws("coriolis", q, dq, p) @ dq + laws("gravity", q, p) + package_friction(laws.pkg, dq)
         ddq = np.linalg.solve(d, tau - h - c["Dm"] * ddqm - c["Bm"] * dqm)  # eq 22
         _, _, ddqmd = laws("motor_reference", *c["ref"], c["P_hat"], c["Kl_hat"])
         ds = (c["ref"][2] - ddq) + c["kv1"] * (c["ref"][1] - dq)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import generated
+from conftest import generated, package_friction
 
 from flexjoint_gen.runtime.step import Layout
 
@@ -97,7 +97,7 @@ def test_backstepping_lyapunov_identity(bs, seed):
         tau = out["tau"].ravel()
         d = bs.fn("inertia", q=q, P=p_true)["D"]
         h = bs.fn("coriolis", q=q, dq=dq, P=p_true)["C"] @ dq + bs.fn("gravity", q=q, P=p_true)["G"].ravel() \
-            + pkg.LINK_DAMPING * dq
+            + package_friction(pkg, dq)
         spring = c["K"] * (qm - q)
         ddq = np.linalg.solve(d, spring - h)  # eq 1
         ddqm = (tau - pkg.MOTOR_DAMPING * dqm - spring) / pkg.MOTOR_INERTIA  # eq 2

@@ -254,8 +254,8 @@ PANDA_CASES = [
     ("override_joint_not_in_urdf", ("[joints.panda_joint5]", "[joints.panda_joint9]\nstiffness = 1.0\n\n"
                                                              "[joints.panda_joint5]"), None,
      ["joints.panda_joint9", "not a movable joint on the base-to-tip path"]),
-    ("override_not_a_table", ("[joints.panda_joint5]", "[joints]\npanda_joint1 = 3000.0\n\n[joints.panda_joint5]"),
-     None, ["joints.panda_joint1", "must be a table"]),
+    ("override_not_a_table", ("[joints.panda_joint1]", "[joints]\nextra_joint = 3000.0\n\n[joints.panda_joint1]"),
+     None, ["joints.extra_joint", "must be a table"]),
     ("override_unknown_field", ("stiffness = 3000.0", "stifness = 3000.0"), None,
      ["joints.panda_joint5.stifness", "unknown field"]),
     ("override_zero_stiffness", ("stiffness = 3000.0", "stiffness = 0.0"), None,

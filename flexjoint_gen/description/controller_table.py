@@ -92,6 +92,7 @@ class ControllerConfig:
     adapted: np.ndarray = field(default_factory=lambda: np.zeros(0))  # 1 per entry of [P; K] not in `known`
     gain_cap: float = 0.0  # safeguard: > 0 caps stage 1's s^T W / ||s_m||^2 at gain_cap min(D_m) / Ts
     sigma: float = 0.0  # safeguard: > 0 is sigma-modification, rate - sigma (P_E^ - P_E^(0))
+    default: str = "adaptive"  # the controller simulate, Controller(), the C init and a sweep's "default" use
 
     def with_overrides(self, **kwargs) -> "ControllerConfig":
         return replace(self, **kwargs)
@@ -108,7 +109,8 @@ class ControllerConfig:
         g = self.gains
         gains = {"kv1": g.kv1, "kv2": g.kv2, "kd1": g.kd1, "kd2": g.kd2, "kD": g.kD, "pd_kp": g.pd_kp,
                  "pd_kd": g.pd_kd, "gamma": g.Gamma, "lambda": g.Lambda}
-        return {"known": list(self.known), "switching": self.switching, "Ts": self.Ts, "eps": self.eps,
+        return {"default": self.default, "known": list(self.known), "switching": self.switching, "Ts": self.Ts,
+                "eps": self.eps,
                 "eps_hi": self.eps_hi, "mu_min": _floats(self.mu_min), "mu_max": _floats(self.mu_max),
                 "gains": {k: _floats(v) for k, v in gains.items()},
                 "initial_estimates": {"P": _floats(self.P_hat0), "K": _floats(self.K_hat0)},
@@ -231,8 +233,8 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
     """Validated settings for an arm from a `[controller]`-style table (robot-scaled defaults filled in)."""
     table = dict(table)
     n, r = arm.n, len(arm.base_names)
-    allowed = {"known", "switching", "eps", "eps_hi", "mu_min", "mu_max", "gains", "initial_estimates", "Ts",
-               "safeguards", *SWITCHING_FREE}
+    allowed = {"default", "known", "switching", "eps", "eps_hi", "mu_min", "mu_max", "gains", "initial_estimates",
+               "Ts", "safeguards", *SWITCHING_FREE}
     for key in table:
         if key not in allowed:
             raise ConfigError([f"{source}.{key}: unknown field (allowed: {', '.join(sorted(allowed))})"])
@@ -277,7 +279,20 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
                             np.asarray(arm.stiffness, dtype=float), resolve_rules(table, source),
                             np.diag(arm.inertia_at_zero).copy(), torque_scale(gravity, arm.inertia_at_zero),
                             np.where(known_entries(arm.base_names, n, known), 0.0, 1.0),
-                            gain_cap=safeguards["gain_cap"], sigma=safeguards["sigma"])
+                            gain_cap=safeguards["gain_cap"], sigma=safeguards["sigma"],
+                            default=_default(table, source))
+
+
+def default_controller(table: dict) -> str:
+    """The `[controller] default` of a (validated) table: the controller a run uses when none is named."""
+    return table.get("default", "adaptive")
+
+
+def _default(table: dict, source: str) -> str:
+    name = default_controller(table)
+    if name not in CONTROLLERS:
+        raise ConfigError([f"{source}.default: must be one of {', '.join(CONTROLLERS)}, got {name!r}"])
+    return name
 
 
 SAFEGUARD_NUMBERS = ("estimate_box", "gain_cap", "sigma")  # each >= 0, 0: off

@@ -178,10 +178,17 @@ def common_top(problems: Problems, data: dict,
 def home_pose(problems: Problems, data: dict, joints) -> np.ndarray:
     """`home = [..]` (one position per joint, inside its range): the pose the built-in cases move about.
 
-    Default: 0 for a joint whose range holds 0 (or that has none), else the middle of its range.
+    Default: 0 for a joint without a range or whose range holds 0 at least a quarter of its width from
+    either end, else the middle of its range.
     """
-    default = [0.0 if j.limits is None or j.limits[0] <= 0.0 <= j.limits[1] else 0.5 * (j.limits[0] + j.limits[1])
-               for j in joints]
+    def default_home(limits) -> float:
+        if limits is None:
+            return 0.0
+        lower, upper = limits
+        margin = 0.25 * (upper - lower)
+        return 0.0 if lower + margin <= 0.0 <= upper - margin else 0.5 * (lower + upper)
+
+    default = [default_home(j.limits) for j in joints]
     home = problems.vector(data, "home", "", len(joints), tuple(default))
     for j, value in zip(joints, home):
         if j.limits is not None and np.isfinite(value) and not j.limits[0] <= value <= j.limits[1]:

@@ -129,6 +129,9 @@ def _link_lines(i: int, convention: str) -> list[str]:
     }
     fields |= {key: comment_line(f"{key} = {value!r}", FLEX_COMMENTS[key]) for key, value in FLEX_PLACEHOLDERS.items()}
     fields["torque_limit"] = comment_line("# torque_limit = 50.0", TORQUE_LIMIT_COMMENT)
+    fields["coulomb_friction"] = comment_line("# coulomb_friction = 0.3", COULOMB_COMMENT)
+    fields["friction_velocity_scale"] = comment_line("# friction_velocity_scale = 0.05", VELOCITY_SCALE_COMMENT)
+    fields["range"] = comment_line("# range = [-2.9, 2.9]", RANGE_COMMENT)
     if first:
         fields["inertia"] += ("\n#   [ixx, iyy, izz, ixy, ixz, iyz]: no negative principal moment (a zero one,"
                               "\n#   or a miss of the triangle inequality, is a warning)"
@@ -138,6 +141,11 @@ def _link_lines(i: int, convention: str) -> list[str]:
     return ["", comment_line("[[links]]", f"link {i}, moved by joint {i}"),
             comment_line(f'name = "joint{i}"', "joint name, any unique string (default joint<i>)"),
             *(fields[key] for key in LINK_FIELDS)]  # the schema's order; a new field fails here
+
+
+COULOMB_COMMENT = "N m, link-side Coulomb friction F_c tanh(q' / v_s) (>= 0; estimated as FC<i>)"
+VELOCITY_SCALE_COMMENT = "rad/s, v_s of the smooth Coulomb term (default 0.05)"
+RANGE_COMMENT = "rad, position limits [lower, upper] (the built-in cases stay inside)"
 
 
 def description_toml(name: str, convention: str, joints: int) -> str:

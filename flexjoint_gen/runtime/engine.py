@@ -23,7 +23,9 @@ import casadi as ca
 import numpy as np
 
 from ..toolchain import CCompilerNotFound, c_compiler, cache_dir, run_compiler, write_atomically
+from . import sensors as sensors_module
 from . import step as step_module
+from .sensors import SensorModel
 from .step import sample_step
 
 CHUNK = 100  # samples per call (1 s at Ts = 0.01): divergence check and progress granularity
@@ -54,24 +56,28 @@ def package_identity(pkg) -> tuple:
     return pkg.__file__, stat.st_mtime_ns, stat.st_size
 
 
-def chunk_function(pkg, controller: str, substeps: int, compiled: bool) -> ca.Function:
+def chunk_function(pkg, controller: str, substeps: int, compiled: bool,
+                   sensors: SensorModel | None = None) -> ca.Function:
     """CHUNK samples in one Function (x0, c0, refs, par) -> (X, C, L); built once per process.
 
-    The switching rule is a setting (theta), so one Function serves every rule and tuning.
+    The switching rule is a setting (theta), so one Function serves every rule and tuning; a
+    non-ideal sensor model (sensors.py) is part of the loop's structure, so of the key.
     """
-    key = (package_identity(pkg), controller, substeps, compiled)
+    sensors = None if sensors is None or sensors.ideal else sensors
+    key = (package_identity(pkg), controller, substeps, compiled, sensors)
     if key not in _CHUNKS:
-        _CHUNKS[key] = _build_chunk_function(pkg, controller, substeps, compiled)
+        _CHUNKS[key] = _build_chunk_function(pkg, controller, substeps, compiled, sensors)
     return _CHUNKS[key]
 
 
-def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool) -> ca.Function:
+def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool,
+                          sensors: SensorModel | None) -> ca.Function:
     if compiled:  # a library compiled before (this process or another) needs no Function built
         name = f"{pkg.NAME}_{controller}_sample_{substeps}_chunk"  # the name the Function below gets
-        so = _library(name, _cache_key(pkg, controller, substeps))
+        so = _library(name, _cache_key(pkg, controller, substeps, sensors))
         if so.exists():
             return ca.external(name, str(so))
-    step = sample_step(pkg, controller, substeps)
+    step = sample_step(pkg, controller, substeps, sensors=sensors)
     acc = step.mapaccum("acc", CHUNK, 2)
     x0, c0 = ca.MX.sym("x0", step.size1_in("x")), ca.MX.sym("c0", step.size1_in("c"))
     refs = ca.MX.sym("refs", step.size1_in("ref"), CHUNK)
@@ -86,14 +92,16 @@ def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool) -
     except CCompilerNotFound:
         print("note: no C compiler found, simulating on CasADi's virtual machine", file=sys.stderr)
         return fn
-    return _compiled(fn, _cache_key(pkg, controller, substeps))
+    return _compiled(fn, _cache_key(pkg, controller, substeps, sensors))
 
 
-def _cache_key(pkg, controller: str, substeps: int) -> str:
+def _cache_key(pkg, controller: str, substeps: int, sensors: SensorModel | None = None) -> str:
     h = hashlib.sha256()
     h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
     h.update(inspect.getsource(step_module).encode())
     h.update(f"{controller}|{substeps}|{CHUNK}|{ca.__version__}".encode())
+    if sensors is not None:
+        h.update(inspect.getsource(sensors_module).encode() + repr(sensors).encode())
     return h.hexdigest()[:20]
 
 

@@ -40,6 +40,8 @@ class SimulationResult:
     true_parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
     true_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
     torque_limit: np.ndarray = field(default_factory=lambda: np.zeros(0))  # per joint, inf: none (empty: none)
+    position_limits: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (n, 2), +-inf: none
+    joint_names: tuple[str, ...] = ()
     diverged: bool = False
     message: str = ""
     metrics: dict = field(default_factory=dict)
@@ -100,7 +102,8 @@ def saturated(tau: np.ndarray, limit: np.ndarray) -> np.ndarray:
 
 def compute_metrics(res: SimulationResult) -> dict:
     """final_error, itae, rms_error, max_abs_torque, torque_limit, time_saturated, time_saturated_final,
-    max_deflection, stage_switches, time_in_stage, diverged.
+    max_deflection, stage_switches, time_in_stage, diverged, per joint final_error_joint,
+    rms_error_joint, peak_torque_joint, and position_limit_violated with its first joint and time.
 
     Stages are counted as integers: a blended sample (stage 2 - sigma < 2) counts as stage 1.
     torque_limit is per joint (None: no limit); time_saturated the seconds with any joint at its
@@ -127,4 +130,21 @@ def compute_metrics(res: SimulationResult) -> dict:
         "time_in_stage": {"1": float(np.count_nonzero(stage == 1) * ts), "2": float(np.count_nonzero(stage == 2) * ts)},
         "diverged": bool(res.diverged),
         "t_end": float(res.t[-1] + ts),
+        "final_error_joint": [float(v) for v in np.mean(abs_e[window], axis=0)],
+        "rms_error_joint": [float(v) for v in np.sqrt(np.mean(res.e**2, axis=0))],
+        "peak_torque_joint": [float(v) for v in np.max(np.abs(res.tau), axis=0)],
+        **position_limit_metrics(res),
     }
+
+
+def position_limit_metrics(res: SimulationResult) -> dict:
+    """position_limit_violated, and the first joint and time a link position left its range."""
+    if not res.position_limits.size:
+        return {"position_limit_violated": False, "position_limit_joint": None, "position_limit_time": None}
+    lower, upper = res.position_limits[:, 0], res.position_limits[:, 1]
+    outside = (res.q < lower) | (res.q > upper)
+    if not outside.any():
+        return {"position_limit_violated": False, "position_limit_joint": None, "position_limit_time": None}
+    k, j = np.argwhere(outside)[0]
+    name = res.joint_names[j] if res.joint_names else str(j + 1)
+    return {"position_limit_violated": True, "position_limit_joint": name, "position_limit_time": float(res.t[k])}

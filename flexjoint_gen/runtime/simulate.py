@@ -16,10 +16,13 @@ partial result.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from ..description.controller_table import CONTROLLERS, ControllerConfig, fastest_mode, torque_limits
+from ..description.conditions import IDEAL, resolve_conditions
+from ..description.controller_table import CONTROLLERS, ControllerConfig, default_controller, fastest_mode, torque_limits
+from ..description.friction import COULOMB_PARAMETER
 from ..errors import ConfigError
 from .config import arm_data, controller_config
 from .engine import (
@@ -31,9 +34,12 @@ from .engine import (
     sample_count,
 )
 from .package import load_package
+from .payload import payload_parameters
 from .references import as_reference, sample_rows
 from .result import SimulationResult
+from .sensors import SensorModel, delay_line, initial_sensor_state, measure, noise_rows
 from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
+from .trajectory_file import read_reference
 from .substeps import RK4_STABLE, default_substeps
 
 ENGINES = ("compiled", "vm", "python")
@@ -48,26 +54,36 @@ class SimulationDiverged(RuntimeError):
         self.result = result
 
 
-def simulate(package, reference, controller: str = "adaptive", gains: dict | None = None,
+def simulate(package, reference, controller: str | None = None, gains: dict | None = None,
              initial_estimates: dict | None = None, t_end: float = 20.0, Ts: float | None = None,
              switching: str | None = None, *, eps: float | None = None, substeps: int | None = None,
              engine: str = "compiled", plant: dict | None = None, x0=None, config: ControllerConfig | None = None,
-             progress: bool | None = None) -> SimulationResult:
+             progress: bool | None = None, conditions: str | dict = "ideal", payload=None,
+             seed: int = 0) -> SimulationResult:
     """Simulate the flexible-joint arm of a generated package under one controller.
 
+    `reference`: a reference object, a constant, a callable or the path of a CSV file
+    (trajectory_file.py). `controller` defaults to the description's `[controller] default`.
     `gains` and `initial_estimates` override the package's `[controller]` defaults
     (keys as in the robot description); `plant` may override the true "P" or "K"
-    (robustness studies); `x0` is the initial [q, q', q_m, q_m'] (default rest at 0).
+    (robustness studies); `x0` is the initial [q, q', q_m, q_m'] (default rest at the home pose).
     `Ts` defaults to the description's `controller.Ts`, else the paper's 0.01 s.
+    `conditions` names a profile of the description (`ideal`, `realistic`, ...: sensors, delay,
+    friction scale; description/conditions.py) or is a profile table itself; `seed` seeds its noise.
+    `payload`: an unknown point mass at the tip, kg, or {"mass": kg, "offset": [x, y, z]} (payload.py),
+    added to the true plant only.  A reference that leaves a joint's range is refused before the run.
     """
     pkg = load_package(package)
+    controller = default_controller(pkg.MODEL["controller"]["table"]) if controller is None else controller
     if config is not None and any(v is not None for v in (gains, initial_estimates, switching, eps)):
         raise ConfigError(["config: pass either a ControllerConfig or gains/initial_estimates/switching/eps, not both"])
+    if controller not in CONTROLLERS:
+        raise ConfigError([f"controller: must be one of {', '.join(CONTROLLERS)}, got {controller!r}"])
+    profile = condition_profile(pkg, conditions)
+    plant = true_plant(pkg, plant, profile, payload)
     cfg = config or _config(pkg, gains, initial_estimates, switching, eps)
     cfg = for_controller(cfg, controller, pkg, plant)
     Ts = cfg.Ts if Ts is None else float(Ts)
-    if controller not in CONTROLLERS:
-        raise ConfigError([f"controller: must be one of {', '.join(CONTROLLERS)}, got {controller!r}"])
     if engine not in ENGINES:
         raise ConfigError([f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}"])
     if not (np.isfinite(t_end) and t_end > 0 and np.isfinite(Ts) and 0 < Ts <= t_end):
@@ -75,10 +91,15 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
     layout = Layout.of(pkg, controller)
     steps = sample_count(t_end, Ts)
     t = np.arange(steps) * Ts
-    refs = as_reference(reference, layout.n)(t)
-    x = np.zeros(4 * layout.n) if x0 is None else _finite_vector(x0, 4 * layout.n, "x0")
+    refs = _reference(pkg, reference, layout.n)(t)
+    check_reference_in_range(pkg, t, refs[0])
+    home = np.asarray(pkg.MODEL.get("home", np.zeros(layout.n)), dtype=float)
+    x = np.concatenate([home, 0 * home, home, 0 * home]) if x0 is None else _finite_vector(x0, 4 * layout.n, "x0")
     par = pack_parameters(layout, pkg, cfg, Ts, plant)
+    sensors = SensorModel.of(profile, pkg.JOINT_TYPES, Ts)
     c = initial_controller_state(layout, cfg)
+    if not sensors.ideal:
+        c = np.concatenate([c, initial_sensor_state(sensors, x, layout.n)])
     if substeps is not None and (isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer))
                                  or substeps < 1):
         raise ConfigError([f"substeps: must be an integer >= 1, got {substeps!r}"])
@@ -88,13 +109,68 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
         raise ConfigError([f"Ts: {Ts:g} s needs {substeps} RK4 substeps to resolve the fastest spring mode "
                            f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * RK4_STABLE / omega:.2g} s"])
     show = sys.stderr.isatty() if progress is None else progress
+    ref_rows = sample_rows(refs)
+    if not sensors.ideal:
+        ref_rows = np.concatenate([ref_rows, noise_rows(sensors, steps, layout.n, seed)], axis=1)
     if engine == "python":
-        xs, cs, logs = _run_python(pkg, controller, substeps, x, c, refs, par, layout, show)
+        xs, cs, logs = _run_python(pkg, controller, substeps, x, c, ref_rows, par, layout, show, sensors)
     else:
-        fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"))
-        ref_rows = sample_rows(refs)[None]  # one run: (1, steps, 5n)
-        [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows, par[None], steps, _progress if show else None)
+        fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"), sensors=sensors)
+        [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows[None], par[None], steps,
+                                      _progress if show else None)
     return result_from_logs(pkg, layout, controller, cfg, t, refs, xs, cs, logs)
+
+
+def _reference(pkg, reference, n: int):
+    if isinstance(reference, (str, Path)):
+        ref, warnings = read_reference(reference, pkg.JOINT_NAMES, pkg.JOINT_TYPES)
+        for line in warnings:
+            print(f"warning: {line}", file=sys.stderr)
+        return ref
+    return as_reference(reference, n)
+
+
+def check_reference_in_range(pkg, t: np.ndarray, qd: np.ndarray) -> None:
+    """Refuse, before the run, a reference that leaves a joint's range (one line: joint, time, value)."""
+    problems = []
+    for j, limits in enumerate(pkg.MODEL.get("position_limits") or []):
+        if limits is None:
+            continue
+        outside = np.flatnonzero((qd[:, j] < limits[0] - 1e-12) | (qd[:, j] > limits[1] + 1e-12))
+        if outside.size:
+            k = outside[0]
+            problems.append(f"reference: joint {pkg.JOINT_NAMES[j]}: q_d = {qd[k, j]:.4g} at t = {t[k]:.3f} s is "
+                            f"outside its range [{limits[0]:g}, {limits[1]:g}]")
+    if problems:
+        raise ConfigError(problems)
+
+
+def condition_profile(pkg, conditions) -> dict:
+    """A named profile of the package's description (model.json `conditions`), or a profile table."""
+    profiles = pkg.MODEL.get("conditions") or {"ideal": dict(IDEAL)}
+    if isinstance(conditions, dict):
+        return resolve_conditions({"given": conditions}, "conditions")["given"]
+    if conditions not in profiles:
+        raise ConfigError([f"conditions: must be one of {', '.join(profiles)}, got {conditions!r}"])
+    return profiles[conditions]
+
+
+def true_plant(pkg, plant: dict | None, profile: dict, payload) -> dict | None:
+    """The true plant's P and K: the description's (or `plant`'s overrides), the Coulomb levels scaled by the
+    profile's friction_scale, and an unknown payload added; None where nothing changes."""
+    scale, has_payload = float(profile.get("friction_scale", 1.0)), payload is not None
+    if plant is None and scale == 1.0 and not has_payload:
+        return None
+    plant = dict(plant or {})
+    p = np.array(plant.get("P", pkg.BASE_PARAMETER_VALUES), dtype=float)
+    coulomb = np.array([name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES])
+    p[coulomb] *= scale
+    if has_payload:
+        mass, offset = (payload.get("mass"), payload.get("offset", (0.0, 0.0, 0.0))) if isinstance(payload, dict) \
+            else (payload, (0.0, 0.0, 0.0))
+        p = p + payload_parameters(pkg, float(mass), offset)
+    plant["P"] = p
+    return plant
 
 
 def _config(pkg, gains, initial_estimates, switching, eps) -> ControllerConfig:
@@ -129,22 +205,26 @@ def _progress(done: int, total: int) -> None:
 # ------------------------------------------------------------- python reference engine
 
 
-def _run_python(pkg, controller, substeps, x, c, refs, par, layout: Layout, show: bool):
+def _run_python(pkg, controller, substeps, x, c, rows, par, layout: Layout, show: bool, sensors: SensorModel):
     """Readable reference: one sample at a time, the package's step and plant Functions called by name."""
     fns = pkg.functions()
     step, plant = fns[f"{pkg.NAME}_{controller}_step"], fns[f"{pkg.NAME}_plant"]
     truth = Layout.split(par, layout.parameter_fields)
     theta = par[layout.r + layout.n:]
+    n, nz, ts = layout.n, Layout.size(layout.controller_fields), truth["Ts"][0]
     xs, cs, logs = [], [], []
-    rows = sample_rows(refs)
     steps = rows.shape[0]
     for k in range(steps):
         xs.append(x.copy())
         cs.append(c.copy())
-        out = {key: np.array(v).ravel() for key, v in step(y=x, ref=rows[k], z=c, theta=theta).items()}
+        y, z, w = x, c[:nz], c[nz:]
+        if not sensors.ideal:
+            y, p, v = measure(sensors, x, rows[k, 5 * n:], w, n, np.floor)
+        out = {key: np.array(v).ravel() for key, v in step(y=y, ref=rows[k, :5 * n], z=z, theta=theta).items()}
         logs.append(np.concatenate([out[key] for key in LOG_FIELDS]))
-        x = np.array(rk4(plant, x, out["tau"], truth, truth["Ts"][0] / substeps, substeps)).ravel()
-        c = out["z_next"]
+        applied, buffer = delay_line(sensors, w, out["tau"], n)
+        x = np.array(rk4(plant, x, applied, truth, ts / substeps, substeps)).ravel()
+        c = out["z_next"] if sensors.ideal else np.concatenate([out["z_next"], p, v, buffer])
         if show and (k + 1) % CHUNK == 0:
             _progress((k + 1) // CHUNK, -(-steps // CHUNK))
         if leaves_bounds(x):
@@ -171,6 +251,7 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
         Ts=float(t[1] - t[0]) if t.shape[0] > 1 else float(cfg.Ts),
         parameter_names=tuple(pkg.BASE_PARAMETER_NAMES), true_parameters=np.asarray(pkg.BASE_PARAMETER_VALUES),
         true_stiffness=np.asarray(pkg.STIFFNESS), torque_limit=torque_limits(pkg.TORQUE_LIMIT, n),
+        position_limits=position_limits(pkg), joint_names=tuple(pkg.JOINT_NAMES),
         diverged=bad is not None or done < t.shape[0])
     if res.diverged:
         k = min(keep, t.shape[0] - 1)
@@ -180,6 +261,12 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
                        f"{divergence_hint(res.Ts, controller)}")
         raise SimulationDiverged(res.message, res)
     return res
+
+
+def position_limits(pkg) -> np.ndarray:
+    """(n, 2) lower and upper position limits, +-inf where the description gives no range."""
+    limits = pkg.MODEL.get("position_limits") or [None] * pkg.N_JOINTS
+    return np.array([(-np.inf, np.inf) if lim is None else tuple(lim) for lim in limits], dtype=float)
 
 
 def estimates(fields: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:

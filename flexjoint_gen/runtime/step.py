@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..description.controller_table import ControllerConfig
+from .sensors import SensorModel, delay_line, measure
 
 MX = ca.MX
 LOG_FIELDS = ("tau", "stage", "qmd", "s", "sm")  # outputs of the step Function that are logged
@@ -101,23 +102,39 @@ def rk4(plant: ca.Function, x, tau, truth: dict, h, substeps: int):
     return x
 
 
-def sample_step(pkg, controller: str, substeps: int, functions: dict | None = None) -> ca.Function:
+def sample_step(pkg, controller: str, substeps: int, functions: dict | None = None,
+                sensors: SensorModel | None = None) -> ca.Function:
     """The whole sample (module docstring) for one controller; the switching rule is a setting in theta.
 
     Built from the package's Functions with every sub-Function call expanded (`functions(inline=True)`,
     the default `functions`): slower to build than the default form, faster in the compiled C the
     engine makes of it.  The call-node form (`pkg.functions()`) is quicker to build for a short VM run.
+
+    With a non-ideal `sensors` model (sensors.py, made for the run's Ts) the controller sees the
+    measurement y instead of x, c is [z; w] (w the sensor state) and ref carries the sample's position
+    noise after q_d and its derivatives (5n + 2n); the torque the plant receives is the delayed one.
     """
     fns = pkg.functions(inline=True) if functions is None else functions
     name, layout = pkg.NAME, Layout.of(pkg, controller)
-    x = MX.sym("x", 4 * layout.n)
-    c = MX.sym("c", Layout.size(layout.controller_fields))
-    ref = MX.sym("ref", 5 * layout.n)
+    n = layout.n
+    real = sensors is not None and not sensors.ideal
+    nz = Layout.size(layout.controller_fields)
+    x = MX.sym("x", 4 * n)
+    c = MX.sym("c", nz + (sensors.state_size(n) if real else 0))
+    ref = MX.sym("ref", 7 * n if real else 5 * n)
     par_vec = MX.sym("par", Layout.size(layout.parameter_fields))
     par = Layout.split(par_vec, layout.parameter_fields)
     theta = par_vec[layout.r + layout.n:]
-    out = fns[f"{name}_{controller}_step"](y=x, ref=ref, z=c, theta=theta)
-    x_next = rk4(fns[f"{name}_plant"], x, out["tau"], par, par["Ts"] / substeps, substeps)
+    if real:
+        w = c[nz:]
+        y, p, v = measure(sensors, x, ref[5 * n:], w, n, ca.floor)
+        out = fns[f"{name}_{controller}_step"](y=y, ref=ref[:5 * n], z=c[:nz], theta=theta)
+        applied, buffer = delay_line(sensors, w, out["tau"], n)
+        c_next = ca.vertcat(out["z_next"], p, v, buffer)
+    else:
+        out = fns[f"{name}_{controller}_step"](y=x, ref=ref, z=c, theta=theta)
+        applied, c_next = out["tau"], out["z_next"]
+    x_next = rk4(fns[f"{name}_plant"], x, applied, par, par["Ts"] / substeps, substeps)
     log = ca.vertcat(*(out[k] for k in LOG_FIELDS))
-    return ca.Function(f"{name}_{controller}_sample", [x, c, ref, par_vec], [x_next, out["z_next"], log],
+    return ca.Function(f"{name}_{controller}_sample", [x, c, ref, par_vec], [x_next, c_next, log],
                        ["x", "c", "ref", "par"], ["x_next", "c_next", "log"])

@@ -32,7 +32,7 @@ MOTOR_DAMPING = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
 LINK_DAMPING = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1])
 TORQUE_LIMIT = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0,)  # |tau| limit per joint, N m or N (None: none given)
 POSITION_LIMITS = ((-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698), (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973),)  # (lower, upper) per joint, rad or m (None: no range given)
-HOME = np.array([0.0, 0.0, 0.0, -1.5708, 0.0, 0.0, 0.0])  # the pose the built-in cases move about, inside every range
+HOME = np.array([0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398])  # the pose the built-in cases move about, inside every range
 MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="utf-8"))
 
 __all__ = ["NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_IDENTIFIERS", "JOINT_TYPES", "BASE_PARAMETER_NAMES",
