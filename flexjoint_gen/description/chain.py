@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DescriptionError
+from .conditions import resolve_conditions
 from .model import JOINT_FIELDS, Body, Joint, Robot
 from .physics import check_chain
-from .conditions import resolve_conditions
 from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values, home_pose, strict_flag
 from .tables import with_identifiers
 from .urdf import UrdfJoint, UrdfTree, read_urdf

@@ -40,8 +40,8 @@ class SensorModel:
         res = [span / profile[key] if profile[key] > 0 else 0.0
                for key in ("encoder_counts", "motor_encoder_counts") for span in per_turn]
         cutoff = float(profile["velocity_cutoff"])
-        return cls(tuple(res), float(profile["position_noise"]), math.exp(-2 * math.pi * cutoff * Ts) if cutoff else 0.0,
-                   cutoff == 0.0, int(profile["delay"]), float(Ts))
+        alpha = math.exp(-2 * math.pi * cutoff * Ts) if cutoff else 0.0
+        return cls(tuple(res), float(profile["position_noise"]), alpha, cutoff == 0.0, int(profile["delay"]), float(Ts))
 
     @property
     def ideal(self) -> bool:

@@ -21,7 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from ..description.conditions import IDEAL, resolve_conditions
-from ..description.controller_table import CONTROLLERS, ControllerConfig, default_controller, fastest_mode, torque_limits
+from ..description.controller_table import (
+    CONTROLLERS,
+    ControllerConfig,
+    default_controller,
+    fastest_mode,
+    torque_limits,
+)
 from ..description.friction import COULOMB_PARAMETER
 from ..errors import ConfigError
 from .config import arm_data, controller_config
@@ -39,8 +45,8 @@ from .references import as_reference, sample_rows
 from .result import SimulationResult
 from .sensors import SensorModel, delay_line, initial_sensor_state, measure, noise_rows
 from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
-from .trajectory_file import read_reference
 from .substeps import RK4_STABLE, default_substeps
+from .trajectory_file import read_reference
 
 ENGINES = ("compiled", "vm", "python")
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
