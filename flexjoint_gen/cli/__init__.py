@@ -1,7 +1,9 @@
 """`flexjoint-gen`: generate, check, list, simulate, sweep, inspect and new for flexible-joint adaptive controllers.
 
 Errors the user can fix print one line per problem to stderr and exit 2; a
-simulation that diverges exits 3; a stale `generated/` makes `check` exit 1.
+simulation ends with a verdict line and exits 0 when it tracked, 4 when it finished but did
+not track, saturated or left a joint range, 3 when it diverged; a stale `generated/` makes
+`check` exit 1.
 One module per subcommand group; this one builds the parser and runs it.
 """
 
@@ -15,6 +17,7 @@ from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
 from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
+from ..runtime.verdict import DEFAULT_TOLERANCE
 from . import inspect, new, sweep
 from .generate import cmd_check, cmd_generate, cmd_list
 from .simulate import cmd_simulate
@@ -49,9 +52,19 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: flexjoint-gen simulate robots/single_link.toml --case tracking -o out/tracking")
     p.add_argument("robot", help="robot description TOML")
     p.add_argument("--case", choices=CASES, default="regulation")
-    p.add_argument("--controller", choices=CONTROLLERS, default="adaptive")
+    p.add_argument("--reference", metavar="FILE.csv", default=None,
+                   help="a trajectory file (t, q_<joint> ...) instead of --case; --t-end defaults to its length")
+    p.add_argument("--controller", choices=CONTROLLERS, default=None,
+                   help="default: the description's [controller] default")
+    p.add_argument("--conditions", default="ideal",
+                   help="run conditions: ideal (exact sensors), realistic, or a [conditions.NAME] of the description")
+    p.add_argument("--payload", type=float, default=None, metavar="KG",
+                   help="an unknown point mass at the tip, in the true plant only")
+    p.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE,
+                   help=f"final error below which the run tracked (default {DEFAULT_TOLERANCE:g} rad or m)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     p.add_argument("--switching", choices=SWITCHING_RULES, default=None, help="default: the description's")
-    p.add_argument("--t-end", type=float, default=20.0, help="simulated seconds (default 20)")
+    p.add_argument("--t-end", type=float, default=None, help="simulated seconds (default 20, or the --reference's)")
     p.add_argument("--Ts", type=float, default=None, help="sampling time in s (default: description, else 0.01)")
     p.add_argument("--eps", type=float, default=None, help="stage threshold on ||s_m||^2 (default: description)")
     p.add_argument("--target", type=float, default=1.0, help="regulation / point-to-point target in rad")

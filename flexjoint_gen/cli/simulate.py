@@ -10,15 +10,17 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import OutputError
+from ..description.controller_table import default_controller
+from ..errors import ConfigError, OutputError
 from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, reference
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
+from ..runtime.trajectory_file import read_reference
+from ..runtime.verdict import EXIT_CODES, verdict, verdict_line
 from ..toolchain import write_atomically
 from .generate import sampling_note, stage_printer
 
-EXIT_DIVERGED = 3
 SIMULATION_OUTPUTS = ("metrics.json", "log.csv")
 
 
@@ -37,14 +39,15 @@ def check_simulation_output(out: Path) -> None:
                               "give a new or empty directory")
 
 
-def write_simulation(res, case: str, out: Path, log_every: int = 1) -> None:
-    """metrics.json, log.csv (every `log_every`-th sample) and the case's figures, into `out` atomically."""
+def write_simulation(res, case: str, out: Path, log_every: int = 1, extra: dict | None = None) -> None:
+    """metrics.json (with `extra`: the verdict, conditions, ...), log.csv (every `log_every`-th sample) and
+    the case's figures, into `out` atomically."""
     check_simulation_output(out)
-    write_atomically(out, lambda staging: _write_outputs(res, case, staging, log_every), directory=True)
+    write_atomically(out, lambda staging: _write_outputs(res, case, staging, log_every, extra or {}), directory=True)
 
 
-def _write_outputs(res, case: str, staging: Path, log_every: int) -> None:
-    metrics = dict(res.metrics) | {"controller": res.controller, "switching": res.switching, "case": case}
+def _write_outputs(res, case: str, staging: Path, log_every: int, extra: dict) -> None:
+    metrics = dict(res.metrics) | {"controller": res.controller, "switching": res.switching, "case": case} | extra
     (staging / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     res.to_csv(staging / "log.csv", every=log_every)
     for kind in FIGURES[case]:
@@ -57,30 +60,47 @@ def cmd_simulate(args) -> int:
     check_simulation_output(Path(args.output))
     if args.log_every < 1:
         raise OutputError(f"--log-every: must be an integer >= 1, got {args.log_every}")
+    if not args.tolerance > 0:
+        raise ConfigError([f"--tolerance: must be > 0, got {args.tolerance}"])
     pkg = load_package(cached_package_dir(args.robot, None if args.quiet else stage_printer(False)))
     for note in pkg.MODEL["notes"]:  # the description's warnings, even with --quiet and from the cache
         if note.startswith("warning: "):
             print(note, file=sys.stderr)
-    ref = reference(args.case, pkg.N_JOINTS, args.t_end, args.target, args.amplitude)
-    kwargs = {"controller": args.controller, "t_end": args.t_end, "Ts": args.Ts, "switching": args.switching,
-              "engine": args.engine, "progress": False if args.quiet else None}
+    controller = args.controller or default_controller(pkg.MODEL["controller"]["table"])
+    case, ref, t_end = _reference(args, pkg)
+    kwargs = {"controller": controller, "t_end": t_end, "Ts": args.Ts, "switching": args.switching,
+              "engine": args.engine, "progress": False if args.quiet else None, "conditions": args.conditions,
+              "payload": args.payload, "seed": args.seed}
     if args.eps is not None:
         kwargs["eps"] = args.eps
     if not args.quiet:
         settings = pkg.MODEL["controller"]  # resolved at generate time: Ts, and what was chosen automatically
         note = (f"Ts = {args.Ts:g} s (from --Ts)" if args.Ts is not None
                 else sampling_note(settings["table"]["Ts"], settings["automatic"]))
-        print(f"simulating {pkg.NAME} {args.case} {args.controller}: {note}", file=sys.stderr)
-    code = 0
+        print(f"simulating {pkg.NAME} {case} {controller} ({args.conditions} conditions"
+              f"{f', payload {args.payload:g} kg' if args.payload else ''}): {note}", file=sys.stderr)
     try:
         res = simulate(pkg, ref, **kwargs)
     except SimulationDiverged as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        res, code = exc.result, EXIT_DIVERGED
-    write_simulation(res, args.case, Path(args.output), args.log_every)
-    if not args.quiet:
-        m = res.metrics
-        print(f"{pkg.NAME} {args.case} {args.controller}: final_error {m.get('final_error', float('nan')):.3e} rad, "
-              f"max |tau| {m.get('max_abs_torque', float('nan')):.3g} N m, {m.get('stage_switches', 0)} switches "
-              f"-> {Path(args.output)}/", file=sys.stderr)
-    return code
+        res = exc.result
+    outcome = verdict(res.metrics, args.tolerance)
+    extra = {"verdict": outcome, "tolerance": args.tolerance, "conditions": args.conditions, "payload": args.payload,
+             "reference": args.reference}
+    write_simulation(res, case, Path(args.output), args.log_every, extra)
+    m = res.metrics
+    print(f"{pkg.NAME} {case} {controller}: {verdict_line(outcome, m, args.tolerance)}; max |tau| "
+          f"{m.get('max_abs_torque', float('nan')):.3g} -> {Path(args.output)}/"
+          + (f"\n  {res.message}" if res.diverged and res.message else ""), file=sys.stderr)
+    return EXIT_CODES[outcome]
+
+
+def _reference(args, pkg):
+    """(case name for the figures, reference, t_end): a built-in case about the home pose, or a file."""
+    if args.reference is not None:
+        ref, warnings = read_reference(args.reference, pkg.JOINT_NAMES, pkg.JOINT_TYPES)
+        for line in warnings:
+            print(f"warning: {line}", file=sys.stderr)
+        return "reference", ref, args.t_end if args.t_end is not None else float(ref.t[-1])
+    t_end = 20.0 if args.t_end is None else args.t_end
+    return args.case, reference(args.case, pkg.N_JOINTS, t_end, args.target, args.amplitude,
+                                home=pkg.MODEL.get("home"), limits=pkg.MODEL.get("position_limits")), t_end

@@ -16,7 +16,8 @@ CASES = ("regulation", "tracking", "point_to_point", "sines")
 FIGURES = {"regulation": ("fig1_1", "fig1_2", "estimates", "torque"),
            "tracking": ("fig2_1", "fig2_2", "fig2_3", "fig2_4", "estimates", "torque"),
            "point_to_point": ("fig2_1", "fig2_2", "fig2_3", "estimates", "torque"),
-           "sines": ("fig2_1", "fig2_2", "fig2_3", "estimates", "torque")}
+           "sines": ("fig2_1", "fig2_2", "fig2_3", "estimates", "torque"),
+           "reference": ("fig2_1", "fig2_2", "fig2_3", "estimates", "torque")}  # a user's trajectory file
 
 
 RANGE_SHARE = 0.8  # a case moves a joint at most this share of the way from home to its nearer range end

@@ -13,6 +13,10 @@ import numpy as np
 Derivatives = np.ndarray  # (5, N, n)
 
 
+class Reference:
+    """A q_d(t) evaluated on a whole time grid at once: `ref(t) -> (5, len(t), n)`."""
+
+
 def _as_joint_vector(value, n: int, what: str) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(value, dtype=float))
     if arr.size == 1:
@@ -23,7 +27,7 @@ def _as_joint_vector(value, n: int, what: str) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Constant:
+class Constant(Reference):
     """Regulation: q_d = value (the paper's Figure 1.x uses q_d = 1 rad)."""
 
     value: np.ndarray
@@ -35,7 +39,7 @@ class Constant:
 
 
 @dataclass(frozen=True)
-class SumOfSines:
+class SumOfSines(Reference):
     """q_d = offset + sum_k a_k cos(w_k t + p_k) per joint (each of shape (K, n))."""
 
     offset: np.ndarray
@@ -67,7 +71,7 @@ def sum_of_sines(offset, amplitudes, omegas, phases) -> SumOfSines:
 
 
 @dataclass(frozen=True)
-class Septic:
+class Septic(Reference):
     """Smooth rest-to-rest point-to-point: q0 -> q1 over [t0, t0 + duration], C^4 at both ends.
 
     The septic 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7 has zero velocity, acceleration and jerk at
@@ -97,7 +101,7 @@ class Septic:
 
 
 @dataclass(frozen=True)
-class FromCallable:
+class FromCallable(Reference):
     """A user function t -> (q_d, q_d', q_d'', q_d''', q_d'''') of n-vectors, evaluated per sample."""
 
     fn: Callable[[float], tuple]
@@ -121,7 +125,7 @@ def sample_rows(values: Derivatives) -> np.ndarray:
 
 def as_reference(reference, n: int):
     """Accept a reference object, a number/array (constant) or a callable returning 5 values."""
-    if isinstance(reference, (Constant, SumOfSines, Septic, FromCallable)):
+    if isinstance(reference, Reference):
         return reference
     if callable(reference):
         return FromCallable(reference, n)

@@ -79,8 +79,10 @@ def pack_parameters(layout: Layout, pkg, cfg: ControllerConfig, Ts: float, plant
 
 
 def for_controller(cfg: ControllerConfig, controller: str, pkg, plant: dict | None = None) -> ControllerConfig:
-    """`cfg.for_controller` with the package's true plant, or `plant`'s P or K overrides."""
-    truth = plant or {}
+    """`cfg.for_controller` with the package's true plant, or `plant`'s P or K overrides, for the
+    known-parameter law (the oracle); pd_gravity compensates gravity with the description's model, as a
+    user's PD would (it knows neither a payload nor a perturbed plant)."""
+    truth = (plant or {}) if controller == "known" else {}
     return cfg.for_controller(controller, truth.get("P", pkg.BASE_PARAMETER_VALUES), truth.get("K", pkg.STIFFNESS))
 
 

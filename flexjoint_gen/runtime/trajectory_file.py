@@ -23,13 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from .references import Reference
 
 SPLINE_DEGREE = 5
 SIGNALS = ("q", "dq", "ddq", "qm", "dqm", "tau", "u")
 
 
 @dataclass(frozen=True)
-class SampledReference:
+class SampledReference(Reference):
     """q_d from samples (module docstring): callable t -> (5, len(t), n)."""
 
     t: np.ndarray
