@@ -26,8 +26,10 @@ ALLOWED = {
     "codegen": {"laws", "symbolic", "description", "errors", "resources", "toolchain", "flexjoint_gen"},
     "pipeline": GENERATOR | LEAVES,
     "plotting": {"errors"},
-    "runtime": {"errors", "toolchain", "plotting", "description.controller_table"},
-    "study": {"pipeline", "runtime", "plotting", "description.controller_table", "errors", "toolchain"},
+    "runtime": {"errors", "toolchain", "plotting", "description.controller_table", "description.conditions",
+                "description.friction"},
+    "study": {"pipeline", "runtime", "plotting", "description.controller_table", "description.conditions", "errors",
+              "toolchain"},
     "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study"},
     "flexjoint_gen": set(),  # the package __init__: lazy entry points only (importlib strings)
 }

@@ -147,9 +147,10 @@ def test_simulate_says_when_ts_was_chosen_automatically(tmp_path, capsys):
     text = (ROOT / PLANAR).read_text()
     bare = tmp_path / "bare_2r.toml"
     bare.write_text(text.split("[controller]")[0].replace('name = "planar_2r"', 'name = "bare_2r"'))
-    assert main(["simulate", str(bare), "--t-end", "0.05", "-o", str(tmp_path / "sim")]) == 0
+    # 0.05 s cannot track: exit 4 (finished, did not track); the run itself is what is checked here
+    assert main(["simulate", str(bare), "--t-end", "0.05", "-o", str(tmp_path / "sim")]) == 4
     err = capsys.readouterr().err
-    assert re.search(r"simulating bare_2r regulation adaptive: Ts = [0-9.e-]+ s \(chosen automatically", err), err
+    assert re.search(r"simulating bare_2r regulation adaptive \(ideal conditions\): Ts = [0-9.e-]+ s \(chosen automatically", err), err
 
 
 def test_sweep_into_a_file_is_a_clear_error(tmp_path, capsys):
@@ -162,7 +163,7 @@ def test_sweep_into_a_file_is_a_clear_error(tmp_path, capsys):
 
 
 def test_log_every_decimates_log_csv(tmp_path, capsys):
-    args = ["simulate", "robots/single_link.toml", "--t-end", "1", "--quiet", "--log-every", "10"]
+    args = ["simulate", "robots/single_link.toml", "--t-end", "1", "--quiet", "--tolerance", "2", "--log-every", "10"]
     assert main([*args, "-o", str(tmp_path / "sim")]) == 0
     assert len((tmp_path / "sim" / "log.csv").read_text().splitlines()) == 1 + 10  # header + 100 samples / 10
     assert main([*args[:-1], "0", "-o", str(tmp_path / "bad")]) == 2

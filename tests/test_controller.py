@@ -28,7 +28,7 @@ ROBOTS = {"single_link": ("tracking", 3.0, "compiled"), "planar_2r": ("sines", 2
 def test_controller_replays_simulate(name, controller, switching):
     pkg = generated(name)
     case, t_end, engine = ROBOTS[name]
-    ref = reference(case, pkg.N_JOINTS, t_end)
+    ref = reference(case, pkg.N_JOINTS, t_end, home=pkg.HOME, limits=pkg.POSITION_LIMITS)
     res = simulate(pkg, ref, controller, t_end=t_end, switching=switching, engine=engine, progress=False)
     refs = as_reference(ref, pkg.N_JOINTS)(res.t)  # (5, samples, n)
     ctl = pkg.Controller(controller, **({"switching": switching} if switching else {}))

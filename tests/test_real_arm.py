@@ -117,7 +117,8 @@ def test_payload_equals_a_description_carrying_the_mass(tmp_path):
     i, c = (np.vectorize(float)(a).tolist() for a in (merged.inertia, merged.com))
     new = (f"mass = {float(merged.mass)!r}\ncom = {c!r}\n"
            f"inertia = {[i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]]!r}")
-    old = "mass = 1.5\ncom = [0.2, 0.0, 0.0]              # m, middle of link 2\ninertia = [2.0e-05, 0.02, 0.02, 0.0, 0.0, 0.0]  # 1.5*0.4^2/12"
+    old = ("mass = 1.5\ncom = [0.2, 0.0, 0.0]              # m, middle of link 2\n"
+           "inertia = [2.0e-05, 0.02, 0.02, 0.0, 0.0, 0.0]  # 1.5*0.4^2/12")
     assert old in text
     path = tmp_path / "planar_2r.toml"
     path.write_text(text.replace(old, new))

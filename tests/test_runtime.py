@@ -277,8 +277,8 @@ def test_simulate_never_replaces_a_foreign_directory(tmp_path, capsys, monkeypat
     assert main(["simulate", robot, "--t-end", "0.5", "-o", "afile", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.count("error: output:") == 3
-    assert main(["simulate", robot, "--t-end", "0.5", "-o", "run", "--quiet"]) == 0
-    assert main(["simulate", robot, "--t-end", "0.5", "-o", "run", "--quiet"]) == 0  # a previous output is replaced
+    assert main(["simulate", robot, "--t-end", "0.5", "-o", "run", "--quiet", "--tolerance", "2"]) == 0
+    assert main(["simulate", robot, "--t-end", "0.5", "-o", "run", "--quiet", "--tolerance", "2"]) == 0  # replaced
 
 
 def test_bad_controller_table_is_rejected_at_generate(tmp_path, capsys):

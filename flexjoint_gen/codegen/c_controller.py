@@ -1,7 +1,7 @@
 """Stage 4 (codegen): the sampled controller as a plain C struct, `c/<robot>_controller.{h,c}`.
 
     <robot>_controller_t c;
-    <robot>_controller_init(&c);                       /* adaptive, the description's settings */
+    <robot>_controller_init(&c);                       /* the description's default controller and settings */
     <robot>_controller_step(&c, y, ref, tau);          /* one sample; 0 on success */
 
 The struct holds the state z, the settings theta (both laid out as the kind's step
@@ -80,7 +80,7 @@ def controller_header(robot: str, n: int, controller: dict) -> str:
         f"  casadi_int iw[{up}_CONTROLLER_SZ_IW + 1];",
         f"  casadi_real w[{up}_CONTROLLER_SZ_W + 1];",
         f"}} {robot}_controller_t;", "",
-        f"/* The description's settings and initial state for `kind` (adaptive: {robot}_controller_init). */",
+        f"/* The description's settings and initial state for `kind` (its default kind: {robot}_controller_init). */",
         f"void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_kind kind);",
         f"void {robot}_controller_init({robot}_controller_t *c);",
         "/* One sample: y = [q, q', q_m, q_m'] (4n), ref = [q_d, q_d', q_d'', q_d''', q_d''''] (5n) -> tau (n).",
@@ -142,7 +142,7 @@ void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_ki
 }}
 
 void {robot}_controller_init({robot}_controller_t *c) {{
-  {robot}_controller_init_kind(c, {up}_ADAPTIVE);
+  {robot}_controller_init_kind(c, {up}_{controller["table"]["default"].upper()});
 }}
 
 int {robot}_controller_step({robot}_controller_t *c, const double *y, const double *ref, double *tau) {{

@@ -34,8 +34,11 @@ PRISMATIC_UNITS = {  # the same fields for a prismatic joint (q in m)
 TORQUE_LIMIT_COMMENT = "N m (N for a prismatic joint), |tau| limit (> 0, optional)"
 CONTROLLER_EXAMPLE = [
     "",
-    "# Controller defaults of this robot (optional; `flexjoint-gen simulate` reads them):",
-    "# [controller]",
+    "# Controller defaults of this robot (`flexjoint-gen simulate`, Controller() and the C init read them).",
+    "# default: the controller a run uses when none is named; backstepping holds on every bundled arm under",
+    "# realistic sensors, delay and an unknown payload (docs/real-arm.md); the paper's two-stage law is \"adaptive\".",
+    "[controller]",
+    'default = "backstepping"',
     '# known = ["motor_inertia", "motor_damping"]',
     "# Ts = 0.001                     # s; default: the largest of 10, 5, 2, 1, 0.5 ... ms with omega_max Ts <= 0.4",
     "# gains = { kv1 = 30.0, kv2 = 100.0 }   # default: scaled to the robot and Ts (docs/robot-description.md)",

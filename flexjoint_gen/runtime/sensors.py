@@ -93,8 +93,8 @@ def initial_sensor_state(model: SensorModel, x0: np.ndarray, n: int) -> np.ndarr
     return np.concatenate([quantize(positions, model.resolution, np.floor), velocities, np.zeros(model.delay * n)])
 
 
-def noise_rows(model: SensorModel, steps: int, n: int, seed: int) -> np.ndarray:
-    """(steps, 2n) seeded white noise on the measured positions."""
+def noise_rows(model: SensorModel, steps: int, n: int, seed) -> np.ndarray:
+    """(steps, 2n) seeded white noise on the measured positions (`seed`: numpy.random.default_rng's)."""
     if model.noise_std == 0:
         return np.zeros((steps, 2 * n))
     return model.noise_std * np.random.default_rng(seed).standard_normal((steps, 2 * n))

@@ -65,7 +65,7 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
              switching: str | None = None, *, eps: float | None = None, substeps: int | None = None,
              engine: str = "compiled", plant: dict | None = None, x0=None, config: ControllerConfig | None = None,
              progress: bool | None = None, conditions: str | dict = "ideal", payload=None,
-             seed: int = 0) -> SimulationResult:
+             seed=0) -> SimulationResult:
     """Simulate the flexible-joint arm of a generated package under one controller.
 
     `reference`: a reference object, a constant, a callable or the path of a CSV file

@@ -26,16 +26,16 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from ..description.controller_table import ADAPTIVE
 from ..errors import OutputError, SpecError
 from ..pipeline import cached_package_dir
 from ..plotting.figures import caption
 from ..plotting.sweep_figures import summary_figure
-from ..runtime.cases import reference
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
-from .batches import batch_jobs, run_batch, table_schema
+from .batches import batch_jobs, case_reference, run_batch, sample_noise_seed, table_schema
 from .cluster import Progress, connect, run_jobs
-from .samples import SampleInputs, sample_config, sample_inputs, substeps_for
+from .samples import SampleInputs, sample_config, sample_inputs, sample_profile, substeps_for
 from .spec import SweepSpec, load_spec, parse_spec
 from .store import claim_output, combine_parts, finished_samples
 
@@ -108,11 +108,13 @@ def worst_samples(table: pa.Table, count: int = WORST_CASES) -> list[int]:
 
 def replay(pkg, spec: SweepSpec, sample: SampleInputs):
     """The sample's full SimulationResult (the partial one if it diverged), from `simulate`."""
-    ref = reference(sample.reference, pkg.N_JOINTS, spec.t_end)
+    ref = case_reference(pkg, sample.reference, spec.t_end)
     plant = {"K": sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)}
     try:
         return simulate(pkg, ref, sample.controller, t_end=spec.t_end, Ts=spec.Ts, substeps=sample.substeps,
-                        plant=plant, config=sample_config(pkg, sample), progress=False)
+                        plant=plant, config=sample_config(pkg, sample), progress=False,
+                        conditions=sample_profile(pkg, sample), payload=sample.payload or None,
+                        seed=sample_noise_seed(spec.seed, sample))
     except SimulationDiverged as exc:
         return exc.result
 
@@ -120,7 +122,7 @@ def replay(pkg, spec: SweepSpec, sample: SampleInputs):
 def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
     """Paper-style kinds for a replay: positions, errors (Figures 1.1-1.2 or 2.1, 2.3), estimates if adapted."""
     kinds = ("fig1_1", "fig1_2") if sample.reference == "regulation" else ("fig2_1", "fig2_3")
-    return kinds + (("estimates",) if sample.controller == "adaptive" else ())
+    return kinds + (("estimates",) if sample.controller in ADAPTIVE else ())
 
 
 def write_figures(folder: Path, table: pa.Table, pkg, spec: SweepSpec, samples: list[SampleInputs]) -> tuple[Path, ...]:

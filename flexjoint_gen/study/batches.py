@@ -18,20 +18,24 @@ from ..runtime.cases import reference
 from ..runtime.engine import chunk_function, run_chunks, sample_count
 from ..runtime.package import load_package
 from ..runtime.references import as_reference, sample_rows
-from ..runtime.simulate import SimulationDiverged, result_from_logs
+from ..runtime.sensors import SensorModel, initial_sensor_state, noise_rows
+from ..runtime.simulate import SimulationDiverged, result_from_logs, true_plant
 from ..runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
-from .samples import SampleInputs, sample_config
+from ..runtime.verdict import verdict
+from .samples import SampleInputs, sample_config, sample_profile
 from .spec import SweepSpec
 
 
 @dataclass(frozen=True)
 class BatchJob:
-    """One dask task: samples sharing the chunk Function (controller and substeps; the rule is a setting)."""
+    """One dask task: samples sharing the chunk Function (controller, substeps and run conditions; the rule
+    is a setting)."""
 
     package: str  # the generated package's directory; each worker imports it by path
     seed: int
     controller: str
     substeps: int
+    conditions: str
     t_end: float
     Ts: float
     converged_below: float
@@ -42,20 +46,28 @@ def run_batch(job: BatchJob) -> list[dict]:
     """Simulate a batch on a worker; one table row (a dict, `table_schema` order) per sample."""
     pkg = load_package(job.package)
     layout = Layout.of(pkg, job.controller)
+    n = layout.n
     steps = sample_count(job.t_end, job.Ts)
     t = np.arange(steps) * job.Ts
-    refs = {case: as_reference(reference(case, layout.n, job.t_end), layout.n)(t)
+    refs = {case: as_reference(case_reference(pkg, case, job.t_end), n)(t)
             for case in {s.reference for s in job.samples}}
-    plants = [{"K": s.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)} for s in job.samples]
+    plants = [true_plant(pkg, {"K": s.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)},
+                         sample_profile(pkg, s), s.payload or None) for s in job.samples]
     configs = [for_controller(sample_config(pkg, s), job.controller, pkg, plant)
                for s, plant in zip(job.samples, plants, strict=True)]
     par = np.array([pack_parameters(layout, pkg, cfg, job.Ts, plant)
                     for cfg, plant in zip(configs, plants, strict=True)])
+    sensors = SensorModel.of(sample_profile(pkg, job.samples[0]), pkg.JOINT_TYPES, job.Ts)
+    home = np.asarray(pkg.MODEL.get("home", np.zeros(n)), dtype=float)
+    x0 = np.concatenate([home, 0 * home, home, 0 * home])
     c0 = np.array([initial_controller_state(layout, cfg) for cfg in configs])
-    ref_rows = {case: sample_rows(value) for case, value in refs.items()}  # (steps, 5n)
-    fn = chunk_function(pkg, job.controller, job.substeps, compiled=True)
-    runs = run_chunks(fn, np.zeros((len(job.samples), 4 * layout.n)), c0,
-                       np.array([ref_rows[s.reference] for s in job.samples]), par, steps)
+    rows = np.array([sample_rows(refs[s.reference]) for s in job.samples])  # (B, steps, 5n)
+    if not sensors.ideal:
+        c0 = np.concatenate([c0, np.repeat(initial_sensor_state(sensors, x0, n)[None], len(configs), 0)], axis=1)
+        rows = np.concatenate([rows, np.array([noise_rows(sensors, steps, n, sample_noise_seed(job.seed, s))
+                                               for s in job.samples])], axis=2)
+    fn = chunk_function(pkg, job.controller, job.substeps, compiled=True, sensors=sensors)
+    runs = run_chunks(fn, np.repeat(x0[None], len(job.samples), 0), c0, rows, par, steps)
     return [_row(pkg, layout, job, s, cfg, t, refs[s.reference], run)
             for s, cfg, run in zip(job.samples, configs, runs, strict=True)]
 
@@ -64,8 +76,9 @@ def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: Controll
          refs: np.ndarray, run: tuple) -> dict:
     """Inputs and metrics of one sample; null where a metric does not apply (final error of a diverged run).
 
-    Converged: final error below `converged_below` with no joint at its torque limit in the final-error
-    window (the last FINAL_WINDOW s): a loop that holds its error only by saturating does not count.
+    Converged: the run's verdict (runtime/verdict.py) is "tracked" with `converged_below` as the
+    tolerance: final error below it, no joint at its torque limit in the final-error window (the last
+    FINAL_WINDOW s; a loop that holds its error only by saturating does not count), no joint range left.
     """
     try:
         res = result_from_logs(pkg, layout, job.controller, cfg, t, refs, *run)
@@ -74,6 +87,7 @@ def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: Controll
     m = res.metrics
     stage_time = m.get("time_in_stage", {})
     final = None if res.diverged else m["final_error"]
+    outcome = verdict(m, job.converged_below)
     inputs = asdict(sample)
     inputs.pop("gains")
     inputs["P_error"], inputs["K_error"] = list(sample.P_error), list(sample.K_error)
@@ -84,21 +98,23 @@ def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: Controll
             "stage_switches": m.get("stage_switches", 0), "time_in_stage1": stage_time.get("1", 0.0),
             "time_in_stage2": stage_time.get("2", 0.0), "diverged": res.diverged,
             "diverged_at": float(t[min(res.nsamples, t.shape[0] - 1)]) if res.diverged else None,
-            "converged": final is not None and final < job.converged_below and not m.get("time_saturated_final")}
+            "position_limit_violated": bool(m.get("position_limit_violated", False)), "verdict": outcome,
+            "converged": outcome == "tracked"}
 
 
 def table_schema(spec: SweepSpec) -> pa.Schema:
     """Column order and types of the results table (one row per simulation)."""
     f64, i64, text, flag = pa.float64(), pa.int64(), pa.string(), pa.bool_()
     columns = [("sample", i64), ("seed", i64), ("controller", text), ("switching", text), ("safeguards", text),
-               ("reference", text),
-               ("stiffness_scale", f64), ("P_error", pa.list_(f64)), ("K_error", pa.list_(f64)),
+               ("reference", text), ("stiffness_scale", f64), ("conditions", text), ("payload", f64),
+               ("friction_scale", f64), ("P_error", pa.list_(f64)), ("K_error", pa.list_(f64)),
                ("substeps", i64), ("under_resolved", flag), ("t_end", f64), ("Ts", f64),
                *((f"gain_{g}", f64) for g in spec.gain_names),
                ("final_error", f64), ("itae", f64), ("rms_error", f64), ("max_abs_torque", f64),
                ("max_deflection", f64), ("time_saturated", f64), ("time_saturated_final", f64),
                ("stage_switches", i64), ("time_in_stage1", f64), ("time_in_stage2", f64),
-               ("diverged", flag), ("diverged_at", f64), ("converged", flag)]
+               ("diverged", flag), ("diverged_at", f64), ("position_limit_violated", flag), ("verdict", text),
+               ("converged", flag)]
     return pa.schema(columns)
 
 
@@ -106,8 +122,18 @@ def batch_jobs(spec: SweepSpec, package: str, samples: list[SampleInputs]) -> li
     """Group samples by chunk Function, then cut each group into batches of `spec.batch` in index order."""
     groups: dict[tuple, list[SampleInputs]] = {}
     for s in samples:
-        groups.setdefault((s.controller, s.substeps), []).append(s)
-    return [BatchJob(package, spec.seed, controller, substeps, spec.t_end, spec.Ts, spec.converged_below,
+        groups.setdefault((s.controller, s.substeps, s.conditions), []).append(s)
+    return [BatchJob(package, spec.seed, controller, substeps, conditions, spec.t_end, spec.Ts, spec.converged_below,
                      tuple(group[k:k + spec.batch]))
-            for (controller, substeps), group in groups.items()
+            for (controller, substeps, conditions), group in groups.items()
             for k in range(0, len(group), spec.batch)]
+
+
+def case_reference(pkg, case: str, t_end: float):
+    """A built-in case about the package's home pose, inside its joint ranges (as `simulate` runs it)."""
+    return reference(case, pkg.N_JOINTS, t_end, home=pkg.MODEL.get("home"), limits=pkg.MODEL.get("position_limits"))
+
+
+def sample_noise_seed(seed: int, sample: SampleInputs) -> list[int]:
+    """The seed of a sample's sensor noise: its own stream, whatever batch it runs in."""
+    return [seed, sample.index, 1]

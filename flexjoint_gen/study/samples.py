@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..description.conditions import IDEAL
 from ..description.controller_table import ControllerConfig, fastest_mode, safeguard_set
+from ..errors import SpecError
 from ..runtime.config import arm_data, controller_config
 from ..runtime.substeps import default_substeps, stable_substeps
 from .spec import SweepSpec
@@ -29,6 +31,9 @@ class SampleInputs:
     safeguards: str
     reference: str
     stiffness_scale: float
+    conditions: str
+    payload: float
+    friction_scale: float
     gains: tuple[tuple[str, float], ...]
     P_error: tuple[float, ...]
     K_error: tuple[float, ...]
@@ -39,9 +44,15 @@ class SampleInputs:
 def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     """The spec's samples for a generated package, in index order (module docstring)."""
     base = controller_config(pkg)
-    defaults = {"controller": "adaptive", "switching": base.switching, "safeguards": "description",
-                "reference": "regulation",
-                "stiffness_scale": 1.0}
+    defaults = {"controller": base.default, "switching": base.switching, "safeguards": "description",
+                "reference": "regulation", "stiffness_scale": 1.0, "conditions": "ideal", "payload": 0.0,
+                "friction_scale": 1.0}
+    profiles = pkg.MODEL.get("conditions") or {"ideal": None}
+    for axis in (a for a in spec.axes if a.name == "conditions"):
+        unknown = [v for v in (axis.bounds if axis.is_random else axis.values) if v not in profiles]
+        if unknown:
+            raise SpecError([f"axes.conditions: {', '.join(unknown)}: not a profile of {pkg.NAME}'s description "
+                             f"(profiles: {', '.join(profiles)})"])
     grid_axes = [a for a in spec.axes if not a.is_random]
     cells = list(itertools.product(*(a.values for a in grid_axes)))
     n, r = pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES)
@@ -58,8 +69,10 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
         error[frozen] = 0.0
         scale = float(values["stiffness_scale"])
         substeps, under = substeps_for(scale, omega, spec.Ts, nominal, spec.max_substeps)
+        controller = base.default if values["controller"] == "default" else values["controller"]
         samples.append(SampleInputs(
-            i, values["controller"], values["switching"], values["safeguards"], values["reference"], scale,
+            i, controller, values["switching"], values["safeguards"], values["reference"], scale,
+            values["conditions"], float(values["payload"]), float(values["friction_scale"]),
             tuple((g, float(values[f"gains.{g}"])) for g in spec.gain_names),
             tuple(float(e) for e in error[:r]), tuple(float(e) for e in error[r:]), substeps, under))
     return samples
@@ -85,6 +98,12 @@ def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) 
     while substeps < needed:
         substeps *= 2
     return min(substeps, cap), needed > cap
+
+
+def sample_profile(pkg, sample: SampleInputs) -> dict:
+    """The sample's run conditions: its profile with its friction scale."""
+    profiles = pkg.MODEL.get("conditions") or {}
+    return dict(IDEAL) | profiles.get(sample.conditions, {}) | {"friction_scale": sample.friction_scale}
 
 
 def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:

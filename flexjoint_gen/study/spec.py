@@ -2,8 +2,10 @@
 
 The axes: stiffness scale (true K = scale * K of the description), relative
 error of the initial estimates, gains, reference, switching rule, safeguards of the
-two-stage law (the description's, the paper's law without any, or the schema's defaults) and
-controller, each a grid or a seeded random draw; and the run settings.
+two-stage law (the description's, the paper's law without any, or the schema's defaults),
+controller ("default": the description's `[controller] default`), run conditions (a profile
+name of the description: ideal, realistic, ...), an unknown payload (kg at the tip) and a
+scale on the true Coulomb friction, each a grid or a seeded random draw; and the run settings.
 Every problem is one `file: field: rule` line of a `SpecError`.
 """
 
@@ -24,9 +26,11 @@ from ..runtime.config import controller_config
 
 SETTINGS = {"samples": None, "seed": 0, "t_end": 20.0, "Ts": None, "batch": 25, "converged_below": 1e-2,
             "max_substeps": 320}
-CHOICE_AXES = {"controller": CONTROLLERS, "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
-               "reference": CASES}
-NUMBER_AXES = ("stiffness_scale", "estimate_error")
+CHOICE_AXES = {"controller": (*CONTROLLERS, "default"), "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
+               "reference": CASES, "conditions": None}  # None: any name (checked against the description's)
+NUMBER_AXES = ("stiffness_scale", "estimate_error", "payload", "friction_scale")
+NUMBER_RULES = {"stiffness_scale": (lambda v: v > 0, "> 0"), "estimate_error": (lambda v: v > -1, "> -1"),
+                "payload": (lambda v: v >= 0, ">= 0"), "friction_scale": (lambda v: v >= 0, ">= 0")}
 INTEGER_SETTINGS = {"samples": 1, "seed": 0, "batch": 1, "max_substeps": 1}  # key: minimum
 NONNEGATIVE_GAINS = ("gamma", "lambda")  # adaptation gains may be 0 (frozen); every other gain must be > 0
 
@@ -147,8 +151,7 @@ def _parse_axes(table, source: str, problems: list[str]) -> tuple[Axis, ...]:
         if name in CHOICE_AXES:
             axes.append(_choice_axis(name, value, CHOICE_AXES[name], f"{source}: axes.{name}", problems))
         elif name in NUMBER_AXES:
-            check = (lambda v: v > 0, "> 0") if name == "stiffness_scale" else (lambda v: v > -1, "> -1")
-            axes.append(_number_axis(name, value, check, f"{source}: axes.{name}", problems))
+            axes.append(_number_axis(name, value, NUMBER_RULES[name], f"{source}: axes.{name}", problems))
         else:
             problems.append(f"{source}: axes.{name}: unknown axis (allowed: {', '.join([*CHOICE_AXES, *NUMBER_AXES])},"
                             " gains)")
@@ -175,7 +178,11 @@ def _choice_axis(name: str, value, allowed: tuple, where: str, problems: list[st
         return None
     items = value["choice"] if random else value
     items = [items] if isinstance(items, str) else items
-    if not isinstance(items, list) or not items or any(v not in allowed for v in items):
+    if allowed is None:
+        if not isinstance(items, list) or not items or not all(isinstance(v, str) and v for v in items):
+            problems.append(f"{where}: must be a name or a list of names, got {value!r}")
+            return None
+    elif not isinstance(items, list) or not items or any(v not in allowed for v in items):
         problems.append(f"{where}: must be one of {', '.join(allowed)} or a list of them, got {value!r}")
         return None
     return Axis(name, bounds=tuple(items), distribution="choice") if random else Axis(name, tuple(items))
