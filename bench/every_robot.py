@@ -2,11 +2,13 @@
 
 What a new user gets from `flexjoint-gen simulate ROBOT.toml --case CASE --controller C`: each
 description's `[controller]` table, robot-scaled defaults where it has none (Ts included), the
-description's torque limits. Per run: final error (mean |e| over the last 2 s; rad or m), max |tau|,
-the largest |tau_i| / limit_i (1: a joint reached its limit), the time spent with a joint at its
-limit, and whether (and when) it diverged; then a summary per controller and robot.
+description's torque limits and ranges (the cases about its home pose). Per run: final error (mean |e|
+over the last 2 s; rad or m), max |tau|, the largest |tau_i| / limit_i (1: a joint reached its limit),
+the time spent with a joint at its limit, and the verdict (runtime/verdict.py); then a summary per
+controller and robot.  "default" is each description's `[controller] default`.
 
-    python bench/every_robot.py [--robots single_link planar_2r ...] [--controllers ...] [--t-end 5]
+    python bench/every_robot.py [--robots single_link planar_2r ...] [--controllers default ...] [--t-end 5]
+        [--conditions realistic]
 """
 
 from __future__ import annotations
@@ -16,46 +18,46 @@ import math
 
 import numpy as np
 
-from flexjoint_gen.description.controller_table import CONTROLLERS
+from flexjoint_gen.description.controller_table import CONTROLLERS, default_controller
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
 from flexjoint_gen.runtime.cases import CASES, reference
 from flexjoint_gen.runtime.config import controller_config
+from flexjoint_gen.runtime.verdict import verdict
 
 ROBOTS = ("single_link", "planar_2r", "scara_rrpr", "gantry_pppr", "puma560", "puma560_textbook", "panda")
 
 
-def run(pkg, case: str, controller: str, t_end: float) -> tuple[str, float | None]:
-    """The table cells of one run, and its final error (None if it diverged)."""
+def run(pkg, case: str, controller: str, t_end: float, conditions: str) -> tuple[str, str]:
+    """The table cells of one run, and its verdict."""
+    ref = reference(case, pkg.N_JOINTS, t_end, home=pkg.HOME, limits=pkg.POSITION_LIMITS)
     try:
-        res = simulate(pkg, reference(case, pkg.N_JOINTS, t_end), controller=controller, t_end=t_end, progress=False)
-        status = "no"
+        res = simulate(pkg, ref, controller=controller, t_end=t_end, progress=False, conditions=conditions)
     except SimulationDiverged as exc:
         res = exc.result
-        status = f"at {res.t[-1]:.2f} s" if res.nsamples else "at 0 s"
     if res.nsamples == 0:
-        return f"- | - | - | - | {status}", None
+        return "- | - | - | - | diverged at 0 s", "diverged"
     m = res.metrics
+    outcome = verdict(m)
     peak = np.max(np.abs(res.tau), axis=0)
     share = peak / res.torque_limit  # inf limit: 0
     limit = f"{np.max(share):.2f}" if np.any(np.isfinite(res.torque_limit)) else "no limit"
-    final = "-" if status != "no" or not math.isfinite(m["final_error"]) else f"{m['final_error']:.1e}"
+    final = "-" if res.diverged or not math.isfinite(m["final_error"]) else f"{m['final_error']:.1e}"
+    status = f"diverged at {res.t[-1]:.2f} s" if res.diverged else outcome
     cells = f"{final} | {np.max(peak):.3g} | {limit} | {m.get('time_saturated', 0.0):.2f} s | {status}"
-    return cells, (None if status != "no" else float(m["final_error"]))
+    return cells, outcome
 
 
-def summary(finals: dict[tuple[str, str, str], float | None], robots, controllers) -> str:
-    """Per controller and robot: the cases (of 4) ending below 1e-2, then those that diverged or ended above."""
+def summary(verdicts: dict[tuple[str, str, str], str], robots, controllers) -> str:
+    """Per controller and robot: the cases (of 4) that tracked, then the others with their verdicts."""
     lines = ["| controller | " + " | ".join(robots) + " |", "|---|" + "---|" * len(robots)]
     for controller in controllers:
         cells = []
         for robot in robots:
-            diverged = [case for case in CASES if finals[robot, case, controller] is None]
-            above = [case for case in CASES if case not in diverged and not finals[robot, case, controller] < 1e-2]
-            cell = f"{len(CASES) - len(diverged) - len(above)}/{len(CASES)}"
-            cell += f" div: {', '.join(diverged)}" if diverged else ""
-            cells.append(cell + (f" >1e-2: {', '.join(above)}" if above else ""))
+            others = [f"{case}: {verdicts[robot, case, controller]}" for case in CASES
+                      if verdicts[robot, case, controller] != "tracked"]
+            cells.append(f"{len(CASES) - len(others)}/{len(CASES)}" + (f" ({'; '.join(others)})" if others else ""))
         lines.append(f"| {controller} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -63,11 +65,13 @@ def summary(finals: dict[tuple[str, str, str], float | None], robots, controller
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS))
-    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
+    parser.add_argument("--controllers", nargs="+", default=["default", *CONTROLLERS])
+    parser.add_argument("--conditions", default="ideal")
     parser.add_argument("--t-end", type=float, default=None, help="default: 20 s for 1-2 joints, else 5 s")
     args = parser.parse_args()
+    print(f"conditions: {args.conditions}\n")
     print("| robot | Ts [s] | case | controller | final error [rad] | max abs tau [N m] | max_i abs tau_i / limit_i "
-          "| time at a limit | diverged |")
+          "| time at a limit | verdict |")
     print("|---|---|---|---|---|---|---|---|---|")
     finals = {}
     for name in args.robots:
@@ -76,9 +80,12 @@ def main() -> None:
         ts = controller_config(pkg).Ts
         for case in CASES:
             for controller in args.controllers:
-                cells, finals[name, case, controller] = run(pkg, case, controller, t_end)
-                print(f"| {name} | {ts:g} | {case} | {controller} | {cells} |", flush=True)
-    print("\nCases (of 4) ending below 1e-2 (rad or m), then the cases that diverged or ended above:\n")
+                actual = default_controller(pkg.MODEL["controller"]["table"]) if controller == "default" else controller
+                cells, finals[name, case, controller] = run(pkg, case, actual, t_end, args.conditions)
+                label = f"default ({actual})" if controller == "default" else controller
+                print(f"| {name} | {ts:g} | {case} | {label} | {cells} |", flush=True)
+    print("\nCases (of 4) that tracked (final error < 1e-2 rad or m, no torque limit in the last 2 s, no range "
+          "left), then the others with their verdicts:\n")
     print(summary(finals, args.robots, args.controllers))
 
 
