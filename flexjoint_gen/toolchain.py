@@ -5,7 +5,8 @@
   temporary name beside its target, then renamed into place, so a reader
   never sees half a file or half a directory;
 * `cache_dir`, where compiled simulation chunks and cached packages live
-  (`$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`).
+  (`$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`);
+* `mujoco_module`, the optional MuJoCo bindings (the MJCF reader, the MuJoCo engine).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from .errors import OutputError
+from .errors import ConfigError, OutputError
 
 LIBS = ("-lm",)
 
@@ -127,3 +128,12 @@ def cache_dir() -> Path:
     base = os.environ.get("FLEXJOINT_GEN_CACHE") or os.path.join(
         os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "flexjoint_gen")
     return Path(base)
+
+
+def mujoco_module(feature: str):
+    """The `mujoco` package, or a ConfigError saying how to install it (`feature` names what needs it)."""
+    try:
+        import mujoco
+    except ImportError:
+        raise ConfigError([f"{feature} needs MuJoCo: pip install 'flexjoint_gen[mujoco]'"]) from None
+    return mujoco

@@ -1,11 +1,12 @@
-"""`flexjoint-gen inspect`: a URDF's kinematic tree, its movable-joint chains, and a starting robot TOML.
+"""`flexjoint-gen inspect`: a URDF's or MJCF's kinematic tree, its movable-joint chains, and a starting robot TOML.
 
-It takes a URDF file and gives text: the tree (links with mass, joints with
-type, axis and limits), one chain per leaf link, and for a chosen base and tip
-a robot description that `load_robot` reads as it is.  The tree is
-description/urdf.py's `UrdfTree` and the chain description/chain.py's
+It takes a URDF or MJCF file and gives text: the tree (links with mass, joints
+with type, axis, limits and what the file says of the drive), one chain per leaf
+link, and for a chosen base and tip a robot description that `load_robot` reads
+as it is.  The tree is description/tree.py's `KinematicTree` (read by urdf.py or,
+through MuJoCo's compiler, mjcf.py) and the chain description/chain.py's
 `build_urdf_chain`, so `inspect` accepts exactly what `generate` accepts.
-Meshes are never opened.
+A URDF's meshes are never opened; an MJCF's are stripped when missing.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ..description.chain import DEFAULT_URDF_GRAVITY, build_urdf_chain, chain_report
+from ..description.chain import DEFAULT_URDF_GRAVITY, build_urdf_chain, chain_report, read_robot_file
 from ..description.model import Body
 from ..description.problems import Problems
 from ..description.scaffold import (
@@ -29,7 +30,7 @@ from ..description.scaffold import (
     comment_line,
     write_description,
 )
-from ..description.urdf import UrdfJoint, UrdfTree, read_urdf
+from ..description.tree import KinematicTree, TreeJoint
 from ..errors import DescriptionError
 
 # Placeholders for the [flexibility] table: valid (load_robot accepts them) but not identified for any robot.
@@ -54,7 +55,7 @@ def _mass(body: Body | None) -> str:
     return "massless" if body.mass == 0 else f"{_number(body.mass)} kg"
 
 
-def joint_summary(tree: UrdfTree, joint: UrdfJoint) -> str:
+def joint_summary(tree: KinematicTree, joint: TreeJoint) -> str:
     """`revolute, axis [0, 0, 1], limits [-2.9, 2.9] rad, effort 87 N m` (axis in the joint frame)."""
     if joint.kind == "fixed":
         return "fixed"
@@ -69,10 +70,12 @@ def joint_summary(tree: UrdfTree, joint: UrdfJoint) -> str:
         text += f", effort {_number(joint.effort)} {'N' if prismatic else 'N m'}"
     if joint.damping is not None:
         text += f", damping {_number(joint.damping)} {'N s/m' if prismatic else 'N m s/rad'}"
+    if joint.motor_inertia is not None:
+        text += f", armature {_number(joint.motor_inertia)} {'kg' if prismatic else 'kg m^2'}"
     return text
 
 
-def tree_lines(tree: UrdfTree, base: str) -> list[str]:
+def tree_lines(tree: KinematicTree, base: str) -> list[str]:
     """The links and joints below `base`, one joint per line, indented by depth."""
     lines = [f"{base}  ({_mass(tree.links[base])})"]
 
@@ -108,7 +111,7 @@ def compact_names(names: list[str]) -> str:
     return ", ".join(out)
 
 
-def chain_line(tree: UrdfTree, base: str, tip: str) -> str:
+def chain_line(tree: KinematicTree, base: str, tip: str) -> str:
     """`base -> tip: 7 revolute (panda_joint1..7)`, and why a chain cannot be a description if so."""
     movable = [j for j in tree.joints_between(base, tip) or [] if j.kind != "fixed"]
     counts: dict[str, int] = {}
@@ -121,7 +124,7 @@ def chain_line(tree: UrdfTree, base: str, tip: str) -> str:
     return line
 
 
-def verdict_lines(tree: UrdfTree, base: str, tip: str) -> list[str]:
+def verdict_lines(tree: KinematicTree, base: str, tip: str) -> list[str]:
     """Whether `generate` accepts the chain, and the errors or warnings it would print (indented)."""
     errors, warnings = chain_report(tree, base, tip)
     label = f"{tree.label or tree.path.name}: "
@@ -132,7 +135,7 @@ def verdict_lines(tree: UrdfTree, base: str, tip: str) -> list[str]:
     return head + [f"    warning: {w.removeprefix(label)}" for w in warnings]
 
 
-def inspect_text(tree: UrdfTree, base: str) -> str:
+def inspect_text(tree: KinematicTree, base: str) -> str:
     """What `inspect` prints: a header, the tree below `base` and one chain per leaf."""
     kinds: dict[str, int] = {}
     for j in tree.joints:
@@ -176,35 +179,40 @@ def _comment(text: str) -> str:
     return "".join(c if c.isprintable() else "?" for c in text)
 
 
-def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str:
+def description_toml(tree: KinematicTree, base: str, tip: str, toml_dir: Path) -> str:
     """A robot description for the base-to-tip chain of `tree`, with `urdf` relative to `toml_dir`."""
     problems = Problems(tree.label or tree.path.name)
     chain = build_urdf_chain(tree, base, tip, problems)
     problems.raise_if_any()
     try:
-        urdf = Path(os.path.relpath(tree.path.resolve(), toml_dir.resolve())).as_posix()
+        robot_file = Path(os.path.relpath(tree.path.resolve(), toml_dir.resolve())).as_posix()
     except ValueError:  # another drive on Windows: no relative path exists
-        urdf = tree.path.resolve().as_posix()
+        robot_file = tree.path.resolve().as_posix()
     command = f"flexjoint-gen inspect {tree.path.name} --tip {tip}" + (f" --base {base}" if base != tree.root_link
                                                                        else "")
     lines = [
-        f"# Flexible-joint robot description for flexjoint_gen, from the URDF robot {_comment(repr(tree.name))}",
+        f"# Flexible-joint robot description for flexjoint_gen, from the {tree.fmt} robot {_comment(repr(tree.name))}",
         f"# (written by `{_comment(command)}`; edit it freely).",
         "#",
         f"# Chain {_comment(chain_line(tree, base, tip))}.",
-        "# The rigid-body data (kinematics, masses, inertias) come from the URDF; the joint",
+        f"# The rigid-body data (kinematics, masses, inertias) come from the {tree.fmt}; the joint",
         "# flexibility below is PLACEHOLDER data, not identified for this robot: replace it.",
     ]
-    for note in chain.notes:
+    for note in tree.notes + chain.notes:
         lines += textwrap.wrap(f"Note: {_comment(note)}.", 96, initial_indent="# ", subsequent_indent="#   ")
-    gravity = ", ".join(repr(g) for g in DEFAULT_URDF_GRAVITY)
+    file_gravity = tree.base_gravity(base)
+    gravity = ", ".join(repr(float(g)) for g in (DEFAULT_URDF_GRAVITY if file_gravity is None else file_gravity))
+    where = f"m/s^2, in the {_comment(base)} frame"
+    gravity_line = comment_line(f"gravity = [{gravity}]", f"{where} (the default: -z is down)")
+    if file_gravity is not None:
+        gravity_line = comment_line(f"# gravity = [{gravity}]", f"{where}; the default: the MJCF's <option gravity>")
     lines += [
         "",
         comment_line(f"name = {_toml_string(python_name(tree.name))}", "a Python identifier: the package's name"),
-        comment_line(f"urdf = {_toml_string(urdf)}", "relative to this file's directory"),
+        comment_line(f"{tree.fmt.lower()} = {_toml_string(robot_file)}", "relative to this file's directory"),
         comment_line(f"base_link = {_toml_string(base)}", "the fixed base; gravity is given in its frame"),
         comment_line(f"tip_link = {_toml_string(tip)}", "links off the base-to-tip path are locked at 0 and merged"),
-        comment_line(f"gravity = [{gravity}]", f"m/s^2, in the {_comment(base)} frame (the default: -z is down)"),
+        gravity_line,
         "",
         comment_line("[flexibility]", "defaults for every movable joint on the chain"),
     ]
@@ -213,8 +221,9 @@ def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str
     if any(j.kind == "prismatic" for j in chain.movable):
         lines += ["# For a prismatic joint the same fields are in N/m, kg, N s/m and N (q is in m)."]
     lines += ["", "# Per-joint overrides: uncomment a block and the values that differ from [flexibility]."]
-    lines += ["# A joint's <dynamics damping> and <limit effort> in the URDF are its link_damping and",
-              "# torque_limit (shown below where there are); [joints.NAME] overrides them."]
+    lines += ["# A joint's <dynamics damping> and <limit effort> in the URDF (MJCF: damping, forcerange or",
+              "# actuatorfrcrange, armature) are its link_damping and torque_limit (and motor_inertia), shown",
+              "# below where there are; [joints.NAME] overrides them."]
     for number, joint in enumerate(chain.movable, 1):
         prismatic = joint.kind == "prismatic"
         lines += ["", comment_line(f"# [joints.{_toml_key(joint.name)}]",
@@ -222,14 +231,16 @@ def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str
         for key, value in FLEXIBILITY_PLACEHOLDERS.items():
             unit = PRISMATIC_UNITS[key] if prismatic else FLEX_COMMENTS[key].split(",")[0]
             if key == "link_damping" and joint.damping is not None:
-                lines.append(comment_line(f"# {key} = {joint.damping!r}", f"{unit} (from the URDF <dynamics damping>)"))
+                lines.append(comment_line(f"# {key} = {joint.damping!r}", f"{unit} (from the {tree.fmt} damping)"))
+            elif key == "motor_inertia" and joint.motor_inertia is not None:
+                lines.append(comment_line(f"# {key} = {joint.motor_inertia!r}", f"{unit} (from the MJCF armature)"))
             else:
                 lines.append(comment_line(f"# {key} = {value!r}", unit))
         unit = "N" if prismatic else "N m"
         if joint.effort is not None:
-            lines.append(comment_line(f"# torque_limit = {joint.effort!r}", f"{unit} (from the URDF <limit effort>)"))
+            lines.append(comment_line(f"# torque_limit = {joint.effort!r}", f"{unit} (from the {tree.fmt})"))
         else:
-            lines.append(comment_line("# torque_limit = 100.0", f"{unit} (none in the URDF; optional)"))
+            lines.append(comment_line("# torque_limit = 100.0", f"{unit} (none in the {tree.fmt}; optional)"))
     lines += CONTROLLER_EXAMPLE
     return "\n".join(lines) + "\n"
 
@@ -238,10 +249,11 @@ def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str
 
 
 def cmd_inspect(args) -> int:
-    tree = read_urdf(args.urdf)
+    path = Path(args.urdf)
+    tree = read_robot_file(path, path.name, "mjcf" if _is_mjcf(path) else "urdf")
     base = args.base or tree.root_link
     if base not in tree.links:
-        raise DescriptionError([f"{tree.path.name}: --base: no link named {base!r} in the URDF"])
+        raise DescriptionError([f"{tree.path.name}: --base: no link named {base!r} in the {tree.fmt}"])
     sys.stdout.write(inspect_text(tree, base))
     if args.tip is None:
         if args.write:
@@ -251,7 +263,7 @@ def cmd_inspect(args) -> int:
         return 0
     if args.tip not in tree.links:
         below = sorted(link for link in tree.links if link != base and tree.joints_between(base, link) is not None)
-        raise DescriptionError([(f"{tree.path.name}: --tip: no link named {args.tip!r} in the URDF; "
+        raise DescriptionError([(f"{tree.path.name}: --tip: no link named {args.tip!r} in the {tree.fmt}; "
                                       f"links below {base}: {', '.join(below) or 'none'}")])
     if args.write:
         target = Path(args.write)
@@ -263,12 +275,21 @@ def cmd_inspect(args) -> int:
     return 0
 
 
+def _is_mjcf(path: Path) -> bool:
+    """An MJCF file: its root element is <mujoco> (a URDF's is <robot>)."""
+    try:
+        head = path.read_bytes()[:4096]
+    except OSError:
+        return False  # read_urdf reports it
+    return re.search(rb"<mujoco[\s>/]", head) is not None
+
+
 def add_parser(subparsers) -> None:
     """Register `inspect` on the `flexjoint-gen` subcommand parsers."""
     p = subparsers.add_parser(
-        "inspect", help="show a URDF's kinematic tree and chains; write a robot TOML for one chain",
+        "inspect", help="show a URDF's or MJCF's kinematic tree and chains; write a robot TOML for one chain",
         epilog="example: flexjoint-gen inspect robots/panda.urdf --tip panda_hand --write my_panda.toml")
-    p.add_argument("urdf", help="URDF file (meshes are never loaded)")
+    p.add_argument("urdf", metavar="FILE", help="URDF or MJCF file (MJCF needs the mujoco extra)")
     p.add_argument("--tip", help="tip link of the chain to describe")
     p.add_argument("--base", help="base link of the chain (default: the URDF's root link)")
     p.add_argument("--write", metavar="ROBOT.toml", help="write the robot description there (needs --tip)")

@@ -1,7 +1,8 @@
 """Stage 1 (description): a robot description file -> a validated `Robot`.
 
     load_robot(path)   TOML with a DH/MDH `[[links]]` table (tables.py), or a TOML that
-                       names a URDF chain (urdf.py reads the tree, chain.py cuts the chain)
+                       names a URDF or MJCF chain (urdf.py or mjcf.py reads the tree,
+                       chain.py cuts the chain)
 
 Nothing from a description is evaluated as code; every number is checked
 (finite, physical) and every problem is reported as `file: field: rule`
@@ -34,13 +35,14 @@ def load_robot(path: str | Path, strict: bool = False) -> Robot:
     label = path.name
     data, raw_bytes = _read_toml(path, label)
     digest = hashlib.sha256(raw_bytes).hexdigest()
-    if "urdf" in data:
+    if "urdf" in data or "mjcf" in data:
         return load_urdf_description(data, path, label, digest, strict)
     return load_table_description(data, label, digest, strict)
 
 
 def description_digest(path: str | Path) -> str:
-    """SHA-256 of everything a description is read from: its TOML and the URDF it names (if readable)."""
+    """SHA-256 of everything a description is read from: its TOML and the URDF or MJCF file it names (if
+    readable; an MJCF's <include>d files and meshes are not hashed)."""
     path = Path(path)
     h = hashlib.sha256()
     try:
@@ -49,9 +51,10 @@ def description_digest(path: str | Path) -> str:
         return ""
     h.update(raw)
     try:
-        urdf = tomllib.loads(raw.decode("utf-8")).get("urdf")
-        if isinstance(urdf, str):
-            h.update((path.parent / urdf).read_bytes())
+        data = tomllib.loads(raw.decode("utf-8"))
+        robot_file = data.get("urdf", data.get("mjcf"))
+        if isinstance(robot_file, str):
+            h.update((path.parent / robot_file).read_bytes())
     except (OSError, ValueError):
         pass  # load_robot reports it
     return h.hexdigest()

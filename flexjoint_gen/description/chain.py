@@ -1,4 +1,4 @@
-"""Stage 1 (description): a URDF base-to-tip chain -> `Robot` (locking, merging, flexibility).
+"""Stage 1 (description): a URDF or MJCF base-to-tip chain -> `Robot` (locking, merging, flexibility).
 
 The revolute, continuous and prismatic joints on the base-to-tip path become
 the chain; every other joint below the base is locked at 0 (mimic joints
@@ -7,8 +7,10 @@ the chain is read strictly: the path joints, the bodies merged into a chain
 body and the joints that place them.  Bodies above the base and bodies merged
 into the (static) base are ignored, whatever they hold.  Each chain joint's
 K, D_m, B_m, F_l and torque limit come from, last wins: `[flexibility]` (the
-defaults of every joint), the URDF joint (`<dynamics damping>` as F_l,
-`<limit effort>` as the torque or force limit) and `[joints.NAME]`.
+defaults of every joint), the robot file's joint (URDF `<dynamics damping>` or
+MJCF `damping` as F_l, URDF `<limit effort>` or MJCF `forcerange` as the torque
+or force limit, MJCF `armature` as D_m) and `[joints.NAME]`.  Gravity is the
+description's `gravity`, else the file's own in the base frame (MJCF), else -z.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from .model import JOINT_FIELDS, Body, Joint, Robot
 from .physics import check_chain
 from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values, strict_flag
 from .tables import with_identifiers
-from .urdf import UrdfJoint, UrdfTree, read_urdf
+from .tree import KinematicTree, TreeJoint
+from .urdf import read_urdf
 
 DEFAULT_URDF_GRAVITY = (0.0, 0.0, -9.81)
 CHAIN_KINDS = ("revolute", "continuous", "prismatic")
@@ -45,8 +48,10 @@ def merge_bodies(parts: list[tuple[np.ndarray, Body]]) -> Body:
     return Body(float(mass), com, inertia)
 
 
-def _urdf_defaults(joint: UrdfJoint) -> dict:
+def _file_defaults(joint: TreeJoint) -> dict:
     values = {}
+    if joint.motor_inertia is not None:
+        values["motor_inertia"] = joint.motor_inertia
     if joint.damping is not None:
         values["link_damping"] = joint.damping
     if joint.effort is not None:
@@ -58,6 +63,9 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
     problems = Problems(label)
     problems.strict = strict_flag(problems, data, strict)
     problems.unknown(data, TOP_URDF_FIELDS, "")
+    fmt = "mjcf" if "mjcf" in data else "urdf"
+    if "mjcf" in data and "urdf" in data:
+        problems.add("mjcf", "give either urdf or mjcf, not both")
     name, gravity, zero, controller = common_top(problems, data, DEFAULT_URDF_GRAVITY)
     flex_defaults = data.get("flexibility", {})
     if not isinstance(flex_defaults, dict):
@@ -68,16 +76,19 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
     if not isinstance(overrides, dict):
         problems.add("joints", "must be a table of [joints.NAME] tables")
         overrides = {}
-    for key in ("urdf", "base_link", "tip_link"):
+    for key in (fmt, "base_link", "tip_link"):
         if not isinstance(data.get(key), str):
             problems.add(key, "missing (a string)")
     problems.raise_if_any()
-    urdf_label = f"{label}: urdf {data['urdf']}"
-    tree = read_urdf(path.parent / data["urdf"], urdf_label)
-    chain_problems = Problems(urdf_label, problems.strict)
+    file_label = f"{label}: {fmt} {data[fmt]}"
+    tree = read_robot_file(path.parent / data[fmt], file_label, fmt)
+    chain_problems = Problems(file_label, problems.strict)
     chain = build_urdf_chain(tree, data["base_link"], data["tip_link"], chain_problems)
     if chain_problems.items:
         raise DescriptionError(problems.items + chain_problems.items)
+    file_gravity = tree.base_gravity(data["base_link"])
+    if "gravity" not in data and file_gravity is not None:
+        gravity = file_gravity
     movable_names = [j.name for j in chain.movable]
     for jname, override in overrides.items():
         if not isinstance(override, dict):
@@ -91,7 +102,7 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
         if not isinstance(override, dict):
             override = {}
         problems.unknown(override, JOINT_FIELDS, f"joints.{uj.name}")
-        table = flex_defaults | _urdf_defaults(uj) | override
+        table = flex_defaults | _file_defaults(uj) | override
         flex = flex_values(problems, table, f"flexibility/joints.{uj.name}", {})
         kind = "prismatic" if uj.kind == "prismatic" else "revolute"
         joints.append(Joint(uj.name, origin[:3, :3], origin[:3, 3], uj.axis, body, limits=uj.limits, kind=kind,
@@ -99,25 +110,34 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
     problems.raise_if_any()
     check_chain(chain_problems, joints, chain.body_labels)
     chain_problems.raise_if_any()
-    return Robot(name, with_identifiers(joints), gravity, label, digest, controller, zero, chain.notes,
+    return Robot(name, with_identifiers(joints), gravity, label, digest, controller, zero, tree.notes + chain.notes,
                  tuple(problems.warnings + chain_problems.warnings))
+
+
+def read_robot_file(path: Path, label: str, fmt: str) -> KinematicTree:
+    """The tree of a URDF (urdf.py) or an MJCF file (mjcf.py, through MuJoCo's compiler)."""
+    if fmt == "mjcf":
+        from .mjcf import read_mjcf  # needs the optional `mujoco` package
+
+        return read_mjcf(path, label)
+    return read_urdf(path, label)
 
 
 @dataclass
 class UrdfChain:
     """The base-to-tip chain of a URDF with every other body merged into it."""
 
-    movable: list[UrdfJoint]
+    movable: list[TreeJoint]
     bodies: list[Body]
     origins: list[np.ndarray]  # joint frame in the previous movable joint's frame (or the base)
     notes: tuple[str, ...]
     body_labels: list[str]  # `body of joint 'X' (links a, b)`, for the problems of merged bodies
 
 
-def _path(tree: UrdfTree, base: str, tip: str, problems: Problems) -> list[UrdfJoint]:
+def _path(tree: KinematicTree, base: str, tip: str, problems: Problems) -> list[TreeJoint]:
     for which, link in (("base_link", base), ("tip_link", tip)):
         if link not in tree.links:
-            problems.add(which, f"no link named {link!r} in the URDF")
+            problems.add(which, f"no {'body' if tree.fmt == 'MJCF' else 'link'} named {link!r} in the {tree.fmt}")
     problems.raise_if_any()
     path = tree.joints_between(base, tip)
     if path is None:
@@ -131,11 +151,12 @@ def _path(tree: UrdfTree, base: str, tip: str, problems: Problems) -> list[UrdfJ
                                               "an independent joint); choose a tip before it, or drop <mimic>")
         elif j.kind not in CHAIN_KINDS + ("fixed",):
             problems.add(f"joint {j.name!r}", f"a {j.kind or 'typeless'} joint on the base-to-tip path is not "
-                                              "supported (only revolute, continuous, prismatic and fixed)")
+                                              "supported (only revolute, continuous, prismatic and fixed; "
+                                              "MJCF hinge and slide)")
     return path
 
 
-def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) -> UrdfChain:
+def build_urdf_chain(tree: KinematicTree, base: str, tip: str, problems: Problems) -> UrdfChain:
     """Movable joints on the base-to-tip path; everything else below `base` is locked at 0 and merged.
 
     The problems of every element that moves with the chain go to `problems` (not raised here).
@@ -188,14 +209,14 @@ def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) ->
     return UrdfChain(movable, bodies, origins, tuple(notes), labels)
 
 
-def _owner_name(idx: int, movable: list[UrdfJoint], base: str) -> str:
+def _owner_name(idx: int, movable: list[TreeJoint], base: str) -> str:
     return base if idx < 0 else f"the body of {movable[idx].name}"
 
 
 PROBE_FLEXIBILITY = {"stiffness": 1.0, "motor_inertia": 1.0, "motor_damping": 0.0, "link_damping": 0.0}
 
 
-def chain_report(tree: UrdfTree, base: str, tip: str, strict: bool = False) -> tuple[list[str], list[str]]:
+def chain_report(tree: KinematicTree, base: str, tip: str, strict: bool = False) -> tuple[list[str], list[str]]:
     """(errors, warnings) that `generate` would print for this chain (its rigid part: any valid
     flexibility table gives the same), without raising: what `inspect` shows per chain."""
     problems = Problems(tree.label or tree.path.name, strict)

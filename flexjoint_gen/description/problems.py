@@ -18,7 +18,7 @@ from .model import FLEX_FIELDS
 
 TOP_DH_FIELDS = ("name", "convention", "gravity", "links", "controller", "zero_parameters", "description",
                  "strict")
-TOP_URDF_FIELDS = ("name", "urdf", "base_link", "tip_link", "gravity", "flexibility", "joints",
+TOP_URDF_FIELDS = ("name", "urdf", "mjcf", "base_link", "tip_link", "gravity", "flexibility", "joints",
                    "controller", "zero_parameters", "description", "strict")
 
 

@@ -1,4 +1,4 @@
-"""Stage 1 (description): URDF text -> `UrdfTree`, the parsed links and joints of a robot.
+"""Stage 1 (description): URDF text -> `KinematicTree` (tree.py), the parsed links and joints of a robot.
 
 Only the XML is read (meshes are never opened).  `read_urdf` gives the tree
 that `inspect` shows and that the chain builder (chain.py) cuts a base-to-tip
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -23,25 +22,7 @@ from .frames import homogeneous, rpy_matrix
 from .model import Body
 from .physics import negative_moment_problem
 from .problems import Problems, inertia_matrix
-
-Found = list[tuple[str, str]]  # (where, rule) problems of one element
-
-
-@dataclass
-class UrdfJoint:
-    """One <joint> of a URDF: type, parent and child links, origin, unit axis, limits and what it says of its drive."""
-
-    name: str
-    kind: str
-    parent: str
-    child: str
-    transform: np.ndarray
-    axis: np.ndarray
-    limits: tuple[float, float] | None  # revolute and prismatic joints
-    effort: float | None = None  # <limit effort> > 0: N m or N
-    damping: float | None = None  # <dynamics damping>
-    mimic: bool = False
-    problems: Found = field(default_factory=list)
+from .tree import Found, KinematicTree, TreeJoint
 
 
 def _floats(text: str | None, count: int, default: tuple[float, ...], found: Found, where: str) -> np.ndarray:
@@ -124,7 +105,7 @@ def parse_links(root, problems: Problems) -> tuple[dict[str, Body | None], dict[
     return links, found
 
 
-def _parse_joint(joint, name: str, kind: str, parent: str, child: str) -> UrdfJoint:
+def _parse_joint(joint, name: str, kind: str, parent: str, child: str) -> TreeJoint:
     where = f"joint {name!r}"
     found: Found = []
     transform = _origin(joint, found, where)
@@ -151,11 +132,11 @@ def _parse_joint(joint, name: str, kind: str, parent: str, child: str) -> UrdfJo
         damping = float(_floats(dynamics.get("damping"), 1, (0.0,), found, f"{where} dynamics damping")[0])
         if damping < 0:
             found.append((f"{where} dynamics damping", f"must be >= 0, got {damping:g}"))
-    return UrdfJoint(name, kind, parent, child, transform, axis, limits, effort, damping,
+    return TreeJoint(name, kind, parent, child, transform, axis, limits, effort, damping,
                      joint.find("mimic") is not None, found)
 
 
-def parse_joints(root, problems: Problems) -> list[UrdfJoint]:
+def parse_joints(root, problems: Problems) -> list[TreeJoint]:
     joints = []
     names = set()
     for joint in root.findall("joint"):
@@ -174,54 +155,7 @@ def parse_joints(root, problems: Problems) -> list[UrdfJoint]:
     return joints
 
 
-@dataclass
-class UrdfTree:
-    """A parsed URDF: its links (None = no <inertial>), joints, and the tree they form."""
-
-    name: str
-    path: Path
-    root: ET.Element
-    links: dict[str, Body | None]
-    joints: list[UrdfJoint]
-    root_link: str
-    label: str = ""
-    link_problems: dict[str, Found] = field(default_factory=dict)
-
-    @property
-    def limits(self) -> dict[str, tuple[float, float]]:
-        """joint name -> (lower, upper), revolute and prismatic joints."""
-        return {j.name: j.limits for j in self.joints if j.limits is not None}
-
-    def children(self, link: str) -> list[UrdfJoint]:
-        return [j for j in self.joints if j.parent == link]
-
-    def leaves(self, base: str) -> list[str]:
-        """Links below `base` (or `base` itself) that have no child joint, depth first in file order."""
-        out: list[str] = []
-        stack = [base]
-        while stack:
-            link = stack.pop()
-            below = self.children(link)
-            if not below:
-                out.append(link)
-            stack.extend(j.child for j in reversed(below))
-        return out
-
-    def joints_between(self, base: str, tip: str) -> list[UrdfJoint] | None:
-        """Joints from `base` down to `tip`, or None if `tip` is not below `base`."""
-        by_child = {j.child: j for j in self.joints}
-        joints: list[UrdfJoint] = []
-        link = tip
-        while link != base:
-            joint = by_child.get(link)
-            if joint is None:
-                return None
-            joints.append(joint)
-            link = joint.parent
-        return joints[::-1]
-
-
-def read_urdf(path: str | Path, label: str | None = None) -> UrdfTree:
+def read_urdf(path: str | Path, label: str | None = None) -> KinematicTree:
     """Parse a URDF and check that it is a tree with one root (DescriptionError otherwise)."""
     path = Path(path)
     label = label or path.name
@@ -232,10 +166,10 @@ def read_urdf(path: str | Path, label: str | None = None) -> UrdfTree:
     problems.raise_if_any()
     root_link = _tree_root(links, joints, problems)
     problems.raise_if_any()
-    return UrdfTree(root.get("name") or path.stem, path, root, links, joints, root_link, label, link_problems)
+    return KinematicTree(root.get("name") or path.stem, path, links, joints, root_link, label, link_problems)
 
 
-def _tree_root(links: dict, joints: list[UrdfJoint], problems: Problems) -> str:
+def _tree_root(links: dict, joints: list[TreeJoint], problems: Problems) -> str:
     """The one link that is no joint's child; also checks that every link is reached from it exactly once."""
     if not links:
         problems.add("robot", "has no <link>")

@@ -128,24 +128,36 @@ def to_pin_q(model, q: np.ndarray) -> np.ndarray:
     return out
 
 
-def compare_chain(chain: Chain, directory: Path, seed: int, count: int = 20) -> dict[str, float]:
-    """Worst error of D, C q', G, Y P and D' - 2C + (D' - 2C)^T over `count` seeded states,
-    each max |ours - Pinocchio| / max(1, max |Pinocchio|) (tests/conftest.py assert_close's scale;
-    for the skew check, relative to max(1, max |D'|))."""
-    robot = load_robot(write_toml(chain, directory))
+def our_dynamics(robot, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> list[tuple[np.ndarray, ...]]:
+    """Per state (rows of q, v, a): G, D, C (link friction taken out) and Y P (F_l q' in), read off the
+    derived regressor at (q, 0, 0, 0), (q, 0, 0, e_k), (q, v, e_k, 0) and (q, v, v, a)."""
     model_s = derive_regressor(robot)
     evaluate = model_s.numeric(model_s.base_columns())
     p, fl, n = model_s.base.values, robot.flexibility("link_damping"), robot.n_joints
-    model, data = pinocchio_chain(chain, [j.name for j in robot.joints], robot.gravity)
-    rng = np.random.default_rng(seed)
-    q, v, a = rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)), rng.normal(size=(count, n))
+    count = q.shape[0]
     eye, zero = np.eye(n), np.zeros((n, n))
-    # per state, rows: G (q, 0, 0, 0); G + D e_k (q, 0, 0, e_k); G + C e_k + F e_k (q, v, e_k, 0); full (q, v, v, a)
     rows = [(np.tile(q[s], (2 * n + 2, 1)), np.vstack([np.zeros((n + 1, n)), np.tile(v[s], (n + 1, 1))]),
              np.vstack([np.zeros((n + 1, n)), eye, v[s][None]]), np.vstack([np.zeros((1, n)), eye, zero, a[s][None]]))
             for s in range(count)]
     args = [np.vstack([r[k] for r in rows]) for k in range(4)]
     tau = (evaluate(*args) @ p).reshape(count, 2 * n + 2, n)
+    out = []
+    for s in range(count):
+        g = tau[s, 0]
+        out.append((g, (tau[s, 1:n + 1] - g).T, (tau[s, n + 1:2 * n + 1] - g - fl[None, :] * eye).T, tau[s, -1]))
+    return out
+
+
+def compare_chain(chain: Chain, directory: Path, seed: int, count: int = 20) -> dict[str, float]:
+    """Worst error of D, C q', G, Y P and D' - 2C + (D' - 2C)^T over `count` seeded states,
+    each max |ours - Pinocchio| / max(1, max |Pinocchio|) (tests/conftest.py assert_close's scale;
+    for the skew check, relative to max(1, max |D'|))."""
+    robot = load_robot(write_toml(chain, directory))
+    fl, n = robot.flexibility("link_damping"), robot.n_joints
+    model, data = pinocchio_chain(chain, [j.name for j in robot.joints], robot.gravity)
+    rng = np.random.default_rng(seed)
+    q, v, a = rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)), rng.normal(size=(count, n))
+    ours = our_dynamics(robot, q, v, a)
     worst = dict.fromkeys(("D", "Cv", "G", "YP", "skew"), 0.0)
 
     def update(key, ours, ref, scale=None):
@@ -154,19 +166,17 @@ def compare_chain(chain: Chain, directory: Path, seed: int, count: int = 20) -> 
 
     for s in range(count):
         qp = to_pin_q(model, q[s])
-        g = tau[s, 0]
-        d = (tau[s, 1:n + 1] - g).T
-        c = (tau[s, n + 1:2 * n + 1] - g - fl[None, :] * eye).T
+        g, d, c, yp = ours[s]
         d_pin = pin.crba(model, data, qp)
         d_pin = np.triu(d_pin) + np.triu(d_pin, 1).T
         g_pin = pin.computeGeneralizedGravity(model, data, qp)
         update("D", d, d_pin)
         update("G", g, g_pin)
         update("Cv", c @ v[s], pin.nonLinearEffects(model, data, qp, v[s]) - g_pin)
-        update("YP", tau[s, -1], pin.rnea(model, data, qp, v[s], a[s]) + fl * v[s])
+        update("YP", yp, pin.rnea(model, data, qp, v[s], a[s]) + fl * v[s])
         c_pin = pin.computeCoriolisMatrix(model, data, qp, v[s])
         d_dot = c_pin + c_pin.T  # D' from Pinocchio (its C has D' = C + C^T)
         skew = d_dot - 2 * c
         update("skew", skew + skew.T, np.zeros((n, n)), float(np.max(np.abs(d_dot))))
     return worst | {"n": n, "kinds": "".join("P" if j.kind == "prismatic" else "R" for j in robot.joints),
-                    "n_base": len(p), "warnings": len(robot.warnings)}
+                    "n_base": len(derive_regressor(robot).base.values), "warnings": len(robot.warnings)}
