@@ -1,7 +1,8 @@
 """Stage 4 (codegen): Functions and the regressor model -> the files of `generated/<robot>/`.
 
 `render_package` renders the Jinja2 templates (`__init__.py`, `functions.py`,
-`compiled.py`, `README.md`) and writes `model.json` and `MANIFEST.json`, all as a
+`compiled.py`, `README.md`) and writes `model.json`, the MJCF model `<robot>.xml` (mjcf_model.py)
+and `MANIFEST.json`, all as a
 `dict[relative path, text]`: nothing is written here (writer.py does that).
 """
 
@@ -20,6 +21,7 @@ from ..description.controller_table import CONTROLLERS, PREFIX, SWITCHING_RULES,
 from ..laws import setting_fields, state_fields
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
+from .mjcf_model import mjcf_text
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
 
@@ -123,6 +125,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
     for template in ("__init__.py", "functions.py", "controller.py", "compiled.py", "README.md"):
         files[template] = env.get_template(template + ".j2").render(template=template + ".j2", **context)
     files["model.json"] = json.dumps(model_description(model, sources, controller), indent=2) + "\n"
+    files[f"{robot.name}.xml"] = mjcf_text(robot, controller.Ts)
     files.update(extra or {})
     files["MANIFEST.json"] = manifest(robot, files)
     return files

@@ -6,7 +6,9 @@ Three engines run the same sampled loop (step.py):
   controller (cached), so Python is out of the inner loop (DESIGN: where the time goes);
 * "vm": the same chunk Function on CasADi's virtual machine (no compiler);
 * "python": the readable reference: a plain Python loop calling the
-  package's Functions one by one; the tests check the engines against it.
+  package's Functions one by one; the tests check the engines against it;
+* "mujoco": the same loop with MuJoCo's RK4 on the package's MJCF model as the
+  plant (mujoco_engine.py; the optional `mujoco` package).
 
 A NaN, an inf or a state beyond `engine.BOUNDS` stops the run with
 `SimulationDiverged`, which names the time and the stage and keeps the
@@ -30,13 +32,14 @@ from .engine import (
     run_chunks,
     sample_count,
 )
+from .mujoco_engine import run_mujoco
 from .package import load_package
 from .references import as_reference, sample_rows
 from .result import SimulationResult
 from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
 from .substeps import RK4_STABLE, default_substeps
 
-ENGINES = ("compiled", "vm", "python")
+ENGINES = ("compiled", "vm", "python", "mujoco")
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
 
 
@@ -90,6 +93,9 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
     show = sys.stderr.isatty() if progress is None else progress
     if engine == "python":
         xs, cs, logs = _run_python(pkg, controller, substeps, x, c, refs, par, layout, show)
+    elif engine == "mujoco":
+        xs, cs, logs = run_mujoco(pkg, controller, substeps, x, c, refs, par, layout, plant,
+                                  _progress if show else None)
     else:
         fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"))
         ref_rows = sample_rows(refs)[None]  # one run: (1, steps, 5n)
