@@ -15,7 +15,7 @@ from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
 from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
-from . import inspect, new, sweep
+from . import export_mjcf, inspect, new, sweep
 from .generate import cmd_check, cmd_generate, cmd_list
 from .simulate import cmd_simulate
 
@@ -68,6 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_parser(sub)
     inspect.add_parser(sub)
     new.add_parser(sub)
+    export_mjcf.add_parser(sub)
     return parser
 
 

@@ -1,0 +1,119 @@
+"""MJCF export (codegen/mjcf_model.py) and the MuJoCo engine (runtime/mujoco_engine.py).
+
+MuJoCo's forward dynamics of the exported arm (mj_forward's qacc of link joints and rotors)
+equal the generated plant Function at 20 seeded states (torques inside the limits, which the
+actuators clamp) to 1e-9 relative; a 1 s open-loop run under held seeded torques with MuJoCo's
+RK4 equals the package plant's RK4 at the same step to 1e-9 rad; and the package's pd_gravity
+controller driving MuJoCo (engine="mujoco") reproduces the built-in engine to 1e-9 rad over 3 s.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import GENERATED, generated
+
+from flexjoint_gen.cli import main
+from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.mujoco_engine import MujocoArm
+from flexjoint_gen.runtime.simulate import simulate
+from flexjoint_gen.runtime.step import rk4
+
+RTOL = 1e-9
+SEED = 20240620
+
+
+def _truth(pkg) -> dict:
+    return {"P": np.asarray(pkg.BASE_PARAMETER_VALUES), "K": np.asarray(pkg.STIFFNESS),
+            "Dm": np.asarray(pkg.MOTOR_INERTIA), "Bm": np.asarray(pkg.MOTOR_DAMPING)}
+
+
+def _torques(pkg, rng, scale=10.0):
+    limit = np.array([np.inf if v is None else v for v in pkg.TORQUE_LIMIT], dtype=float)
+    return np.minimum(scale, 0.9 * limit) * rng.uniform(-1, 1, pkg.N_JOINTS)
+
+
+@pytest.mark.parametrize("name", ["planar_2r", "panda"])
+def test_exported_model_is_the_plant(name):
+    pkg = generated(name)
+    n, truth = pkg.N_JOINTS, _truth(pkg)
+    plant = pkg.functions()[f"{name}_plant"]
+    arm = MujocoArm(pkg, 1e-3)
+    rng = np.random.default_rng(SEED)
+    worst = 0.0
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, n)
+        x = np.concatenate([q, rng.normal(size=n), q + 0.1 * rng.normal(size=n), rng.normal(size=n)])
+        tau = _torques(pkg, rng)
+        dx = np.array(plant(x=x, tau=tau, **truth)["dx"]).ravel()
+        arm.set_state(x)
+        arm.data.ctrl[arm.actuators] = tau
+        mujoco.mj_forward(arm.model, arm.data)
+        ours = np.concatenate([dx[n:2 * n], dx[3 * n:]])
+        ref = arm.data.qacc[arm.qvel]
+        worst = max(worst, float(np.max(np.abs(ours - ref))) / max(1.0, float(np.max(np.abs(ref)))))
+    assert worst <= RTOL, f"{name}: forward dynamics differ by {worst:.3e} (seed={SEED})"
+
+
+@pytest.mark.parametrize("name", ["planar_2r", "panda"])
+def test_open_loop_rk4_run_matches(name):
+    pkg = generated(name)
+    n, truth = pkg.N_JOINTS, _truth(pkg)
+    plant = pkg.functions()[f"{name}_plant"]
+    h, per_sample, samples = 2.5e-4, 4, 250  # 1 s, torques held 1 ms
+    arm = MujocoArm(pkg, h)
+    rng = np.random.default_rng(SEED)
+    x = np.concatenate([0.3 * rng.normal(size=n), np.zeros(n), 0.3 * rng.normal(size=n), np.zeros(n)])
+    x[2 * n:3 * n] = x[:n] + 0.01 * rng.normal(size=n)
+    arm.set_state(x)
+    worst = 0.0
+    for _ in range(samples):
+        tau = _torques(pkg, rng, 5.0)
+        x = np.array(rk4(plant, x, tau, truth, h, per_sample)).ravel()
+        mine = arm.advance(tau, per_sample)
+        angles = np.concatenate([x[:n] - mine[:n], x[2 * n:3 * n] - mine[2 * n:3 * n]])
+        worst = max(worst, float(np.max(np.abs(angles))))
+    assert worst <= RTOL, f"{name}: open-loop angles differ by {worst:.3e} rad (seed={SEED})"
+
+
+@pytest.mark.parametrize("name", ["planar_2r", pytest.param("panda", marks=pytest.mark.slow)])
+def test_controller_driving_mujoco_reproduces_the_built_in_engine(name):
+    pkg = generated(name)
+    ref = reference("point_to_point", pkg.N_JOINTS, 3.0)
+    built_in = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="compiled", progress=False)
+    mj = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="mujoco", progress=False)
+    for field in ("q", "qm"):
+        err = float(np.max(np.abs(getattr(mj, field) - getattr(built_in, field))))
+        assert err <= RTOL, f"{name}: {field} differs by {err:.3e} rad over 3 s"
+    numbers = {k: v for k, v in built_in.metrics.items() if isinstance(v, float)}
+    assert numbers and all(np.isclose(mj.metrics[k], v, rtol=1e-6, atol=1e-9) for k, v in numbers.items())
+
+
+def test_names_of_the_exported_model():
+    pkg = generated("panda")
+    arm = MujocoArm(pkg, 1e-3)
+    m = arm.model
+    names = list(pkg.JOINT_NAMES)
+    joints = {m.joint(i).name for i in range(m.njnt)}
+    assert joints == set(names) | {f"{j}_motor" for j in names}
+    assert {m.tendon(i).name for i in range(m.ntendon)} == {f"{j}_spring" for j in names}
+    assert [m.actuator(i).name for i in range(m.nu)] == [f"{j}_motor" for j in names]
+    assert np.allclose(m.tendon_stiffness, pkg.STIFFNESS) and np.all(m.dof_armature == 0)
+
+
+def test_export_and_simulate_from_the_cli(tmp_path, capsys):
+    out = tmp_path / "arm.xml"
+    assert main(["export-mjcf", "robots/planar_2r.toml", "-o", str(out), "--quiet"]) == 0
+    assert out.read_text() == (GENERATED / "planar_2r" / "planar_2r.xml").read_text()
+    mujoco.MjModel.from_xml_path(str(out))
+    assert main(["simulate", "robots/planar_2r.toml", "--engine", "mujoco", "--controller", "pd_gravity",
+                 "--case", "point_to_point", "--t-end", "1", "-o", str(tmp_path / "sim"), "--quiet"]) == 0
+    assert (tmp_path / "sim" / "metrics.json").is_file()
+
+
+def test_mujoco_engine_refuses_a_changed_P():
+    pkg = generated("planar_2r")
+    with pytest.raises(Exception, match="cannot change the true P"):
+        simulate(pkg, np.zeros(2), "pd_gravity", t_end=0.1, engine="mujoco",
+                 plant={"P": np.asarray(pkg.BASE_PARAMETER_VALUES)}, progress=False)
