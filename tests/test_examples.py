@@ -28,3 +28,10 @@ def test_simulate_and_plot_example(tmp_path):
     proc = _run("examples/simulate_and_plot.py", "generated/planar_2r", "--out", str(tmp_path), "--t-end", "2")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "fig2_1.png").exists() and (tmp_path / "log.csv").exists()
+
+
+def test_mujoco_payload_example():
+    proc = _run("examples/mujoco_payload.py", "generated/planar_2r", "--t-end", "1")
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("payload ")]
+    assert len(lines) == 2 and "payload 0.5 kg" in lines[1], proc.stdout
