@@ -15,6 +15,7 @@ import pytest
 from conftest import GENERATED, generated
 
 from flexjoint_gen.cli import main
+from flexjoint_gen.errors import ConfigError
 from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.mujoco_engine import MujocoArm
 from flexjoint_gen.runtime.simulate import simulate
@@ -114,6 +115,52 @@ def test_export_and_simulate_from_the_cli(tmp_path, capsys):
 
 def test_mujoco_engine_refuses_a_changed_P():
     pkg = generated("planar_2r")
-    with pytest.raises(Exception, match="cannot change the true P"):
+    with pytest.raises(ConfigError, match="cannot change the true P"):
         simulate(pkg, np.zeros(2), "pd_gravity", t_end=0.1, engine="mujoco",
                  plant={"P": np.asarray(pkg.BASE_PARAMETER_VALUES)}, progress=False)
+
+
+def test_a_robot_described_by_mjcf_exports_with_its_own_geometry(tmp_path):
+    """gymnasium's reacher: its capsules (fromto in the file) come back on the exported links."""
+    from support.mjcf_corpus import MODELS, write_toml
+
+    from flexjoint_gen.pipeline import cached_package_dir
+    from flexjoint_gen.runtime.package import load_package
+
+    reacher = next(m for m in MODELS if m.id == "gym_reacher")
+    pkg = load_package(cached_package_dir(write_toml(reacher, tmp_path)))
+    arm = MujocoArm(pkg, 1e-3)
+    source = mujoco.MjModel.from_xml_path(str(reacher.path))
+    capsules = sorted(tuple(source.geom_size[g]) for g in range(source.ngeom)
+                      if source.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE
+                      and source.body(source.geom_bodyid[g]).name in ("body0", "body1"))
+    exported = sorted(tuple(arm.model.geom_size[g]) for g in range(arm.model.ngeom))
+    assert len(capsules) == 2 and capsules == [e for e in exported if e in capsules]
+    assert all(arm.model.geom_contype == 0)
+    n, truth, rng = pkg.N_JOINTS, _truth(pkg), np.random.default_rng(SEED)
+    x = np.concatenate([rng.uniform(-3, 3, n), rng.normal(size=n), rng.uniform(-3, 3, n), rng.normal(size=n)])
+    tau = rng.uniform(-1, 1, n)
+    dx = np.array(pkg.functions()[f"{pkg.NAME}_plant"](x=x, tau=tau, **truth)["dx"]).ravel()
+    arm.set_state(x)
+    arm.data.ctrl[arm.actuators] = tau
+    mujoco.mj_forward(arm.model, arm.data)
+    ref = arm.data.qacc[arm.qvel]
+    err = float(np.max(np.abs(np.concatenate([dx[n:2 * n], dx[3 * n:]]) - ref))) / max(1.0, float(np.max(np.abs(ref))))
+    assert err <= RTOL, f"reacher export: {err:.3e} (seed={SEED})"
+
+
+def test_without_mujoco_the_engine_says_how_to_install(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_mujoco(name, *args, **kwargs):
+        if name == "mujoco":
+            raise ImportError("No module named 'mujoco'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_mujoco)
+    pkg = generated("planar_2r")
+    with pytest.raises(ConfigError, match=r"engine mujoco needs MuJoCo: pip install 'flexjoint_gen\[mujoco\]'"):
+        simulate(pkg, np.zeros(2), "pd_gravity", t_end=0.1, engine="mujoco", progress=False)
+    assert simulate(pkg, np.zeros(2), "pd_gravity", t_end=0.1, engine="vm", progress=False).q.shape[1] == 2

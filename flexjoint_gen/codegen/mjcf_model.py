@@ -15,8 +15,9 @@ Flexible Joint Robot Manipulators" exactly:
   torques of eqs 1 and 2;
 * one motor actuator `<joint>_motor` on each rotor hinge (gear 1: its control is u in N m or N,
   clamped to the torque limit where the description has one);
-* gravity, RK4, contacts off, every geom without contact, capsules between joint origins for the
-  viewer.
+* gravity, RK4, contacts off, every geom without contact; for the viewer the description's own
+  shapes where it has them (an MJCF's primitive geoms, description/mjcf.py), else capsules between
+  the joint origins.
 
 Every number is written with repr (shortest round-trip), so the file holds the description's
 doubles exactly (MuJoCo's own XML writer keeps 6 significant digits).  A description's Coulomb
@@ -111,9 +112,12 @@ def mjcf_text(robot: Robot, Ts: float) -> str:
         lines.append(f'{indent}  <inertial pos="{_vec(b.com)}" mass="{_num(b.mass)}" '
                      f'fullinertia="{_vec([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])}"/>')
         end = joints[k + 1].translation if k + 1 < len(joints) else b.com
-        if np.linalg.norm(end) > 1e-9:
+        for v in j.visuals:
+            lines.append(f'{indent}  <geom type="{v.kind}" size="{_vec(v.size)}" pos="{_vec(v.translation)}" '
+                         f'quat="{_vec(matrix_quat(v.rotation))}" rgba="{_vec(v.rgba)}" mass="0"/>')
+        if not j.visuals and np.linalg.norm(end) > 1e-9:
             lines.append(f'{indent}  <geom type="capsule" fromto="0 0 0 {_vec(end)}" size="{radius}" mass="0"/>')
-        else:
+        elif not j.visuals:
             lines.append(f'{indent}  <geom type="sphere" size="{radius}" mass="0"/>')
         indent += "  "
     for k in range(len(joints) - 1, -1, -1):

@@ -15,13 +15,13 @@ description's `gravity`, else the file's own in the base frame (MJCF), else -z.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import DescriptionError
-from .model import JOINT_FIELDS, Body, Joint, Robot
+from .model import JOINT_FIELDS, Body, Joint, Robot, Visual
 from .physics import check_chain
 from .problems import TOP_URDF_FIELDS, Problems, common_top, flex_values, strict_flag
 from .tables import with_identifiers
@@ -97,7 +97,7 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
             problems.add(f"joints.{jname}", "is not a movable joint on the base-to-tip path "
                                             f"(movable joints: {', '.join(movable_names)})")
     joints = []
-    for uj, body, origin in zip(chain.movable, chain.bodies, chain.origins):
+    for uj, body, origin, visuals in zip(chain.movable, chain.bodies, chain.origins, chain.visuals):
         override = overrides.get(uj.name, {})
         if not isinstance(override, dict):
             override = {}
@@ -106,6 +106,7 @@ def load_urdf_description(data: dict, path: Path, label: str, digest: str, stric
         flex = flex_values(problems, table, f"flexibility/joints.{uj.name}", {})
         kind = "prismatic" if uj.kind == "prismatic" else "revolute"
         joints.append(Joint(uj.name, origin[:3, :3], origin[:3, 3], uj.axis, body, limits=uj.limits, kind=kind,
+                            visuals=visuals,
                             **flex))
     problems.raise_if_any()
     check_chain(chain_problems, joints, chain.body_labels)
@@ -132,6 +133,7 @@ class UrdfChain:
     origins: list[np.ndarray]  # joint frame in the previous movable joint's frame (or the base)
     notes: tuple[str, ...]
     body_labels: list[str]  # `body of joint 'X' (links a, b)`, for the problems of merged bodies
+    visuals: list[tuple[Visual, ...]]  # each chain body's shapes in its joint frame (the tree's, moved)
 
 
 def _path(tree: KinematicTree, base: str, tip: str, problems: Problems) -> list[TreeJoint]:
@@ -165,7 +167,7 @@ def build_urdf_chain(tree: KinematicTree, base: str, tip: str, problems: Problem
     movable = [j for j in path if j.kind != "fixed"]
     if not movable:
         problems.add("tip_link", "the base-to-tip path has no revolute, continuous or prismatic joint")
-        return UrdfChain([], [], [], (), [])
+        return UrdfChain([], [], [], (), [], [])
     on_path = {j.name for j in path}
     notes: list[str] = []
     # owner frame of each link: (index of movable joint or -1 for base, pose of link in that frame)
@@ -195,10 +197,13 @@ def build_urdf_chain(tree: KinematicTree, base: str, tip: str, problems: Problem
             order.append(j.child)
     parts: list[list[tuple[np.ndarray, Body]]] = [[] for _ in movable]
     members: list[list[str]] = [[] for _ in movable]
+    shapes: list[list[Visual]] = [[] for _ in movable]
     for lname, (idx, pose) in owner.items():
         if idx < 0:
             continue
         members[idx].append(lname)
+        shapes[idx] += [replace(v, rotation=pose[:3, :3] @ v.rotation, translation=pose[:3, :3] @ v.translation
+                                + pose[:3, 3]) for v in tree.visuals.get(lname, [])]
         for where, rule in tree.link_problems.get(lname, []):
             problems.add(where, rule)
         if tree.links.get(lname) is not None:
@@ -206,7 +211,7 @@ def build_urdf_chain(tree: KinematicTree, base: str, tip: str, problems: Problem
     bodies = [merge_bodies(p) for p in parts]
     origins = [owner[m.parent][1] @ m.transform for m in movable]
     labels = [f"body of joint {m.name!r} (links {', '.join(names)})" for m, names in zip(movable, members)]
-    return UrdfChain(movable, bodies, origins, tuple(notes), labels)
+    return UrdfChain(movable, bodies, origins, tuple(notes), labels, [tuple(v) for v in shapes])
 
 
 def _owner_name(idx: int, movable: list[TreeJoint], base: str) -> str:

@@ -15,7 +15,8 @@ Per joint: `armature` (> 0) is the default motor inertia D_m (MuJoCo's reflected
 inertia), `damping` (> 0) the link damping F_l, `range` the position limits, the joint's
 `actuatorfrcrange` or else the force range of an actuator driving it (times its gear) the
 torque limit.  Gravity is `<option gravity>` (tree.py expresses it in the base frame).
-Passive joint springs (`stiffness`) and `frictionloss` are outside the model: noted.
+Passive joint springs (`stiffness`) and `frictionloss` are outside the model: noted.  The
+primitive geoms of each link are kept (`visuals`) for the MJCF export's viewer geometry.
 
 Missing meshes: when compiling fails on a mesh file, every mesh geom and mesh asset is
 stripped and the model compiled again; that keeps the dynamics only where no body takes its
@@ -32,13 +33,16 @@ import numpy as np
 from ..errors import DescriptionError
 from ..toolchain import mujoco_module
 from .frames import homogeneous
-from .model import Body
+from .model import Body, Visual
 from .physics import negative_moment_problem
 from .tree import Found, KinematicTree, TreeJoint
 
 FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3  # mjtJoint
+SHAPES = {2: "sphere", 3: "capsule", 4: "ellipsoid", 5: "cylinder", 6: "box"}  # mjtGeom primitives
 KINDS = {FREE: "free", BALL: "ball", SLIDE: "prismatic"}
 TRN_JOINT = 0  # mjtTrn: an actuator on a joint
+UNREAD = {"stiffness": "a passive joint spring (stiffness), not part of the flexible-joint model,",
+          "frictionloss": "MuJoCo's dry friction (frictionloss; give coulomb_friction in [joints.NAME] if wanted)"}
 
 
 def quat_matrix(quat) -> np.ndarray:
@@ -117,7 +121,7 @@ def read_mjcf(path: str | Path, label: str | None = None) -> KinematicTree:
     joints: list[TreeJoint] = []
     limits = _torque_limits(model)
     anchor_of: dict[int, np.ndarray] = {0: np.zeros(3)}  # body -> its link frame's origin in the body frame
-    extra: list[str] = []
+    extra: list[tuple[str, str]] = []  # (attribute, joint) of what the model leaves out
     for b in range(1, model.nbody):
         parent = int(model.body_parentid[b])
         offset = _translation(-anchor_of[parent]) @ homogeneous(quat_matrix(model.body_quat[b]), model.body_pos[b])
@@ -144,10 +148,26 @@ def read_mjcf(path: str | Path, label: str | None = None) -> KinematicTree:
             link_problems[names[b]].append((f"body {names[b]!r} inertia", "taken from a mesh whose file is "
                                             "missing: provide the mesh files or an explicit <inertial>"))
     links = {names[0]: _body(model, 0, np.zeros(3), "world")[0]} | links
-    notes = notes + tuple(extra)
+    notes = notes + tuple(f"{UNREAD[key]} on joints {', '.join(j for k, j in extra if k == key)}: not read"
+                          for key in UNREAD if any(k == key for k, _ in extra))
     gravity = np.array(model.opt.gravity, dtype=float)
+    visuals = {names[b]: _shapes(model, b, anchor_of[b]) for b in range(model.nbody)}
     return KinematicTree(_model_name(model, path), path, links, joints,
-                         names[0], label, link_problems, "MJCF", gravity, notes)
+                         names[0], label, link_problems, "MJCF", gravity, notes, visuals)
+
+
+def _shapes(model, b: int, anchor: np.ndarray) -> list[Visual]:
+    """The primitive geoms of body b in its link frame (meshes, planes and height fields left out)."""
+    out = []
+    for g in np.flatnonzero(model.geom_bodyid == b):
+        kind = SHAPES.get(int(model.geom_type[g]))
+        if kind is None:
+            continue
+        mat = int(model.geom_matid[g])
+        rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
+        out.append(Visual(kind, tuple(float(v) for v in model.geom_size[g]), quat_matrix(model.geom_quat[g]),
+                          np.array(model.geom_pos[g], dtype=float) - anchor, tuple(float(v) for v in rgba)))
+    return out
 
 
 def _model_name(model, path: Path) -> str:
@@ -169,7 +189,8 @@ def _body(model, b: int, anchor: np.ndarray, where: str) -> tuple[Body | None, F
     return Body(mass, np.array(model.body_ipos[b], dtype=float) - anchor, inertia), found
 
 
-def _joint(model, jid: int, name: str, parent: str, child: str, torque_limits: dict, notes: list[str]) -> TreeJoint:
+def _joint(model, jid: int, name: str, parent: str, child: str, torque_limits: dict,
+           notes: list[tuple[str, str]]) -> TreeJoint:
     """One joint; `transform` holds only the -ref turn (the caller puts the body offset and anchor in front)."""
     kind = int(model.jnt_type[jid])
     axis = np.array(model.jnt_axis[jid], dtype=float)
@@ -184,12 +205,9 @@ def _joint(model, jid: int, name: str, parent: str, child: str, torque_limits: d
     dof = int(model.jnt_dofadr[jid])
     label = KINDS.get(kind, "revolute" if limited else "continuous")
     if kind in (HINGE, SLIDE):
-        if float(model.jnt_stiffness[jid]) > 0:
-            notes.append(f"joint {name}: its passive spring (stiffness {float(model.jnt_stiffness[jid]):g}) is not "
-                         "part of the flexible-joint model: ignored")
-        if float(model.dof_frictionloss[dof]) > 0:
-            notes.append(f"joint {name}: frictionloss {float(model.dof_frictionloss[dof]):g} (MuJoCo's dry "
-                         "friction) is not read: give coulomb_friction in [joints.NAME] if wanted")
+        for key, value in (("stiffness", model.jnt_stiffness[jid]), ("frictionloss", model.dof_frictionloss[dof])):
+            if float(value) > 0:
+                notes.append((key, name))
     armature = float(model.dof_armature[dof])
     damping = float(model.dof_damping[dof])
     return TreeJoint(name, label, parent, child, turn, axis,

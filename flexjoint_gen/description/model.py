@@ -40,6 +40,18 @@ class Body:
 
 
 @dataclass(frozen=True)
+class Visual:
+    """A primitive shape of a body, for viewers only (an MJCF's geoms): MuJoCo's geom type and size,
+    its pose in the joint frame, its colour."""
+
+    kind: str  # sphere, capsule, ellipsoid, cylinder, box
+    size: tuple[float, float, float]
+    rotation: np.ndarray
+    translation: np.ndarray
+    rgba: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
 class Joint:
     """One joint of the chain (revolute or prismatic) and the body it drives.
 
@@ -61,6 +73,7 @@ class Joint:
     kind: str = "revolute"
     torque_limit: float | None = None  # N m (revolute) or N (prismatic); None: no limit known
     identifier: str = ""
+    visuals: tuple[Visual, ...] = ()  # the body's shapes in the joint frame (an MJCF's own geometry)
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import Body
+from .model import Body, Visual
 
 Found = list[tuple[str, str]]  # (where, rule) problems of one element
 
@@ -45,7 +45,8 @@ class KinematicTree:
 
     `gravity` is the file's own gravity in the root link's frame (MJCF `<option gravity>`), or
     None when the format has none (URDF); `fmt` names the format in messages; `notes` says
-    what reading it left out (an MJCF's missing meshes)."""
+    what reading it left out (an MJCF's missing meshes); `visuals` the primitive shapes of each link
+    (an MJCF's geoms), for the MJCF export."""
 
     name: str
     path: Path
@@ -57,6 +58,7 @@ class KinematicTree:
     fmt: str = "URDF"
     gravity: np.ndarray | None = None
     notes: tuple[str, ...] = ()
+    visuals: dict[str, list[Visual]] = field(default_factory=dict)  # link -> shapes in its frame (MJCF)
 
     @property
     def limits(self) -> dict[str, tuple[float, float]]:

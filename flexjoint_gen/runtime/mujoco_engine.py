@@ -68,8 +68,7 @@ class MujocoArm:
     def advance(self, tau: np.ndarray, steps: int) -> np.ndarray:
         """Hold `tau` on the motors for `steps` RK4 steps; the new x."""
         self.data.ctrl[self.actuators] = tau
-        for _ in range(steps):
-            self.mujoco.mj_step(self.model, self.data)
+        self.mujoco.mj_step(self.model, self.data, nstep=steps)
         return self.state()
 
 
