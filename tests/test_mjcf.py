@@ -146,11 +146,16 @@ def test_broken_mjcf_is_one_line(tmp_path, capsys):
     assert "arm.toml: mjcf arm.xml: MuJoCo cannot read the file" in err and "Traceback" not in err, err
 
 
-def test_inspect_reads_mjcf(capsys):
+def test_inspect_reads_mjcf(capsys, tmp_path):
     assert main(["inspect", str(DATA / "robosuite" / "panda" / "robot.xml"), "--tip", "right_hand"]) == 0
     out = capsys.readouterr().out
     assert "joint1 (revolute, axis [0, 0, 1], limits [-2.8973, 2.8973] rad, damping 0.1 N m s/rad)" in out
     assert "meshes not found" in out and 'mjcf = "' in out and "world -> right_hand: 7 revolute" in out
+    target = tmp_path / "reacher.toml"
+    assert main(["inspect", str(DATA / "gymnasium" / "reacher.xml"), "--tip", "fingertip", "--write", str(target)]) == 0
+    assert "armature 1 kg m^2" in capsys.readouterr().out
+    robot = load_robot(target)  # the MJCF's armature and damping win over the placeholders
+    assert [j.motor_inertia for j in robot.joints] == [1.0, 1.0] and robot.gravity.tolist() == [0.0, 0.0, -9.81]
 
 
 def test_without_mujoco_the_mjcf_features_say_how_to_install(tmp_path, monkeypatch):
