@@ -48,6 +48,7 @@ bench: $(TEST_STAMP)
 	$(PY) bench/bench_sweep.py
 	$(PY) bench/bench_c_export.py
 	$(PY) bench/bench_compiled.py
+	$(PY) bench/bench_mujoco.py
 
 clean:
 	rm -rf out build dist *.egg-info
