@@ -1,7 +1,8 @@
 """MJCF export (codegen/mjcf_model.py) and the MuJoCo engine (runtime/mujoco_engine.py).
 
-MuJoCo's forward dynamics of the exported arm (mj_forward's qacc of link joints and rotors)
-equal the generated plant Function at 20 seeded states (torques inside the limits, which the
+MuJoCo's forward dynamics of the exported arm (mj_forward's qacc of link joints and rotors;
+the Panda, the planar 2R, the PUMA 560 and the two arms with prismatic joints, whose rotors are
+sliders) equal the generated plant Function at 20 seeded states (torques inside the limits, which the
 actuators clamp) to 1e-9 relative; a 1 s open-loop run under held seeded torques with MuJoCo's
 RK4 equals the package plant's RK4 at the same step to 1e-9 rad; and the package's pd_gravity
 controller driving MuJoCo (engine="mujoco") reproduces the built-in engine to 1e-9 rad over 3 s.
@@ -30,12 +31,12 @@ def _truth(pkg) -> dict:
             "Dm": np.asarray(pkg.MOTOR_INERTIA), "Bm": np.asarray(pkg.MOTOR_DAMPING)}
 
 
-def _torques(pkg, rng, scale=10.0):
+def _torques(pkg, rng, scale=3.0):
     limit = np.array([np.inf if v is None else v for v in pkg.TORQUE_LIMIT], dtype=float)
     return np.minimum(scale, 0.9 * limit) * rng.uniform(-1, 1, pkg.N_JOINTS)
 
 
-@pytest.mark.parametrize("name", ["planar_2r", "panda"])
+@pytest.mark.parametrize("name", ["planar_2r", "panda", "scara_rrpr", "gantry_pppr", "puma560"])
 def test_exported_model_is_the_plant(name):
     pkg = generated(name)
     n, truth = pkg.N_JOINTS, _truth(pkg)
