@@ -18,7 +18,7 @@ from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
 from ..runtime.verdict import DEFAULT_TOLERANCE
-from . import inspect, new, sweep
+from . import export_mjcf, inspect, new, sweep
 from .generate import cmd_check, cmd_generate, cmd_list
 from .simulate import cmd_simulate
 
@@ -81,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_parser(sub)
     inspect.add_parser(sub)
     new.add_parser(sub)
+    export_mjcf.add_parser(sub)
     return parser
 
 

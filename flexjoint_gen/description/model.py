@@ -45,6 +45,18 @@ class Body:
 
 
 @dataclass(frozen=True)
+class Visual:
+    """A primitive shape of a body, for viewers only (an MJCF's geoms): MuJoCo's geom type and size,
+    its pose in the joint frame, its colour."""
+
+    kind: str  # sphere, capsule, ellipsoid, cylinder, box
+    size: tuple[float, float, float]
+    rotation: np.ndarray
+    translation: np.ndarray
+    rgba: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
 class Joint:
     """One joint of the chain (revolute or prismatic) and the body it drives.
 
@@ -68,6 +80,7 @@ class Joint:
     identifier: str = ""
     coulomb_friction: float | None = None  # link-side F_c (friction.py); None: the description gives none
     friction_velocity_scale: float = DEFAULT_VELOCITY_SCALE  # v_s of tanh(q' / v_s)
+    visuals: tuple[Visual, ...] = ()  # the body's shapes in the joint frame (an MJCF's own geometry)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,9 @@ Three engines run the same sampled loop (step.py):
   controller (cached), so Python is out of the inner loop (DESIGN: where the time goes);
 * "vm": the same chunk Function on CasADi's virtual machine (no compiler);
 * "python": the readable reference: a plain Python loop calling the
-  package's Functions one by one; the tests check the engines against it.
+  package's Functions one by one; the tests check the engines against it;
+* "mujoco": the same loop with MuJoCo's RK4 on the package's MJCF model as the
+  plant (mujoco_engine.py; the optional `mujoco` package).
 
 A NaN, an inf or a state beyond `engine.BOUNDS` stops the run with
 `SimulationDiverged`, which names the time and the stage and keeps the
@@ -39,6 +41,7 @@ from .engine import (
     run_chunks,
     sample_count,
 )
+from .mujoco_engine import run_mujoco
 from .package import load_package
 from .payload import payload_parameters
 from .references import as_reference, sample_rows
@@ -48,7 +51,7 @@ from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, 
 from .substeps import RK4_STABLE, default_substeps
 from .trajectory_file import read_reference
 
-ENGINES = ("compiled", "vm", "python")
+ENGINES = ("compiled", "vm", "python", "mujoco")
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
 
 
@@ -120,6 +123,12 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
         ref_rows = np.concatenate([ref_rows, noise_rows(sensors, steps, layout.n, seed)], axis=1)
     if engine == "python":
         xs, cs, logs = _run_python(pkg, controller, substeps, x, c, ref_rows, par, layout, show, sensors)
+    elif engine == "mujoco":
+        if not sensors.ideal:
+            raise ConfigError(["engine: the mujoco engine runs ideal conditions only (exact sensors, no delay); "
+                               "use the compiled engine for other conditions"])
+        xs, cs, logs = run_mujoco(pkg, controller, substeps, x, c, refs, par, layout, plant,
+                                  _progress if show else None)
     else:
         fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"), sensors=sensors)
         [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows[None], par[None], steps,
