@@ -150,7 +150,8 @@ def test_simulate_says_when_ts_was_chosen_automatically(tmp_path, capsys):
     # 0.05 s cannot track: exit 4 (finished, did not track); the run itself is what is checked here
     assert main(["simulate", str(bare), "--t-end", "0.05", "-o", str(tmp_path / "sim")]) == 4
     err = capsys.readouterr().err
-    assert re.search(r"simulating bare_2r regulation adaptive \(ideal conditions\): Ts = [0-9.e-]+ s \(chosen automatically", err), err
+    assert re.search(r"simulating bare_2r regulation adaptive \(ideal conditions\): "
+                     r"Ts = [0-9.e-]+ s \(chosen automatically", err), err
 
 
 def test_sweep_into_a_file_is_a_clear_error(tmp_path, capsys):
