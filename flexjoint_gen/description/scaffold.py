@@ -35,8 +35,9 @@ TORQUE_LIMIT_COMMENT = "N m (N for a prismatic joint), |tau| limit (> 0, optiona
 CONTROLLER_EXAMPLE = [
     "",
     "# Controller defaults of this robot (`flexjoint-gen simulate`, Controller() and the C init read them).",
-    "# default: the controller a run uses when none is named; backstepping holds on every bundled arm under",
-    "# realistic sensors, delay and an unknown payload (docs/real-arm.md); the paper's two-stage law is \"adaptive\".",
+    "# default: the controller a run uses when none is named. backstepping tracked on the Panda, the iiwa and the",
+    "# SCARA under realistic sensors, delay and an unknown payload; where it diverges (the PUMAs at 0.1 ms) use",
+    "# \"singular_perturbation\" (docs/real-arm.md). The paper's two-stage law is \"adaptive\".",
     "[controller]",
     'default = "backstepping"',
     '# known = ["motor_inertia", "motor_damping"]',
