@@ -25,6 +25,7 @@ from support.symbolic import cached_package
 from flexjoint_gen import study as sw
 from flexjoint_gen.cli import main
 from flexjoint_gen.errors import SpecError
+from flexjoint_gen.runtime.verdict import verdict
 
 SMALL = """\
 samples = 40
@@ -36,6 +37,8 @@ stiffness_scale = { log_range = [0.3, 3.0], count = 2 }
 estimate_error = { uniform = [-0.4, 0.4] }
 controller = ["adaptive", "pd_gravity"]
 reference = ["regulation", "tracking"]
+conditions = { choice = ["ideal", "realistic"] }
+payload = { uniform = [0.0, 0.5] }
 [axes.gains]
 kd1 = { log_uniform = [2.0, 6.0] }
 """
@@ -173,6 +176,33 @@ def test_batched_runner_matches_simulate_two_joints():
     _assert_rows_match_simulate(pkg, spec, samples, sw.run_batch(job))
 
 
+def test_conditions_payload_and_friction_axes_match_simulate(tmp_path):
+    """The real-arm axes reach the batches: sensor noise (each sample its own seeded stream), delay,
+    payload and the Coulomb scale give simulate()'s rows exactly; the verdict is simulate()'s."""
+    text = (ROBOTS / "planar_2r.toml").read_text().replace("stiffness = 80.0",
+                                                           "stiffness = 80.0\ncoulomb_friction = 0.5")
+    # FC1, FC2 join the base parameters: the tuned gamma and lambda lists no longer have r (+ 2n) entries
+    text = "\n".join(line for line in text.splitlines() if not line.startswith(("gamma =", "lambda =")))
+    path = tmp_path / "planar_2r.toml"
+    path.write_text(text)
+    pkg = cached_package(path)
+    spec = sw.parse_spec({"samples": 4, "t_end": 1.0, "axes": {
+        "controller": "default", "reference": "point_to_point",
+        "conditions": ["ideal", "fast"], "payload": {"uniform": [0.0, 1.0]},
+        "friction_scale": [0.0, 2.0]}}).for_robot(pkg)
+    with pytest.raises(SpecError, match="axes.conditions: fast: not a profile of planar_2r"):
+        sw.sample_inputs(spec, pkg)
+    path.write_text(text + "\n[conditions.fast]\nposition_noise = 1e-4\nvelocity_cutoff = 30.0\ndelay = 1\n")
+    pkg = cached_package(path)
+    samples = sw.sample_inputs(spec, pkg)
+    assert {s.conditions for s in samples} == {"ideal", "fast"} and all(s.controller == "singular_perturbation"
+                                                                         for s in samples)
+    rows = sorted((row for job in sw.batch_jobs(spec, str(Path(pkg.__file__).parent), samples)
+                   for row in sw.run_batch(job)), key=lambda row: row["sample"])
+    _assert_rows_match_simulate(pkg, spec, samples, rows)
+    assert [row["payload"] for row in rows] == [s.payload for s in samples]
+
+
 @pytest.mark.slow
 def test_every_controller_and_safeguard_set_in_a_batch(robot):
     """The switching-free controllers' own z/theta layouts and the safeguards axis reach the batches:
@@ -197,6 +227,7 @@ def _assert_rows_match_simulate(pkg, spec, samples, rows) -> None:
         res = sw.replay(pkg, spec, sample)
         assert row["diverged"] == res.diverged, sample
         assert row["max_abs_torque"] == res.metrics["max_abs_torque"], sample
+        assert row["verdict"] == verdict(res.metrics, spec.converged_below), sample
         if not res.diverged:
             assert row["final_error"] == res.metrics["final_error"] and row["itae"] == res.metrics["itae"], sample
 
