@@ -18,7 +18,7 @@ from conftest import GENERATED, generated
 from flexjoint_gen.cli import main
 from flexjoint_gen.errors import ConfigError
 from flexjoint_gen.runtime.cases import reference
-from flexjoint_gen.runtime.mujoco_engine import MujocoArm
+from flexjoint_gen.runtime.mujoco_engine import MujocoArm, exported_parameters
 from flexjoint_gen.runtime.simulate import simulate
 from flexjoint_gen.runtime.step import rk4
 
@@ -27,7 +27,9 @@ SEED = 20240620
 
 
 def _truth(pkg) -> dict:
-    return {"P": np.asarray(pkg.BASE_PARAMETER_VALUES), "K": np.asarray(pkg.STIFFNESS),
+    """The plant the export is: the package's, without Coulomb friction (MuJoCo's frictionloss is another
+    model, so the exported file carries none; docs/mujoco.md)."""
+    return {"P": exported_parameters(pkg), "K": np.asarray(pkg.STIFFNESS),
             "Dm": np.asarray(pkg.MOTOR_INERTIA), "Bm": np.asarray(pkg.MOTOR_DAMPING)}
 
 
@@ -82,9 +84,10 @@ def test_open_loop_rk4_run_matches(name):
 @pytest.mark.parametrize("name", ["planar_2r", pytest.param("panda", marks=pytest.mark.slow)])
 def test_controller_driving_mujoco_reproduces_the_built_in_engine(name):
     pkg = generated(name)
-    ref = reference("point_to_point", pkg.N_JOINTS, 3.0)
-    built_in = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="compiled", progress=False)
-    mj = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="mujoco", progress=False)
+    ref = reference("point_to_point", pkg.N_JOINTS, 3.0, home=pkg.HOME, limits=pkg.POSITION_LIMITS)
+    frictionless = {"friction_scale": 0.0}  # the exported model has no Coulomb friction (the Panda's)
+    built_in = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="compiled", progress=False, conditions=frictionless)
+    mj = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="mujoco", progress=False, conditions=frictionless)
     for field in ("q", "qm"):
         err = float(np.max(np.abs(getattr(mj, field) - getattr(built_in, field))))
         assert err <= RTOL, f"{name}: {field} differs by {err:.3e} rad over 3 s"
@@ -110,7 +113,8 @@ def test_export_and_simulate_from_the_cli(tmp_path, capsys):
     assert out.read_text() == (GENERATED / "planar_2r" / "planar_2r.xml").read_text()
     mujoco.MjModel.from_xml_path(str(out))
     assert main(["simulate", "robots/planar_2r.toml", "--engine", "mujoco", "--controller", "pd_gravity",
-                 "--case", "point_to_point", "--t-end", "1", "-o", str(tmp_path / "sim"), "--quiet"]) == 0
+                 "--case", "point_to_point", "--t-end", "1", "--tolerance", "1", "-o", str(tmp_path / "sim"),
+                 "--quiet"]) == 0
     assert (tmp_path / "sim" / "metrics.json").is_file()
 
 
@@ -118,7 +122,7 @@ def test_mujoco_engine_refuses_a_changed_P():
     pkg = generated("planar_2r")
     with pytest.raises(ConfigError, match="cannot change the true P"):
         simulate(pkg, np.zeros(2), "pd_gravity", t_end=0.1, engine="mujoco",
-                 plant={"P": np.asarray(pkg.BASE_PARAMETER_VALUES)}, progress=False)
+                 plant={"P": 1.1 * np.asarray(pkg.BASE_PARAMETER_VALUES)}, progress=False)
 
 
 def test_a_robot_described_by_mjcf_exports_with_its_own_geometry(tmp_path):

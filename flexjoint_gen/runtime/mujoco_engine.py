@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..description.friction import COULOMB_PARAMETER
 from ..errors import ConfigError
 from ..toolchain import mujoco_module
 from .engine import CHUNK, leaves_bounds
@@ -72,9 +73,16 @@ class MujocoArm:
         return self.state()
 
 
+def exported_parameters(pkg) -> np.ndarray:
+    """The base parameters of the package's MJCF: the description's, without Coulomb friction (not exported)."""
+    p = np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float).copy()
+    p[[name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES]] = 0.0
+    return p
+
+
 def run_mujoco(pkg, controller, substeps, x, c, refs, par, layout: Layout, plant: dict | None, progress=None):
     """(xs, cs, logs) of the sampled loop with MuJoCo as the plant (module docstring)."""
-    if plant and "P" in plant:
+    if plant and "P" in plant and not np.array_equal(np.asarray(plant["P"], dtype=float), exported_parameters(pkg)):
         raise ConfigError(["plant: engine mujoco cannot change the true P (it is MuJoCo's bodies); "
                            "use another engine, or edit the package's MJCF"])
     truth = Layout.split(par, layout.parameter_fields)

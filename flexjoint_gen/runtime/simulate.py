@@ -127,6 +127,9 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
         if not sensors.ideal:
             raise ConfigError(["engine: the mujoco engine runs ideal conditions only (exact sensors, no delay); "
                                "use the compiled engine for other conditions"])
+        if np.any(Layout.split(par, layout.parameter_fields)["P"][_coulomb_entries(pkg)] != 0):
+            print("warning: engine mujoco: the exported model has no Coulomb friction (MuJoCo's frictionloss is "
+                  "another model): the description's FC parameters act in the built-in engine only", file=sys.stderr)
         xs, cs, logs = run_mujoco(pkg, controller, substeps, x, c, refs, par, layout, plant,
                                   _progress if show else None)
     else:
@@ -170,6 +173,10 @@ def condition_profile(pkg, conditions) -> dict:
     return profiles[conditions]
 
 
+def _coulomb_entries(pkg) -> np.ndarray:
+    return np.array([name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES], dtype=bool)
+
+
 def true_plant(pkg, plant: dict | None, profile: dict, payload) -> dict | None:
     """The true plant's P and K: the description's (or `plant`'s overrides), the Coulomb levels scaled by the
     profile's friction_scale, and an unknown payload added; None where nothing changes."""
@@ -178,8 +185,7 @@ def true_plant(pkg, plant: dict | None, profile: dict, payload) -> dict | None:
         return None
     plant = dict(plant or {})
     p = np.array(plant.get("P", pkg.BASE_PARAMETER_VALUES), dtype=float)
-    coulomb = np.array([name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES])
-    p[coulomb] *= scale
+    p[_coulomb_entries(pkg)] *= scale
     if has_payload:
         mass, offset = (payload.get("mass"), payload.get("offset", (0.0, 0.0, 0.0))) if isinstance(payload, dict) \
             else (payload, (0.0, 0.0, 0.0))
