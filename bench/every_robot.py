@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from flexjoint_gen.description.controller_table import CONTROLLERS
+from flexjoint_gen.controllers import names
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
@@ -63,7 +63,7 @@ def summary(finals: dict[tuple[str, str, str], float | None], robots, controller
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS))
-    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
+    parser.add_argument("--controllers", nargs="+", default=list(names()))
     parser.add_argument("--t-end", type=float, default=None, help="default: 20 s for 1-2 joints, else 5 s")
     args = parser.parse_args()
     print("| robot | Ts [s] | case | controller | final error [rad] | max abs tau [N m] | max_i abs tau_i / limit_i "

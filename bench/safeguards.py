@@ -9,7 +9,7 @@ The random +-50 % estimate errors are the sweep's (sweeps/safeguards.toml).
 
 from __future__ import annotations
 
-from flexjoint_gen.description.controller_table import safeguard_set
+from flexjoint_gen.controllers import safeguard_set
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate

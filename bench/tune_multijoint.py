@@ -1,4 +1,4 @@
-"""Gain search for the multi-joint robots: the planar 2R arm and the Franka Panda (ERRATA sections 2-7).
+"""Gain search for the multi-joint robots: the planar 2R arm and the Franka Panda (the paper's eqs 7-41).
 
 The paper tunes only its single link (bench/tune_single_link.py). This script finds one gain set per
 multi-joint robot, stored in the `[controller]` table at the end of robots/<robot>.toml, for
@@ -12,7 +12,7 @@ What is searched (the same dimensionless parametrisation for both robots)
     kd1, kD     [1/s]       joint gain = value * I_i, I_i = D_ii(0) + J_m,i (link + reflected motor inertia)
     a2          [-]         kd2_i = a2 * J_m,i / Ts: a2 is the sampled motor loop's kd2 Ts / J_m (< 2 needed)
     gP, lam     [-]         gamma_P,i = gP * w_i, lambda_i = lam * w_i with w_i = max(|P^(0)_i|, 0.1 max|P^(0)|)
-                            normalised to mean 1 (P^(0) = 0.5 P is what the controller knows, ERRATA 7)
+                            normalised to mean 1 (P^(0) = 0.5 P is what the controller knows)
     gk          [-]         gamma on K_l^ and K_m^: gk * K^(0)_i (K^(0) = 1.5 K)
     Every number is rounded to 4 significant digits, and so is every per-joint gain handed to simulate(),
     so the stored gains are exactly the evaluated ones.

@@ -1,10 +1,10 @@
-"""Gain search for the paper's single-link example (section 4, Table 1; ERRATA section 7).
+"""Gain search for the paper's single-link example (section 4, Table 1).
 
 The paper gives no gains, so they are found here by simulation and stored in
 robots/single_link.toml's `[controller]` table.
 
 What is searched
-    The adaptive two-stage controller's gains (ERRATA sections 2-5), ONE set for
+    The adaptive two-stage controller's gains (eqs 7-9, 36, 40), ONE set for
     both of the paper's cases:
         kv1, kv2, kd1, kd2, kD        positive joint gains
         gamma = [gP, gP, gP, gK, gK]  stage-1 adaptation gain over [P; K_l; K_m]

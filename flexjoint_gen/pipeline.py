@@ -26,9 +26,8 @@ from . import __version__
 from .codegen.c_export import c_export_files, c_functions
 from .codegen.package_files import controller_description, render_package
 from .codegen.writer import write_package
+from .controllers import ArmData, ControllerConfig, controller_config, gravity_scale, registry_digest
 from .description import Robot, description_digest, load_robot
-from .description.controller_table import ArmData, ControllerConfig, controller_config
-from .description.switching_free_table import gravity_scale
 from .laws import LawContext, build_functions
 from .resources import templates_dir
 from .symbolic.articulated import forward_dynamics_function
@@ -39,7 +38,7 @@ from .symbolic.to_casadi import regressor_function
 from .toolchain import cache_dir
 
 Report = Callable[[str, float], None]
-GENERATOR_FOLDERS = ("description", "symbolic", "laws", "codegen")  # their sources key the package cache
+GENERATOR_FOLDERS = ("controllers", "description", "symbolic", "laws", "codegen")  # their sources key the cache
 
 
 @dataclass
@@ -90,8 +89,9 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
         controller = resolve_controller_table(robot, model, functions)
     with stage("codegen"):
         # C: the sub-Functions that are differentiated expanded (faster), the others called (compiled once)
+        truth = {"P": model.base.values, "K": robot.flexibility("stiffness")}
         extra = c_export_files(c_functions(context, functions), robot.name,
-                               controller_description(model, controller)) if c_export else {}
+                               controller_description(model, controller), truth) if c_export else {}
         files = render_package(model, functions, controller, extra)
     return GeneratedPackage(robot, model, files, controller, timings)
 
@@ -108,8 +108,9 @@ def resolve_controller_table(robot: Robot, model: RegressorModel,
     """The description's [controller] table resolved against the derived arm (a bad table: exit 2 now)."""
     inertia = np.array(functions[f"{robot.name}_inertia"](q=np.zeros(robot.n_joints), P=model.base.values)["D"])
     gravity = gravity_scale(lambda q: functions[f"{robot.name}_gravity"](q=q, P=model.base.values)["G"], robot.n_joints)
-    arm = ArmData(robot.name, robot.n_joints, model.base.names, model.base.values, robot.flexibility("stiffness"),
-                  robot.flexibility("motor_inertia"), inertia, gravity)
+    arm = ArmData(name=robot.name, n=robot.n_joints, base_names=model.base.names, base_values=model.base.values,
+                  stiffness=robot.flexibility("stiffness"), motor_inertia=robot.flexibility("motor_inertia"),
+                  inertia_at_zero=inertia, gravity_scale=gravity)
     return controller_config(arm, robot.controller, source=f"{robot.source}: controller")
 
 
@@ -117,9 +118,11 @@ def cached_package_dir(path: str | Path, report: Report | None = None) -> Path:
     """A description's package in the user cache, generated only when the description or the generator changed.
 
     Keyed by the description's content (its TOML and the URDF it names), the generator
-    version and the generator's own sources, so `simulate` of a description derives once per change.
+    version, the generator's own sources and the registered controllers (one registered from outside
+    flexjoint_gen included), so `simulate` of a description derives once per change.
     """
-    digest = hashlib.sha256(f"{description_digest(path)}|{__version__}|{_generator_digest()}".encode()).hexdigest()
+    key = f"{description_digest(path)}|{__version__}|{_generator_digest()}|{registry_digest()}"
+    digest = hashlib.sha256(key.encode()).hexdigest()
     folder = cache_dir() / "packages" / digest[:16]
     found = [p.parent for p in folder.glob("*/MANIFEST.json")]
     if found:

@@ -8,26 +8,30 @@ below it.  Also: no module over 450 lines, and one atomic writer (toolchain.py).
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "flexjoint_gen"
 GENERATOR = {"description", "symbolic", "laws", "codegen", "pipeline"}
-LEAVES = {"flexjoint_gen", "errors", "resources", "toolchain"}  # "flexjoint_gen": the package's __version__
+# "flexjoint_gen": the package's __version__; "controllers": the registry and the [controller] schema
+LEAVES = {"flexjoint_gen", "errors", "resources", "toolchain", "controllers"}
 # stage -> the stages it may import (besides itself, its own folder)
 ALLOWED = {
     "errors": set(),
     "resources": set(),
     "toolchain": {"errors"},
+    "controllers": {"errors"},  # the registry and the [controller] schema: a leaf, no law (laws/ has those)
     "description": {"errors", "toolchain"},
     "symbolic": {"description", "errors"},
-    "laws": {"errors", "description.controller_table"},
-    "codegen": {"laws", "symbolic", "description", "errors", "resources", "toolchain", "flexjoint_gen"},
+    "laws": {"errors", "controllers"},
+    "codegen": {"laws", "symbolic", "description", "controllers", "errors", "resources", "toolchain",
+                "flexjoint_gen"},
     "pipeline": GENERATOR | LEAVES,
-    "plotting": {"errors"},
-    "runtime": {"errors", "toolchain", "plotting", "description.controller_table"},
-    "study": {"pipeline", "runtime", "plotting", "description.controller_table", "errors", "toolchain"},
+    "plotting": {"errors", "controllers"},
+    "runtime": {"errors", "toolchain", "plotting", "controllers"},
+    "study": {"pipeline", "runtime", "plotting", "controllers", "errors", "toolchain"},
     "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study"},
     "flexjoint_gen": set(),  # the package __init__: lazy entry points only (importlib strings)
 }
@@ -99,7 +103,8 @@ def test_the_rule_catches_a_back_edge():
     assert not allowed("flexjoint_gen.runtime.config", "flexjoint_gen.description.chain")
     assert not allowed("flexjoint_gen.symbolic.regressor", "flexjoint_gen.laws.context")
     assert not allowed("flexjoint_gen.codegen.writer", "flexjoint_gen.runtime.package")
-    assert allowed("flexjoint_gen.runtime.config", "flexjoint_gen.description.controller_table")
+    assert allowed("flexjoint_gen.runtime.config", "flexjoint_gen.controllers.schema")
+    assert not allowed("flexjoint_gen.controllers.registry", "flexjoint_gen.laws.controller")
     inner = [m for _, m in imported_modules(PACKAGE / "runtime" / "result.py")]
     assert "flexjoint_gen.plotting" in inner  # imported inside SimulationResult.plot
 
@@ -116,3 +121,78 @@ def test_one_atomic_writer():
                  for k, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
                  if any(word in line for word in ("os.replace(", "os.rename(", "mkdtemp(", "mkstemp("))]
     assert not offenders, f"write through toolchain.write_atomically instead: {', '.join(offenders)}"
+
+
+ROOT = PACKAGE.parent
+SHIPPED_CONTROLLERS = ("adaptive", "pd_gravity", "singular_perturbation", "backstepping")  # "known" is a table key too
+
+
+def _docstrings(tree: ast.AST) -> set[int]:
+    """ids of the string constants that are docstrings (module, class, function)."""
+    ids = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                ids.add(id(first.value))
+    return ids
+
+
+@pytest.mark.parametrize("path", [p for p in modules() if "controllers" not in p.parts],
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_controllers_are_named_only_in_their_modules(path):
+    """No code outside controllers/ names a controller: it iterates the registry (docstrings may name them)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    docs = _docstrings(tree)
+    found = [f"line {node.lineno}: {node.value!r}" for node in ast.walk(tree)
+             if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docs
+             and node.value in SHIPPED_CONTROLLERS]
+    assert not found, f"use the registry (flexjoint_gen.controllers) instead: {', '.join(found)}"
+
+
+def test_templates_name_no_controller():
+    found = [f"{p.name}: {name}" for p in sorted((ROOT / "templates").glob("*.j2"))
+             for name in SHIPPED_CONTROLLERS if f'"{name}"' in p.read_text(encoding="utf-8")]
+    assert not found, f"render the names from the registry: {', '.join(found)}"
+
+
+# files the repository does not have, cited by earlier drafts
+MISSING_SOURCES = re.compile(r"\bERRATA\b|\bpaper\.md\b|\bDESIGN(\.md)?\b")
+# a repository path in prose: folder/name.ext under one of the repository's folders (a path inside
+# flexjoint_gen/ may omit "flexjoint_gen/"); other trees (pybullet/, a generated package's c/) are not ours
+FOLDERS = {p.name for p in ROOT.iterdir() if p.is_dir() and not p.name.startswith(".")} | \
+    {p.name for p in PACKAGE.iterdir() if p.is_dir() and not p.name.startswith("_")}
+CITED_PATH = re.compile(r"(?<![\w./<{-])((?:[\w-]+/)+[\w.-]+\.(?:md|py|toml|j2|c|h|urdf|csv))(?![\w-]|\.\w)")
+
+
+def _prose_files() -> list[Path]:
+    """Where docstrings, comments and docs live: sources, templates, benchmarks, descriptions, docs."""
+    files = [*modules(), *sorted((ROOT / "templates").glob("*.j2")), *sorted((ROOT / "bench").glob("*.py")),
+             *sorted((ROOT / "robots").glob("*.toml")), *sorted((ROOT / "docs").glob("*.md")), ROOT / "README.md",
+             *sorted((ROOT / "examples").glob("*.*"))]
+    return [p for p in files if p.is_file()]
+
+
+def _exists(cited: str) -> bool:
+    """True for a file the repository has, or a path that is not the repository's (or a user's own, my_*)."""
+    if cited.split("/")[0] not in FOLDERS or "my_" in cited:
+        return True
+    return any((base / cited).exists() for base in (ROOT, PACKAGE, ROOT / "docs"))
+
+
+@pytest.mark.parametrize("path", _prose_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_reference_to_a_missing_file(path):
+    """Docs, docstrings and comments cite only files the repository has (the paper by title and equation)."""
+    bad = []
+    for k, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        bad += [f"line {k}: {m.group(0)!r}" for m in MISSING_SOURCES.finditer(line)]
+        bad += [f"line {k}: {m.group(1)} (no such file)" for m in CITED_PATH.finditer(line)
+                if not _exists(m.group(1))]
+    assert not bad, f"{path.relative_to(ROOT)}: " + "; ".join(bad)
+
+
+def test_the_missing_file_check_catches_one():
+    assert MISSING_SOURCES.search("the corrected spec (ERRATA 3)")
+    assert [m.group(1) for m in CITED_PATH.finditer("see docs/nowhere.md and laws/controller.py")] == \
+        ["docs/nowhere.md", "laws/controller.py"]
+    assert not _exists("docs/nowhere.md") and _exists("laws/controller.py") and _exists("pybullet/a1/a1.urdf")

@@ -1,4 +1,4 @@
-"""The paper's Lyapunov identities (eqs 49 and 54, ERRATA 4-5), checked on the generated code.
+"""The paper's Lyapunov identities (eqs 49 and 54), checked on the generated code.
 
 Stage 1 applied to the plant eqs 1-2:   V_a'  = -s^T k_d1 s - s_m^T k_d2 s_m - s^T F_l s      (eq 49)
 Stage 2 on the reduced model eq 22:      Vbar_a' = -s^T k_D s - s^T (D_m e_m'' - lambda) - s^T F_l s   (eq 54)

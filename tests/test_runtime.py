@@ -242,7 +242,7 @@ def test_user_callable_reference(single):
 @pytest.mark.parametrize("name", ["single_link", "planar_2r"])
 def test_robot_scaled_defaults_keep_a_new_description_bounded(name):
     """Without a [controller] table the defaults (config.default_gains, default_sampling_time) are stable."""
-    from flexjoint_gen.description.controller_table import default_sampling_time
+    from flexjoint_gen.controllers import default_sampling_time
     from flexjoint_gen.runtime.cases import reference
     from flexjoint_gen.runtime.config import arm_data, controller_config
 

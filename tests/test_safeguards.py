@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import assert_close, generated
 
-from flexjoint_gen.description.controller_table import safeguard_set
+from flexjoint_gen.controllers import safeguard_set
 from flexjoint_gen.errors import ConfigError
 from flexjoint_gen.runtime import SimulationDiverged, simulate
 from flexjoint_gen.runtime.cases import reference

@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from .. import __version__
-from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
+from ..controllers import DEFAULT, SWITCHING_RULES, names
 from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: flexjoint-gen simulate robots/single_link.toml --case tracking -o out/tracking")
     p.add_argument("robot", help="robot description TOML")
     p.add_argument("--case", choices=CASES, default="regulation")
-    p.add_argument("--controller", choices=CONTROLLERS, default="adaptive")
+    p.add_argument("--controller", choices=names(), default=DEFAULT)
     p.add_argument("--switching", choices=SWITCHING_RULES, default=None, help="default: the description's")
     p.add_argument("--t-end", type=float, default=20.0, help="simulated seconds (default 20)")
     p.add_argument("--Ts", type=float, default=None, help="sampling time in s (default: description, else 0.01)")

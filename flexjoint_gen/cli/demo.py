@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from ..codegen.writer import write_package
+from ..controllers import DEFAULT, PAPER
 from ..pipeline import generate
 from ..resources import robots_dir
 from ..runtime.cases import reference
@@ -23,7 +24,6 @@ from .generate import stage_printer
 from .simulate import write_simulation
 
 RUNS = (("regulation", 20.0), ("tracking", 20.0), ("tracking", 60.0))
-CONTROLLERS = ("adaptive", "known", "pd_gravity")
 COLUMNS = ("final_error", "itae", "rms_error", "max_abs_torque", "max_deflection", "stage_switches")
 
 
@@ -36,12 +36,12 @@ def run(out: Path, quiet: bool = False) -> list[dict]:
     pkg = load_package(target)
     rows = []
     for case, t_end in RUNS:
-        for controller in CONTROLLERS:
+        for controller in PAPER:
             try:
                 res = simulate(pkg, reference(case, 1, t_end), controller=controller, t_end=t_end, progress=False)
             except SimulationDiverged as exc:
                 res = exc.result
-            if controller == "adaptive" and t_end == 20.0:
+            if controller == DEFAULT and t_end == 20.0:
                 write_simulation(res, case, out / case)
             rows.append(res.metrics | {"case": case, "t_end": t_end, "controller": controller})
     return rows

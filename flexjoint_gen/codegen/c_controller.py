@@ -1,7 +1,7 @@
 """Stage 4 (codegen): the sampled controller as a plain C struct, `c/<robot>_controller.{h,c}`.
 
     <robot>_controller_t c;
-    <robot>_controller_init(&c);                       /* adaptive, the description's settings */
+    <robot>_controller_init(&c);                       /* the default controller, the description's settings */
     <robot>_controller_step(&c, y, ref, tau);          /* one sample; 0 on success */
 
 The struct holds the state z, the settings theta (both laid out as the kind's step
@@ -39,12 +39,13 @@ def _size(fields: list) -> int:
 
 
 def _layout_macros(up: str, step: dict) -> list[str]:
-    """Sizes and field offsets: unprefixed for the two-stage layout (adaptive, known, pd_gravity),
-    `<ROBOT>_<KIND>_...` for each controller with a layout of its own."""
-    lines = [f"#define {up}_NZ_ADAPTIVE {_size(step['state']['adaptive'])}",
-             *_offsets(step["state"]["adaptive"], f"{up}_Z"), *_offsets(step["settings"]["adaptive"], f"{up}_THETA")]
+    """Sizes and field offsets: unprefixed for the first registered controller's layout (adaptive's, which
+    known and pd_gravity share), `<ROBOT>_<KIND>_...` for each controller with a layout of its own."""
+    first = step["controllers"][0]
+    lines = [f"#define {up}_NZ_{first.upper()} {_size(step['state'][first])}",
+             *_offsets(step["state"][first], f"{up}_Z"), *_offsets(step["settings"][first], f"{up}_THETA")]
     for kind in step["controllers"]:
-        if step["state"][kind] != step["state"]["adaptive"]:
+        if step["state"][kind] != step["state"][first] or step["settings"][kind] != step["settings"][first]:
             lines += ["", f"#define {up}_NZ_{kind.upper()} {_size(step['state'][kind])}",
                       *_offsets(step["state"][kind], f"{up}_{kind.upper()}_Z"),
                       *_offsets(step["settings"][kind], f"{up}_{kind.upper()}_THETA")]
@@ -80,7 +81,8 @@ def controller_header(robot: str, n: int, controller: dict) -> str:
         f"  casadi_int iw[{up}_CONTROLLER_SZ_IW + 1];",
         f"  casadi_real w[{up}_CONTROLLER_SZ_W + 1];",
         f"}} {robot}_controller_t;", "",
-        f"/* The description's settings and initial state for `kind` (adaptive: {robot}_controller_init). */",
+        f"/* The description's settings and initial state for `kind` ({step['default']}: "
+        f"{robot}_controller_init). */",
         f"void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_kind kind);",
         f"void {robot}_controller_init({robot}_controller_t *c);",
         "/* One sample: y = [q, q', q_m, q_m'] (4n), ref = [q_d, q_d', q_d'', q_d''', q_d''''] (5n) -> tau (n).",
@@ -131,8 +133,8 @@ def controller_source(robot: str, controller: dict, plant: dict, inputs: list[st
 
 void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_kind kind) {{
 {inits}
-  const double *z0 = z_adaptive, *theta0 = theta_adaptive;
-  int nz = {len(states["adaptive"])}, ntheta = {len(settings["adaptive"])};
+  const double *z0 = z_{kinds[0]}, *theta0 = theta_{kinds[0]};
+  int nz = {len(states[kinds[0]])}, ntheta = {len(settings[kinds[0]])};
 {picks}
   memset(c, 0, sizeof *c);
   c->kind = kind;
@@ -142,7 +144,7 @@ void {robot}_controller_init_kind({robot}_controller_t *c, {robot}_controller_ki
 }}
 
 void {robot}_controller_init({robot}_controller_t *c) {{
-  {robot}_controller_init_kind(c, {up}_ADAPTIVE);
+  {robot}_controller_init_kind(c, {up}_{step["default"].upper()});
 }}
 
 int {robot}_controller_step({robot}_controller_t *c, const double *y, const double *ref, double *tau) {{

@@ -62,19 +62,19 @@ def c_functions(context: LawContext, functions: dict[str, ca.Function]) -> dict[
 
 
 def c_export_files(functions: dict[str, ca.Function], robot_name: str,
-                   controller: dict | None = None) -> dict[str, str]:
+                   controller: dict | None = None, plant: dict | None = None) -> dict[str, str]:
     """The files of `c/` for these Functions, keyed by path relative to the package directory.
 
     With `controller` (model.json's "controller": resolved settings and the step layout) also
-    `c/<robot>_controller.{h,c}`, the whole sampled controller as a C struct (c_controller.py).
+    `c/<robot>_controller.{h,c}`, the whole sampled controller as a C struct (c_controller.py), with
+    `plant` (the description's true P and K) for its `<robot>_plant_parameters`.
     """
     files = {f"{C_DIR}/{name}": text for name, text in casadi_sources(functions, robot_name).items()}
     if controller is not None:
         step = functions[f"{robot_name}_{controller['step']['controllers'][0]}_step"]
-        init = controller["initial_state"]["known"]  # the baselines' z holds the true P and K
-        plant = {"P": init["P_hat"], "K": init["Kl_hat"], "Dm": controller["settings"]["Dm"],
-                 "Bm": controller["settings"]["Bm"]}
-        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, plant, step, C_DIR)
+        truth = {"P": [float(v) for v in plant["P"]], "K": [float(v) for v in plant["K"]],
+                 "Dm": controller["settings"]["Dm"], "Bm": controller["settings"]["Bm"]}
+        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, truth, step, C_DIR)
     sources = sorted((path for path in files if path.endswith(".c")), key=lambda path: (-len(files[path]), path))
     files[f"{C_DIR}/Makefile"] = makefile(robot_name, [Path(path).name for path in sources])
     files[f"{C_DIR}/README.md"] = readme(functions, robot_name)

@@ -15,9 +15,8 @@ import jinja2
 import numpy as np
 
 from .. import __version__
+from ..controllers import SWITCHING_RULES, ControllerConfig, specs, zero_allowed
 from ..description import Robot
-from ..description.controller_table import CONTROLLERS, PREFIX, SWITCHING_RULES, ControllerConfig, zero_allowed
-from ..laws import setting_fields, state_fields
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
@@ -49,22 +48,24 @@ def controller_description(model: RegressorModel, controller: ControllerConfig) 
     order of its theta's and z's fields), so every user packs them alike.
     theta's torque_limit is null where the joint has no limit (+inf wherever it is packed)."""
     robot, n, r = model.robot, model.robot.n_joints, len(model.base.names)
+    layouts = {s.name: (s.state_fields(n, r), s.setting_fields(n, r)) for s in specs()}
     settings = controller.settings(robot.flexibility("motor_inertia"), robot.flexibility("motor_damping"),
                                    torque_limit=[j.torque_limit for j in robot.joints])
     return {"table": controller.to_table(), "automatic": list(controller.automatic),
             "settings": {k: [_json_float(x) for x in v] for k, v in settings.items()},
-            "initial_state": {name: {k: [float(x) for x in state.initial_state()[k]]
-                                     for k, _ in state_fields(n, r, name)}
+            "initial_state": {name: {k: [float(x) for x in state.initial_state()[k]] for k, _ in layouts[name][0]}
                               for name, state in _per_controller(controller, model).items()},
-            "step": {"controllers": list(CONTROLLERS), "switching_rules": list(SWITCHING_RULES), "prefixes": PREFIX,
-                     "state": {c: [[name, size] for name, size in state_fields(n, r, c)] for c in CONTROLLERS},
-                     "settings": {c: [[name, size] for name, size in setting_fields(n, r, c)] for c in CONTROLLERS}}}
+            "step": {"controllers": list(layouts), "default": controller.default,
+                     "staged": [s.name for s in specs() if s.stages], "switching_rules": list(SWITCHING_RULES),
+                     "prefixes": {s.name: s.prefix for s in specs() if s.prefix},
+                     "state": {c: [[name, size] for name, size in state] for c, (state, _) in layouts.items()},
+                     "settings": {c: [[name, size] for name, size in theta] for c, (_, theta) in layouts.items()}}}
 
 
 def _per_controller(controller: ControllerConfig, model: RegressorModel) -> dict[str, ControllerConfig]:
     """Each controller's settings with the description's values as the true plant."""
     p, k = model.base.values, model.robot.flexibility("stiffness")
-    return {name: controller.for_controller(name, p, k) for name in CONTROLLERS}
+    return {s.name: controller.for_controller(s.name, p, k) for s in specs()}
 
 
 def model_description(model: RegressorModel, sources: list[FunctionSource], controller: ControllerConfig) -> dict:
@@ -118,6 +119,9 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "joint_types": _tuple([j.kind for j in robot.joints]),
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
         "zero_allowed_rules": _tuple(list(zero_allowed())),
+        "default_controller": controller.default,
+        "other_controllers": [s.name for s in specs() if s.name != controller.default],
+        "ruled": [(s.name, next(iter(s.rules))) for s in specs() if s.rules],
     }
     files = {}
     for template in ("__init__.py", "functions.py", "controller.py", "compiled.py", "README.md"):

@@ -5,8 +5,8 @@
 
 Nothing from a description is evaluated as code; every number is checked
 (finite, physical) and every problem is reported as `file: field: rule`
-(problems.py).  The `[controller]` table's schema (controller_table.py) lives
-here too: the generator and the runtime both read it.
+(problems.py).  A Robot keeps its `[controller]` table as written: its schema is
+controllers/'s (schema.py), which the generator and the runtime both read.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..errors import DescriptionError
 from .chain import load_urdf_description
+from .urdf import read_urdf
 from .model import FLEX_FIELDS, JOINT_FIELDS, LINK_FIELDS, Body, Joint, Robot
 from .tables import load_table_description
 
@@ -57,6 +58,19 @@ def description_digest(path: str | Path) -> str:
     return h.hexdigest()
 
 
+def _urdf_hint(path: Path) -> str:
+    """A command that writes a description of the URDF's chain to its first leaf (the others listed)."""
+    try:
+        tree = read_urdf(path)
+    except DescriptionError:
+        return f"run `flexjoint-gen inspect {path}` to see what is wrong with it"
+    tips = [leaf for leaf in tree.leaves(tree.root_link) if leaf != tree.root_link]
+    if not tips:
+        return f"it has no link below its root {tree.root_link}: nothing moves"
+    others = f" (other leaf links: {', '.join(tips[1:])})" if len(tips) > 1 else ""
+    return f"run `flexjoint-gen inspect {path} --tip {tips[0]} --write {tree.name}.toml`{others}"
+
+
 def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:
     try:
         raw_bytes = path.read_bytes()
@@ -66,6 +80,6 @@ def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:
         return tomllib.loads(raw_bytes.decode("utf-8")), raw_bytes
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         if path.suffix.lower() in (".urdf", ".xml") or raw_bytes.lstrip()[:1] == b"<":
-            raise DescriptionError([f"{label}: this looks like a URDF, not a robot description TOML: run "
-                                    f"`flexjoint-gen inspect {path} --write ROBOT.toml`"]) from None
+            raise DescriptionError([f"{label}: this looks like a URDF, not a robot description TOML: "
+                                    f"{_urdf_hint(path)}"]) from None
         raise DescriptionError([f"{label}: not valid TOML ({exc})"]) from None

@@ -6,7 +6,7 @@ parent body's frame, a unit axis in its own frame (a revolute joint turns about
 it by q, a prismatic one slides along it by q), and the body it moves, whose
 frame is the joint frame.  DH and modified-DH tables (tables.py) and URDF chains (chain.py) are
 converted to that form on load, so the rest of the pipeline sees one
-convention.  Each joint also carries the flexible-joint data of ERRATA
+convention.  Each joint also carries the flexible-joint data of eqs
 section 1: stiffness K, motor inertia D_m, motor damping B_m and link viscous
 damping F_l (eqs 1-2).
 """
@@ -65,7 +65,7 @@ class Joint:
 
 @dataclass(frozen=True)
 class Robot:
-    """A validated serial flexible-joint arm (ERRATA section 1)."""
+    """A validated serial flexible-joint arm (the plant of eqs 1-2)."""
 
     name: str
     joints: tuple[Joint, ...]

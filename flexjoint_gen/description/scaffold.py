@@ -21,7 +21,7 @@ from .model import LINK_FIELDS
 LINK_LENGTH = 0.3  # m, each placeholder rod
 LINK_MASS = 1.0  # kg
 FLEX_PLACEHOLDERS = {"stiffness": 100.0, "motor_inertia": 0.05, "motor_damping": 0.05, "link_damping": 0.1}
-FLEX_COMMENTS = {  # unit, meaning (ERRATA section 1) and rule of each flexibility field
+FLEX_COMMENTS = {  # unit, meaning (eqs 1-2) and rule of each flexibility field
     "stiffness": "N m/rad, joint spring K between motor and link (> 0)",
     "motor_inertia": "kg m^2, rotor inertia reflected to the link side, D_m (> 0)",
     "motor_damping": "N m s/rad, motor-side viscous friction B_m (>= 0)",

@@ -3,19 +3,20 @@
     <robot>_<controller>_step(y, ref, z, theta) -> (tau, z_next, stage, qmd, s, sm)
 
 y = [q, q', q_m, q_m'] are the measurements at t_k, ref = [q_d, q_d', q_d'',
-q_d''', q_d''''] the reference at t_k, z the controller state (`state_fields`)
-and theta the settings (`setting_fields`: gains, eps, mu, Ts, K^ floor, the
-switching rule, torque limits); tau is held over [t_k, t_k + Ts).  This is the digital
+q_d''', q_d''''] the reference at t_k, z the controller state and theta the
+settings (gains, eps, mu, Ts, K^ floor, the switching rule, torque limits), laid out
+by the controller's spec (controllers/two_stage.py); tau is held over [t_k, t_k + Ts).  This is the digital
 controller of the paper's section 4, once, for every user of the package
 (the runtime, `Controller`, the C struct):
 
 * stage choice: stage 1 when ||s_m||^2 > eps (eq 33); the hysteresis rule
   returns to stage 1 only above eps_hi; the blend rule (beyond the paper)
-  weights stage 1 by sigma rising from 0 at eps to 1 at eps_hi;
+  weights stage 1 by w_1 rising from 0 at eps to 1 at eps_hi (`blend_weight`; not the
+  sigma of the sigma-modification safeguard);
 * tau from eq 36 (stage 1) or eq 40 (stage 2); the stage-1 division is only
-  formed with a denominator > eps (ERRATA section 6);
+  formed with a denominator > eps (the paper's eq 36 divides by ||s_m||^2 unguarded);
 * forward-Euler update of the estimates at the sample rate, eqs 38 / 41:
-  P_E^_{k+1} = P_E^_k + Ts P_E^'_k, then K^ >= K floor (ERRATA 3);
+  P_E^_{k+1} = P_E^_k + Ts P_E^'_k, then K^ >= K floor (beyond the paper: eq 34 divides by K_l^);
 * xi_{k+1} = xi_k + Ts (s_k - s_m,k) (eq 16);
 * actuator limits: the torque is clipped to |tau_i| <= theta["torque_limit"]_i
   (the description's `torque_limit`, +inf where none is given), for every
@@ -24,48 +25,26 @@ controller of the paper's section 4, once, for every user of the package
 
 `known` is the same loop with the true P and K (held in z, never adapted);
 `pd_gravity` is the motor PD baseline with gravity compensation.  The switching-free
-controllers (`singular_perturbation`, `backstepping`) are in switching_free.py, with their
-own z and theta layouts; `state_fields(n, r, controller)` and `setting_fields` give each one's.
+controllers are in switching_free.py.  Each spec of controllers/ names its step here
+(`law = "flexjoint_gen.laws.controller:adaptive_step"`); `build_functions` builds every registered one.
 """
 
 from __future__ import annotations
 
 import casadi as ca
 
-from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
-from . import switching_free
+from ..controllers import ControllerSpec
 from .context import SX, LawContext
 from .rigid import gravity_terms
-from .sample import Fields, Sample, saturate
+from .sample import Sample, saturate
 from .two_stage import Signals, extended_regressor_term, signals, stage1_torque, stage2_torque
-
-__all__ = ["CONTROLLERS", "SWITCHING_RULES", "STEPS", "saturate", "state_fields",
-           "setting_fields"]  # theta["rule"]: index
-
-
-def state_fields(n: int, r: int, controller: str = "adaptive") -> Fields:
-    """Layout of z.  Two-stage controllers: the integral xi, the estimates, the stage of the previous sample."""
-    if controller in switching_free.SWITCHING_FREE:
-        return switching_free.state_fields(controller, n, r)
-    return (("xi", n), ("P_hat", r), ("Kl_hat", n), ("Km_hat", n), ("stage", 1))
-
-
-def setting_fields(n: int, r: int, controller: str = "adaptive") -> Fields:
-    """Layout of theta: everything the controller needs besides y, ref and z."""
-    if controller in switching_free.SWITCHING_FREE:
-        return switching_free.setting_fields(controller, n, r)
-    return (("Dm", n), ("Bm", n), ("kv1", n), ("kv2", n), ("kd1", n), ("kd2", n), ("kD", n),
-            ("Gamma", r + 2 * n), ("Lambda", r), ("mu_min", n), ("mu_max", n), ("pd_kp", n), ("pd_kd", n),
-            ("eps", 1), ("eps_hi", 1), ("Ts", 1), ("K_floor", n), ("torque_limit", n), ("rule", 1),
-            ("xi_freeze", 1), ("box", 1), ("P_initial", r), ("P_scale", r), ("K_initial", n), ("gain_cap", 1),
-            ("sigma", 1))
 
 
 class _Sample(Sample):
     """The symbolic inputs of one two-stage step, split into named fields."""
 
-    def __init__(self, ctx: LawContext):
-        super().__init__(ctx, state_fields(ctx.n, ctx.r), setting_fields(ctx.n, ctx.r))
+    def __init__(self, ctx: LawContext, controller: ControllerSpec):
+        super().__init__(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r))
 
     def signals(self, ctx: LawContext) -> Signals:
         z, th = self.z, self.theta
@@ -102,9 +81,10 @@ def blend_weight(norm2: SX, eps: SX, eps_hi: SX) -> SX:
 
 
 def project_estimates(th: dict[str, SX], p: SX, kl: SX, km: SX) -> list[SX]:
-    """After the Euler step: K^ >= K floor (ERRATA 3); with the estimate_box safeguard (box > 0) the
-    projection onto the box P^(0) +- box P_scale, K^(0) / (1 + box) .. K^(0) (1 + box) around the initial
-    estimates (theta's P_initial, K_initial: the description's values unless the user gives others).
+    """After the Euler step: K^ >= K floor (eq 34 divides by K_l^, so K^ stays > 0); with the estimate_box
+    safeguard (box > 0) the projection onto the box P^(0) +- box P_scale, K^(0) / (1 + box) .. K^(0) (1 + box)
+    around the initial estimates (theta's P_initial, K_initial: the description's values unless the user
+    gives others).
 
     The projection of the Euler-updated estimate onto a convex set containing the truth never
     increases the distance to it, so the Lyapunov terms of the estimation errors keep their sign.
@@ -127,45 +107,45 @@ def sigma_modification(th: dict[str, SX], pe: SX) -> SX:
     return th["sigma"] * (th["Gamma"] > 0) * (pe - initial)
 
 
-def adaptive_step(ctx: LawContext) -> ca.Function:
+def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """The two-stage adaptive controller (eqs 33-41) with the switching rule theta["rule"]."""
-    sample = _Sample(ctx)
+    sample = _Sample(ctx, controller)
     z, th = sample.z, sample.theta
     sig = sample.signals(ctx)
     norm2 = ca.dot(sig.sm, sig.sm)
     hysteresis, blend = th["rule"] == 1, th["rule"] == 2
     threshold = ca.if_else(ca.logic_and(hysteresis, z["stage"] > 1.5), th["eps_hi"], th["eps"])
     first = norm2 > threshold
-    sigma = ca.if_else(first, ca.if_else(blend, blend_weight(norm2, th["eps"], th["eps_hi"]), 1), 0)
+    w1 = ca.if_else(first, ca.if_else(blend, blend_weight(norm2, th["eps"], th["eps_hi"]), 1), 0)
     tau1, tau2 = _two_stage_torques(sample, sig, first, z["Kl_hat"], z["Km_hat"])
     rate1 = th["Gamma"] * extended_regressor_term(sig, z["xi"])
     rate2 = ca.vertcat(th["Lambda"] * (sig.ybar.T @ sig.s), SX.zeros(2 * ctx.n))
-    tau = ca.if_else(blend, sigma * tau1 + (1 - sigma) * tau2, ca.if_else(first, tau1, tau2))
-    rate = ca.if_else(blend, sigma * rate1 + (1 - sigma) * rate2, ca.if_else(first, rate1, rate2))
+    tau = ca.if_else(blend, w1 * tau1 + (1 - w1) * tau2, ca.if_else(first, tau1, tau2))
+    rate = ca.if_else(blend, w1 * rate1 + (1 - w1) * rate2, ca.if_else(first, rate1, rate2))
     pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"])
     pe = pe + th["Ts"] * (rate - sigma_modification(th, pe))
     r, n = ctx.r, ctx.n
     estimates = project_estimates(th, pe[:r], pe[r:r + n], pe[r + n:])
-    stage = ca.if_else(blend, 2 - sigma, ca.if_else(first, 1, 2))  # the blend logs 2 - sigma
-    return ctx.fn("adaptive_step", sample.inputs, sample.outputs(tau, sig, estimates, stage, sig.qmd))
+    stage = ca.if_else(blend, 2 - w1, ca.if_else(first, 1, 2))  # the blend logs 2 - w_1
+    return ctx.fn(f"{controller.name}_step", sample.inputs, sample.outputs(tau, sig, estimates, stage, sig.qmd))
 
 
-def known_step(ctx: LawContext) -> ca.Function:
+def known_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """Eqs 19/30 with the true P and K (z holds them, unchanged), switched on ||s_m||^2 > eps."""
-    sample = _Sample(ctx)
+    sample = _Sample(ctx, controller)
     z, th = sample.z, sample.theta
     sig = sample.signals(ctx)
     first = ca.dot(sig.sm, sig.sm) > th["eps"]
     tau1, tau2 = _two_stage_torques(sample, sig, first, z["Kl_hat"], z["Kl_hat"])
     stage = ca.if_else(first, 1, 2)
     estimates = [z["P_hat"], z["Kl_hat"], z["Km_hat"]]
-    return ctx.fn("known_step", sample.inputs,
+    return ctx.fn(f"{controller.name}_step", sample.inputs,
                   sample.outputs(ca.if_else(first, tau1, tau2), sig, estimates, stage, sig.qmd))
 
 
-def pd_gravity_step(ctx: LawContext) -> ca.Function:
+def pd_gravity_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """Motor PD with gravity compensation: q_md = q_d + K^-1 G(q_d), tau = G(q_d) + k_p e_m + k_d e_m'."""
-    sample = _Sample(ctx)
+    sample = _Sample(ctx, controller)
     z, th = sample.z, sample.theta
     n = ctx.n
     y, qd, dqd = sample.inputs["y"], sample.ref["qd"], sample.ref["dqd"]
@@ -176,8 +156,5 @@ def pd_gravity_step(ctx: LawContext) -> ca.Function:
     sig = Signals(q, dq, qm, dqm, (dqd - dq) + th["kv1"] * (qd - q), (dqd - dqm) + th["kv2"] * (qmd - qm),
                   SX.zeros(n), SX.zeros(n), SX.zeros(n, ctx.r), SX.zeros(n), qmd)
     estimates = [z["P_hat"], z["Kl_hat"], z["Km_hat"]]
-    return ctx.fn("pd_gravity_step", sample.inputs, sample.outputs(tau, sig, estimates, SX(0), qmd))
+    return ctx.fn(f"{controller.name}_step", sample.inputs, sample.outputs(tau, sig, estimates, SX(0), qmd))
 
-
-STEPS = (adaptive_step, known_step, pd_gravity_step, switching_free.singular_perturbation_step,
-         switching_free.backstepping_step)

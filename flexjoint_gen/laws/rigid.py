@@ -84,7 +84,8 @@ def inertia(ctx: LawContext) -> ca.Function:
 
 
 def coriolis(ctx: LawContext) -> ca.Function:
-    """C(q, q') with property P2 (ERRATA 1): d(Y P)/dq'_ref - F_l; G and D q''_ref do not depend on q'_ref."""
+    """C(q, q') with property P2 (D' - 2C skew-symmetric): d(Y P)/dq'_ref - F_l; G and D q''_ref do not depend
+    on q'_ref."""
     i = {"q": ctx.vec("q"), "dq": ctx.vec("dq"), "P": ctx.vec("P", ctx.r)}
     c = linear_part(ctx, i["q"], i["dq"], i["P"], "dq_ref")
     friction = linear_part(ctx, i["q"], SX.zeros(ctx.n), i["P"], "dq_ref")  # F_l: C(q, 0) = 0

@@ -4,7 +4,7 @@
 
 y = [q, q', q_m, q_m'] are the measurements at t_k, ref = [q_d, q_d', q_d'', q_d''', q_d''''] the
 reference at t_k, z the controller's state and theta its settings, each laid out by the
-controller's own fields (controller.py: `state_fields`, `setting_fields`).
+controller's own fields (its spec in controllers/: `state_fields`, `setting_fields`).
 """
 
 from __future__ import annotations

@@ -2,14 +2,15 @@
 
     <robot>_singular_perturbation_step, <robot>_backstepping_step (y, ref, z, theta) -> (tau, z_next, stage, qmd, s, sm)
 
-Same signature as the two-stage steps (controller.py), with their own z and theta layouts
-(`state_fields`, `setting_fields`).  Neither divides by a signal or switches (stage is 0).
+Same signature as the two-stage steps (controller.py), with their own z and theta layouts (their
+specs: controllers/singular_perturbation.py, controllers/backstepping.py).  Neither divides by a
+signal or switches (stage is 0).
 Laws, gain rules, Lyapunov function: docs/method.md, "Switching-free controllers".
 
 * singular_perturbation: Spong's composite law (the slow rigid adaptive law on the reduced
   model q_m ~ q plus fast damping of the deflection rate) with the desired deflection of eq 34
   fed forward; gains scheduled on the estimate K^ through the spring mode w_f.
-* backstepping: q_m* = q + theta^ o (Ybar P^ + k s) with theta^ estimating K^-1 (linear in the
+* backstepping: q_m* = q + Kinv^ o (Ybar P^ + k s) with Kinv^ estimating K^-1 (linear in the
   unknowns, Lozano and Brogliato 1992), the deflection passed through a second-order command
   filter (dynamic surface control, so no q'' or q''' is needed), the motor loop on z = q_m - q - d_c.
 
@@ -23,34 +24,14 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..description.controller_table import SWITCHING_FREE, setting_names
+from ..controllers import ControllerSpec
+from ..controllers.switching_free import FILTERS, filter_fields
 from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
 from .rigid import regressor, torque
 from .sample import Sample, saturate, split
 from .two_stage import link_errors, motor_reference
 
-__all__ = ["SWITCHING_FREE", "state_fields", "setting_fields", "singular_perturbation_step", "backstepping_step"]
-
-FILTERS = ("Yw_f", "dqm_f", "tau_f", "w_f")
-
-
-def _filter_fields(n: int, r: int) -> tuple[tuple[str, int], ...]:
-    return (("Yw_f", n * r), ("dqm_f", n), ("tau_f", n), ("w_f", n))
-
-
-def state_fields(controller: str, n: int, r: int) -> tuple[tuple[str, int], ...]:
-    """z of a switching-free controller: its estimates, command filter and identification filters."""
-    if controller == "singular_perturbation":
-        return (("P_hat", r), ("K_hat", n)) + _filter_fields(n, r)
-    return (("P_hat", r), ("Kinv_hat", n), ("Km_hat", n), ("d_c", n), ("v_c", n), ("started", 1)) \
-        + _filter_fields(n, r)
-
-
-def setting_fields(controller: str, n: int, r: int) -> tuple[tuple[str, int], ...]:
-    """theta of a switching-free controller: the arm's numbers, then its rules (switching_free_table.py)."""
-    arm = (("Dm", n), ("Bm", n), ("D0", n), ("tau_ref", n), ("Ts", 1), ("torque_limit", n), ("P_initial", r),
-           ("P_scale", r), ("K_initial", n), ("adapt_mask", r + n))
-    return arm + tuple((name, 1) for name in setting_names(controller))
+__all__ = ["singular_perturbation_step", "backstepping_step"]
 
 
 # ------------------------------------------------------------- projection
@@ -79,7 +60,7 @@ def smooth_projection(estimate: SX, rate: SX, box: Box) -> SX:
 
 def boxes(th: dict[str, SX], box: SX) -> dict[str, Box]:
     """P^ within P^(0) +- box P_scale (layers 2 % of the width), K^ within K^(0) / (1 + box) .. K^(0) (1 + box)
-    and theta^ = 1 / K^ within the inverse (layers 5 % of the face's value: the box is multiplicative)."""
+    and Kinv^ = 1 / K^ within the inverse (layers 5 % of the face's value: the box is multiplicative)."""
     p_lo, p_hi = th["P_initial"] - box * th["P_scale"], th["P_initial"] + box * th["P_scale"]
     k_lo, k_hi = th["K_initial"] / (1 + box), th["K_initial"] * (1 + box)
     return {"P": (p_lo, p_hi, 0.02 * (p_hi - p_lo), 0.02 * (p_hi - p_lo)),
@@ -121,7 +102,7 @@ def _identification_terms(ctx: LawContext) -> Terms:
     i = {"x": ctx.vec("x", 4 * n), "filters": ctx.vec("filters", n * r + 3 * n), "tau": ctx.vec("tau"),
          "P_hat": ctx.vec("P_hat", r), "Dm": ctx.vec("Dm"), "Bm": ctx.vec("Bm"), "lam": SX.sym("lam"),
          "Ts": SX.sym("Ts"), "P_scale": ctx.vec("P_scale", r), "tau_ref": ctx.vec("tau_ref")}
-    f, lam = split(i["filters"], _filter_fields(n, r)), i["lam"]
+    f, lam = split(i["filters"], filter_fields(n, r)), i["lam"]
     q, dq, qm, dqm = split_state(i["x"], n)
     ya, yb = split_regressor(ctx)(q, dq)
     yf = lam * ya - ca.reshape(f["Yw_f"], n, r)  # one filtered matrix, not H Ya and H Yb apart
@@ -179,7 +160,7 @@ def singular_perturbation_torque(ctx: LawContext, x: SX, ref: dict[str, SX], p_h
 def backstepping_gains(th: dict[str, SX]) -> dict[str, SX]:
     """w_1 = min(bandwidth_max, bandwidth_ratio sqrt(K^(0) / D0)): k_v1 = w_1, k = D0 w_1; k_v2 = motor_bandwidth,
     k_r = motor_damping_Ts D_m / Ts, w_c = filter_Ts / Ts, zeta_c = 1; Gamma_P = adaptation P_scale^2 / max tau_ref,
-    Gamma_theta = adaptation / (K^(0)^2 tau_ref), Gamma_K = adaptation K^(0)^2 / tau_ref."""
+    Gamma_Kinv = adaptation / (K^(0)^2 tau_ref), Gamma_K = adaptation K^(0)^2 / tau_ref."""
     k0, ts, g, tau_ref = th["K_initial"], th["Ts"], th["bs_adaptation"], th["tau_ref"]
     w1 = ca.fmin(th["bs_bandwidth_max"], th["bs_bandwidth_ratio"] * ca.sqrt(k0 / th["D0"]))
     w_f = ca.sqrt(k0 * (1 / th["D0"] + 1 / th["Dm"]))  # the spring mode of the initial estimate
@@ -188,12 +169,12 @@ def backstepping_gains(th: dict[str, SX]) -> dict[str, SX]:
     return {"kv1": w1, "k": th["D0"] * w1, "kv2": th["bs_motor_bandwidth"] * ones,
             "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts * alias, "wc": th["bs_filter_Ts"] / ts * ones,
             "zeta": ones, "Gamma_P": g * th["P_scale"] ** 2 / ca.mmax(tau_ref),
-            "Gamma_th": g / (k0 ** 2 * tau_ref), "Gamma_K": g * k0 ** 2 / tau_ref}
+            "Gamma_Kinv": g / (k0 ** 2 * tau_ref), "Gamma_K": g * k0 ** 2 / tau_ref}
 
 
 def backstepping_virtual(ctx: LawContext, x: SX, ref: dict[str, SX], p_hat: SX, kinv_hat: SX,
                          g: dict[str, SX]) -> dict[str, SX]:
-    """u = Ybar P^ + k s, the desired spring torque, and delta* = theta^ o u, the virtual deflection."""
+    """u = Ybar P^ + k s, the desired spring torque, and delta* = Kinv^ o u, the virtual deflection."""
     q, dq, _, _ = split_state(x, ctx.n)
     err = link_errors(q, dq, ref, g["kv1"])
     u = torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + g["k"] * err["s"]
@@ -208,7 +189,7 @@ def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict
         d_c' = v_c,  v_c' = w_c^2 (delta* - d_c) - 2 zeta w_c v_c
         z = q_m - q - d_c,  eta_m = eta + v_c - k_v2 z,  r = q_m' - eta_m
         tau = B_m q_m' + D_m eta_m' + K_m^ o d_c - k_r r,  eta_m' = eta' + v_c' - k_v2 (q_m' - q' - v_c)
-    and the tracking adaptation rates P^' = Gamma_P Ybar^T s, theta^' = Gamma_th u o s, K_m^' = -Gamma_K d_c o r.
+    and the tracking adaptation rates P^' = Gamma_P Ybar^T s, Kinv^' = Gamma_Kinv u o s, K_m^' = -Gamma_K d_c o r.
     """
     q, dq, qm, dqm = split_state(x, ctx.n)
     s, u, delta, dc, vc = virtual["s"], virtual["u"], virtual["delta"], est["d_c"], est["v_c"]
@@ -218,7 +199,7 @@ def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict
     deta_m = virtual["deta"] + dvc - g["kv2"] * (dqm - dq - vc)
     r = dqm - eta_m
     tau = bm * dqm + dm * deta_m + est["Km_hat"] * dc - g["kr"] * r
-    rates = {"P_hat": g["Gamma_P"] * (virtual["ybar"].T @ s), "Kinv_hat": g["Gamma_th"] * u * s,
+    rates = {"P_hat": g["Gamma_P"] * (virtual["ybar"].T @ s), "Kinv_hat": g["Gamma_Kinv"] * u * s,
              "Km_hat": -g["Gamma_K"] * dc * r}
     return {"tau": tau, "dvc": dvc, "z": zm, "r": r, "rates": rates, "chi": dc - delta}
 
@@ -226,8 +207,8 @@ def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict
 # ------------------------------------------------------------- the step Functions
 
 
-def _sample(ctx: LawContext, controller: str) -> Sample:
-    return Sample(ctx, state_fields(controller, ctx.n, ctx.r), setting_fields(controller, ctx.n, ctx.r))
+def _sample(ctx: LawContext, controller: ControllerSpec) -> Sample:
+    return Sample(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r))
 
 
 def _stiffness_composite(w: SX, y: SX, k_hat: SX, th: dict[str, SX]) -> SX:
@@ -235,10 +216,10 @@ def _stiffness_composite(w: SX, y: SX, k_hat: SX, th: dict[str, SX]) -> SX:
     return w * (y - k_hat * w) / (w ** 2 + (0.01 * th["tau_ref"] / k_hat) ** 2)
 
 
-def singular_perturbation_step(ctx: LawContext) -> ca.Function:
+def singular_perturbation_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """One sample of the singular-perturbation composite controller (module docstring)."""
     n, r = ctx.n, ctx.r
-    sample = _sample(ctx, "singular_perturbation")
+    sample = _sample(ctx, controller)
     z, th, x = sample.z, sample.theta, sample.inputs["y"]
     _, _, qm, dqm = split_state(x, n)
     law = singular_perturbation_torque(ctx, x, sample.ref, z["P_hat"], z["K_hat"], th)
@@ -252,15 +233,15 @@ def singular_perturbation_step(ctx: LawContext) -> ca.Function:
     z_next = ca.vertcat(projected_euler(z["P_hat"], rate_p, box["P"], th["Ts"]),
                         projected_euler(z["K_hat"], rate_k, box["K"], th["Ts"]), ident["filters_next"])
     sm = (law["dqmd"] - dqm) + law["kv1"] * (law["qmd"] - qm)
-    return ctx.fn("singular_perturbation_step", sample.inputs,
+    return ctx.fn(f"{controller.name}_step", sample.inputs,
                   {"tau": tau, "z_next": z_next, "stage": SX(0), "qmd": law["qmd"], "s": law["s"], "sm": sm})
 
 
-def backstepping_step(ctx: LawContext) -> ca.Function:
+def backstepping_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """One sample of the adaptive backstepping controller (module docstring); the command filter
     starts at its input (d_c = delta*, v_c = 0) in the first sample."""
     n, r = ctx.n, ctx.r
-    sample = _sample(ctx, "backstepping")
+    sample = _sample(ctx, controller)
     z, th, x = sample.z, sample.theta, sample.inputs["y"]
     q, _, _, dqm = split_state(x, n)
     g = backstepping_gains(th)
@@ -276,15 +257,15 @@ def backstepping_step(ctx: LawContext) -> ca.Function:
     mask_p, mask_k = th["adapt_mask"][:r], th["adapt_mask"][r:]
     rates = law["rates"]
     rate_p = mask_p * (rates["P_hat"] + gc * ident["P_rate"])
-    rate_th = mask_k * (rates["Kinv_hat"] + gc * y * (w - z["Kinv_hat"] * y) / (y ** 2 + tau_k ** 2))
+    rate_kinv = mask_k * (rates["Kinv_hat"] + gc * y * (w - z["Kinv_hat"] * y) / (y ** 2 + tau_k ** 2))
     rate_k = mask_k * (rates["Km_hat"] + gc * _stiffness_composite(w, y, z["Km_hat"], th))
     box = boxes(th, th["bs_box"])
 
     ts = th["Ts"]
     z_next = ca.vertcat(projected_euler(z["P_hat"], rate_p, box["P"], ts),
-                        projected_euler(z["Kinv_hat"], rate_th, box["Kinv"], ts),
+                        projected_euler(z["Kinv_hat"], rate_kinv, box["Kinv"], ts),
                         projected_euler(z["Km_hat"], rate_k, box["K"], ts),
                         filt["d_c"] + ts * filt["v_c"], filt["v_c"] + ts * law["dvc"], SX(1), ident["filters_next"])
-    return ctx.fn("backstepping_step", sample.inputs, {"tau": tau, "z_next": z_next, "stage": SX(0),
-                                                      "qmd": q + virtual["delta"], "s": virtual["s"],
-                                                      "sm": law["r"]})
+    return ctx.fn(f"{controller.name}_step", sample.inputs,
+                  {"tau": tau, "z_next": z_next, "stage": SX(0), "qmd": q + virtual["delta"], "s": virtual["s"],
+                   "sm": law["r"]})

@@ -1,4 +1,4 @@
-"""Stage 3 (laws): eq 34 and the two-stage adaptive controller of ERRATA.md as CasADi Functions.
+"""Stage 3 (laws): eq 34 and the paper's two-stage adaptive controller (eqs 33-41) as CasADi Functions.
 
 * eq 34 and its two time derivatives (P^, K^ held constant; exact forward AD)
 * stage 1: control eq 36, extended adaptation eqs 38-39
@@ -38,7 +38,7 @@ def motor_reference(ctx: LawContext) -> ca.Function:
 
 @dataclass
 class Signals:
-    """The error signals of eqs 7-14 (ERRATA section 2) and Ybar of eq 37."""
+    """The error signals of eqs 7-14 and Ybar of eq 37."""
 
     q: SX
     dq: SX
@@ -113,7 +113,7 @@ def stage1_control(ctx: LawContext) -> ca.Function:
 
 
 def stage1_adaptation(ctx: LawContext) -> ca.Function:
-    """Eq 38: P_E^' = Gamma Y_E^T s_a with Y_E of eq 39 (ERRATA section 4)."""
+    """Eq 38: P_E^' = Gamma Y_E^T s_a with Y_E of eq 39."""
     i = _stage1_inputs(ctx) | {"Gamma": ctx.vec("Gamma", ctx.r + 2 * ctx.n)}
     sig = _estimated_signals(ctx, i)
     return ctx.fn("stage1_adaptation", i, {"dPE_hat": i["Gamma"] * extended_regressor_term(sig, i["xi"])})
@@ -149,7 +149,7 @@ def known_control(ctx: LawContext) -> ca.Function:
     sig = signals(ctx, i["x"], ref, i["P"], i["K"], i["kv1"], i["kv2"])
     norm2 = ca.dot(sig.sm, sig.sm)
     first = norm2 > i["eps"]
-    # the stage-1 division is only formed with a denominator > eps (ERRATA section 6)
+    # the stage-1 division is only formed with a denominator > eps (eq 36 itself has no guard)
     tau1 = stage1_torque(sig, i["xi"], i["K"], i["K"], i["Dm"], i["Bm"], i["kd1"], i["kd2"],
                          ca.if_else(first, norm2, 1.0))
     tau2 = stage2_torque(sig, i["Dm"], i["Bm"], i["kD"], i["mu_min"], i["mu_max"])

@@ -25,6 +25,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..controllers import spec  # noqa: E402
+
 CASE_NAMES = {"regulation": "Regulation", "tracking": "Tracking", "point_to_point": "Point-to-point",
               "sines": "Sum of sines"}
 PAPER_FIGURES = {"fig1_1": ("Figure 1.1", "regulation"), "fig1_2": ("Figure 1.2", "regulation"),
@@ -75,7 +77,7 @@ def _lines(ax, t, series: list[tuple[str, np.ndarray, str]]) -> None:
 def _stage_strip(ax, res) -> None:
     ax.step(res.t, res.stage, where="post", color="tab:gray", linewidth=0.8)
     ax.set_ylim(-0.2, 2.5)
-    ax.set_yticks([1, 2] if res.controller != "pd_gravity" else [0])
+    ax.set_yticks([1, 2] if spec(res.controller).stages else [0])
     ax.set_ylabel("stage")
     ax.set_xlabel("time t [s]")
     ax.set_title(f"{res.metrics.get('stage_switches', 0)} stage switches ({res.switching} rule)", fontsize=8)

@@ -1,6 +1,6 @@
 """Controller settings of a simulation, resolved for a generated package.
 
-The schema and the rules are the description's (`description/controller_table.py`);
+The schema and the rules are the controllers' (`controllers/schema.py`);
 this module only reads the numbers they need from the package's contract:
 its dimensions, nominal values, `[controller]` table (model.json), D(0) and its gravity scale.
 """
@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..description.controller_table import ArmData, ControllerConfig, gravity_scale
-from ..description.controller_table import controller_config as resolve_table
+from ..controllers import ArmData, ControllerConfig, gravity_scale
+from ..controllers import controller_config as resolve_table
 from .engine import package_identity
 
 _ARMS: dict[tuple, ArmData] = {}  # package_identity -> its ArmData
@@ -30,8 +30,10 @@ def _read_arm_data(pkg) -> ArmData:
     fns, p = pkg.functions(), np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
     inertia = np.array(fns[f"{pkg.NAME}_inertia"](q=np.zeros(n), P=p)["D"])
     gravity = gravity_scale(lambda q: fns[f"{pkg.NAME}_gravity"](q=q, P=p)["G"], n)
-    return ArmData(pkg.NAME, n, tuple(pkg.BASE_PARAMETER_NAMES), p, np.asarray(pkg.STIFFNESS, dtype=float),
-                   np.asarray(pkg.MOTOR_INERTIA, dtype=float), inertia, gravity)
+    return ArmData(name=pkg.NAME, n=n, base_names=tuple(pkg.BASE_PARAMETER_NAMES), base_values=p,
+                   stiffness=np.asarray(pkg.STIFFNESS, dtype=float),
+                   motor_inertia=np.asarray(pkg.MOTOR_INERTIA, dtype=float), inertia_at_zero=inertia,
+                   gravity_scale=gravity)
 
 
 def controller_config(pkg, table: dict | None = None, source: str = "controller") -> ControllerConfig:

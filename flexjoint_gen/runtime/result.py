@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..controllers import DEFAULT
+
 FINAL_WINDOW = 2.0  # seconds averaged by final_error
 ARRAYS = ("t", "q", "dq", "qm", "dqm", "qd", "qmd_hat", "tau", "stage", "P_hat", "Kl_hat", "Km_hat", "xi", "s", "sm")
 
@@ -33,7 +35,7 @@ class SimulationResult:
     xi: np.ndarray
     s: np.ndarray
     sm: np.ndarray
-    controller: str = "adaptive"
+    controller: str = DEFAULT
     switching: str = "literal"  # "none" for the PD baseline; the known-parameter law switches literally
     Ts: float = 0.0  # the controller's sampling time
     parameter_names: tuple[str, ...] = ()

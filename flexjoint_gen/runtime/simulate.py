@@ -3,7 +3,7 @@
 Three engines run the same sampled loop (step.py):
 
 * "compiled": the chunk engine (engine.py) on C compiled once per package and
-  controller (cached), so Python is out of the inner loop (DESIGN: where the time goes);
+  controller (cached), so Python is out of the inner loop (bench/bench_runtime.py measures it);
 * "vm": the same chunk Function on CasADi's virtual machine (no compiler);
 * "python": the readable reference: a plain Python loop calling the
   package's Functions one by one; the tests check the engines against it.
@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-from ..description.controller_table import CONTROLLERS, ControllerConfig, fastest_mode, torque_limits
+from ..controllers import DEFAULT, ControllerConfig, fastest_mode, spec, torque_limits
 from ..errors import ConfigError
 from .config import arm_data, controller_config
 from .engine import (
@@ -48,7 +48,7 @@ class SimulationDiverged(RuntimeError):
         self.result = result
 
 
-def simulate(package, reference, controller: str = "adaptive", gains: dict | None = None,
+def simulate(package, reference, controller: str = DEFAULT, gains: dict | None = None,
              initial_estimates: dict | None = None, t_end: float = 20.0, Ts: float | None = None,
              switching: str | None = None, *, eps: float | None = None, substeps: int | None = None,
              engine: str = "compiled", plant: dict | None = None, x0=None, config: ControllerConfig | None = None,
@@ -61,13 +61,12 @@ def simulate(package, reference, controller: str = "adaptive", gains: dict | Non
     `Ts` defaults to the description's `controller.Ts`, else the paper's 0.01 s.
     """
     pkg = load_package(package)
+    spec(controller)  # a registered controller, or one ConfigError line listing them
     if config is not None and any(v is not None for v in (gains, initial_estimates, switching, eps)):
         raise ConfigError(["config: pass either a ControllerConfig or gains/initial_estimates/switching/eps, not both"])
     cfg = config or _config(pkg, gains, initial_estimates, switching, eps)
     cfg = for_controller(cfg, controller, pkg, plant)
     Ts = cfg.Ts if Ts is None else float(Ts)
-    if controller not in CONTROLLERS:
-        raise ConfigError([f"controller: must be one of {', '.join(CONTROLLERS)}, got {controller!r}"])
     if engine not in ENGINES:
         raise ConfigError([f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}"])
     if not (np.isfinite(t_end) and t_end > 0 and np.isfinite(Ts) and 0 < Ts <= t_end):
@@ -164,10 +163,10 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
     lfields = Layout.split(logs[:keep].T, layout.log_fields)
     res = SimulationResult(
         t=t[:keep], q=xs[:keep, :n], dq=xs[:keep, n:2 * n], qm=xs[:keep, 2 * n:3 * n], dqm=xs[:keep, 3 * n:],
-        qd=refs[0, :keep], qmd_hat=lfields["qmd_hat"].T, tau=lfields["tau"].T, stage=lfields["stage"][0],
+        qd=refs[0, :keep], qmd_hat=lfields["qmd"].T, tau=lfields["tau"].T, stage=lfields["stage"][0],
         P_hat=est["P_hat"].T, Kl_hat=est["Kl_hat"].T, Km_hat=est["Km_hat"].T, xi=est["xi"].T,
         s=lfields["s"].T, sm=lfields["sm"].T, controller=controller,
-        switching={"adaptive": cfg.switching, "known": "literal"}.get(controller, "none"),
+        switching=cfg.switching if spec(controller).switching == "table" else spec(controller).switching,
         Ts=float(t[1] - t[0]) if t.shape[0] > 1 else float(cfg.Ts),
         parameter_names=tuple(pkg.BASE_PARAMETER_NAMES), true_parameters=np.asarray(pkg.BASE_PARAMETER_VALUES),
         true_stiffness=np.asarray(pkg.STIFFNESS), torque_limit=torque_limits(pkg.TORQUE_LIMIT, n),
@@ -194,18 +193,9 @@ def estimates(fields: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
 
 
 def divergence_hint(Ts: float, controller: str) -> str:
-    """What to try when a run blows up (the usual causes, most likely first)."""
-    if controller in ("singular_perturbation", "backstepping"):
-        other = "backstepping" if controller == "singular_perturbation" else "singular_perturbation"
-        return (f"try a smaller Ts (now {Ts:g} s), the other switching-free controller ({other}), "
-                f"lower adaptation ([controller.{controller}] adaptation, composite), "
-                "or the point_to_point case (a smooth start; regulation and tracking start 1 rad off)")
-    hint = (f"try the switching-free controller singular_perturbation (it held every case on every bundled "
-            f"robot), a smaller Ts (now {Ts:g} s; the gains are tied to it: keep kd2 Ts / J_m well below 2), "
-            "lower gains (kv1, kv2, kd2, gamma), ")
-    if controller == "adaptive":
-        hint += "switching = \"hysteresis\", "
-    return hint + "or the point_to_point case (a smooth start; regulation and tracking start 1 rad off)"
+    """What to try when a run blows up (the usual causes, most likely first: the controller's spec's hint)."""
+    hint = spec(controller).hint.format(Ts=Ts) or f"a smaller Ts (now {Ts:g} s)"
+    return f"try {hint}, or the point_to_point case (a smooth start; regulation and tracking start 1 rad off)"
 
 
 def _first_bad(xs: np.ndarray, logs: np.ndarray) -> int | None:

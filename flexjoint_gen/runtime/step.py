@@ -19,10 +19,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..description.controller_table import ControllerConfig
+from ..controllers import DEFAULT, ControllerConfig
 
 MX = ca.MX
-LOG_FIELDS = ("tau", "stage", "qmd", "s", "sm")  # outputs of the step Function that are logged
+LOG_FIELDS = ("tau", "stage", "qmd", "s", "sm")  # outputs of the step Function that are logged, by their names
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ class Layout:
     setting_fields: tuple[tuple[str, int], ...]
 
     @classmethod
-    def of(cls, pkg, controller: str = "adaptive") -> "Layout":
+    def of(cls, pkg, controller: str = DEFAULT) -> "Layout":
         """The layout of `controller`'s step Function (each controller has its own z and theta)."""
         step = pkg.MODEL["controller"]["step"]
         return cls(pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES), tuple((k, s) for k, s in step["state"][controller]),
@@ -47,8 +47,7 @@ class Layout:
 
     @property
     def log_fields(self) -> tuple[tuple[str, int], ...]:
-        n = self.n
-        return (("tau", n), ("stage", 1), ("qmd_hat", n), ("s", n), ("sm", n))
+        return tuple((name, 1 if name == "stage" else self.n) for name in LOG_FIELDS)
 
     @staticmethod
     def size(fields) -> int:

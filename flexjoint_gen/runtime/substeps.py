@@ -31,7 +31,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..description.controller_table import fastest_mode
+from ..controllers import CALIBRATION_CONTROLLER, fastest_mode
 from ..toolchain import cache_dir, write_atomically
 from .cases import reference
 from .config import arm_data, controller_config
@@ -110,10 +110,10 @@ def richardson_substeps(pkg, Ts: float, stiffness: np.ndarray) -> tuple[int, dic
 def _calibration_run(pkg, Ts: float, stiffness: np.ndarray):
     """m -> q at every sample of the PD baseline's first CALIBRATION seconds on each of CALIBRATION_CASES,
     stacked (VM, no compiler)."""
-    n, layout = pkg.N_JOINTS, Layout.of(pkg, "pd_gravity")
+    n, layout = pkg.N_JOINTS, Layout.of(pkg, CALIBRATION_CONTROLLER)
     steps = min(max(round(CALIBRATION / Ts), CALIBRATION_SAMPLES[0]), CALIBRATION_SAMPLES[1])
     plant = {"K": stiffness}
-    cfg = for_controller(controller_config(pkg), "pd_gravity", pkg, plant)
+    cfg = for_controller(controller_config(pkg), CALIBRATION_CONTROLLER, pkg, plant)
     par = np.repeat(pack_parameters(layout, pkg, cfg, Ts, plant)[:, None], steps, axis=1)
     c0 = initial_controller_state(layout, cfg)
     t = np.arange(steps) * Ts
@@ -122,7 +122,7 @@ def _calibration_run(pkg, Ts: float, stiffness: np.ndarray):
     fns = pkg.functions()
 
     def run(m: int) -> np.ndarray:
-        acc = sample_step(pkg, "pd_gravity", m, fns).mapaccum("calibration", steps, 2)
+        acc = sample_step(pkg, CALIBRATION_CONTROLLER, m, fns).mapaccum("calibration", steps, 2)
         xs = np.hstack([np.array(acc(np.zeros(4 * n), c0, ref, par)[0]) for ref in refs])
         return xs[:n] if np.all(np.abs(xs) < DIVERGED) else np.full((n, xs.shape[1]), np.nan)
 

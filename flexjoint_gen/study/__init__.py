@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from ..controllers import spec
 from ..errors import OutputError, SpecError
 from ..pipeline import cached_package_dir
 from ..plotting.figures import caption
@@ -118,9 +119,10 @@ def replay(pkg, spec: SweepSpec, sample: SampleInputs):
 
 
 def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
-    """Paper-style kinds for a replay: positions, errors (Figures 1.1-1.2 or 2.1, 2.3), estimates if adapted."""
+    """Paper-style kinds for a replay: positions, errors (Figures 1.1-1.2 or 2.1, 2.3), then the controller's
+    own panels (its spec's: the estimates of an adaptive one)."""
     kinds = ("fig1_1", "fig1_2") if sample.reference == "regulation" else ("fig2_1", "fig2_3")
-    return kinds + (("estimates",) if sample.controller == "adaptive" else ())
+    return kinds + spec(sample.controller).panels
 
 
 def write_figures(folder: Path, table: pa.Table, pkg, spec: SweepSpec, samples: list[SampleInputs]) -> tuple[Path, ...]:

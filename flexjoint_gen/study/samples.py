@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..description.controller_table import ControllerConfig, fastest_mode, safeguard_set
+from ..controllers import ControllerConfig, default_controller, fastest_mode, safeguard_set
 from ..runtime.config import arm_data, controller_config
 from ..runtime.substeps import default_substeps, stable_substeps
 from .spec import SweepSpec
@@ -39,9 +39,8 @@ class SampleInputs:
 def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     """The spec's samples for a generated package, in index order (module docstring)."""
     base = controller_config(pkg)
-    defaults = {"controller": "adaptive", "switching": base.switching, "safeguards": "description",
-                "reference": "regulation",
-                "stiffness_scale": 1.0}
+    defaults = {"controller": default_controller(pkg.MODEL["controller"]["table"]), "switching": base.switching,
+                "safeguards": "description", "reference": "regulation", "stiffness_scale": 1.0}
     grid_axes = [a for a in spec.axes if not a.is_random]
     cells = list(itertools.product(*(a.values for a in grid_axes)))
     n, r = pkg.N_JOINTS, len(pkg.BASE_PARAMETER_NAMES)

@@ -17,18 +17,23 @@ from pathlib import Path
 
 import numpy as np
 
-from ..description.controller_table import CONTROLLERS, GAIN_DEFAULTS, SAFEGUARD_SETS, SWITCHING_RULES
+from ..controllers import GAIN_DEFAULTS, SAFEGUARD_SETS, SWITCHING_RULES, names
 from ..errors import SpecError
 from ..runtime.cases import CASES
 from ..runtime.config import controller_config
 
 SETTINGS = {"samples": None, "seed": 0, "t_end": 20.0, "Ts": None, "batch": 25, "converged_below": 1e-2,
             "max_substeps": 320}
-CHOICE_AXES = {"controller": CONTROLLERS, "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
-               "reference": CASES}
+CHOICE_AXES = ("controller", "switching", "safeguards", "reference")
 NUMBER_AXES = ("stiffness_scale", "estimate_error")
 INTEGER_SETTINGS = {"samples": 1, "seed": 0, "batch": 1, "max_substeps": 1}  # key: minimum
 NONNEGATIVE_GAINS = ("gamma", "lambda")  # adaptation gains may be 0 (frozen); every other gain must be > 0
+
+
+def choices(axis: str) -> tuple[str, ...]:
+    """The values a choice axis may take (the controllers: every registered one, at the time of the spec)."""
+    return {"controller": names(), "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
+            "reference": CASES}[axis]
 
 
 @dataclass(frozen=True)
@@ -145,7 +150,7 @@ def _parse_axes(table, source: str, problems: list[str]) -> tuple[Axis, ...]:
         if name == "gains":
             continue
         if name in CHOICE_AXES:
-            axes.append(_choice_axis(name, value, CHOICE_AXES[name], f"{source}: axes.{name}", problems))
+            axes.append(_choice_axis(name, value, choices(name), f"{source}: axes.{name}", problems))
         elif name in NUMBER_AXES:
             check = (lambda v: v > 0, "> 0") if name == "stiffness_scale" else (lambda v: v > -1, "> -1")
             axes.append(_number_axis(name, value, check, f"{source}: axes.{name}", problems))

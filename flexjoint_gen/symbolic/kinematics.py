@@ -15,7 +15,7 @@ the body Jacobian J.  The joint's motion subspace is S = (axis, 0) for a
 revolute joint (it turns about the axis by q) and S = (0, axis) for a
 prismatic one (it slides along the axis by q, so X depends on q through the
 translation instead of the rotation).  This is the passivity-based (Slotine-Li) form of the
-recursive Newton-Euler algorithm used by `newton_euler.py` (ERRATA section 1).
+recursive Newton-Euler algorithm used by `newton_euler.py`.
 
 Every non-trivial intermediate result gets a name (an `Intermediates` entry),
 so that expressions never swell: nothing is expanded or simplified.

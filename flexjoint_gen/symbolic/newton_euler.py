@@ -8,7 +8,7 @@ wrench in its own frame is
 
 B_i is skew-symmetric and B_i(V) V = V x* I V, so summing J_i^T F_i over the
 bodies gives D(q) q''_ref + C(q, q') q'_ref + G(q) with a C for which
-D' - 2C is skew-symmetric (property P2, ERRATA section 1); at q'_ref = q'
+D' - 2C is skew-symmetric (property P2); at q'_ref = q'
 it is the ordinary Newton-Euler result.  F_i is linear in the 10 inertial
 parameters of body i (ordered as `INERTIAL_PARAMETERS`, about the joint-frame
 origin), so each body yields 10 wrench columns; the backward pass projects

@@ -1,6 +1,6 @@
 """Stage 2 (symbolic): joint-torque columns -> the regressor Y over the raw and the base parameters.
 
-Y(q, q', q'_ref, q''_ref) P = D q''_ref + C(q, q') q'_ref + G + F_l q'_ref   (P3, eq 3; ERRATA 1)
+Y(q, q', q'_ref, q''_ref) P = D q''_ref + C(q, q') q'_ref + G + F_l q'_ref   (P3, eq 3)
 
 Its two uses in the paper are Y(q_d'', q_d', q_d) = Y(q_d, q_d', q_d', q_d'')
 (eq 4, 34) and Ybar(q_d'', q_d', q_d, q', q) = Y(q, q', eta, eta') (eq 37).

@@ -6,7 +6,7 @@ Do NOT modify by hand.
     ctl = Controller()                       # adaptive, the description's settings (model.json)
     tau = ctl.step(q, dq, qm, dqm, ref)      # ref: (5, n) rows q_d, q_d', q_d'', q_d''', q_d''''
     ctl.P_hat, ctl.Kl_hat, ctl.Km_hat, ctl.xi, ctl.stage;  ctl.reset()
-    Controller("backstepping")               # or singular_perturbation, known, pd_gravity
+    Controller("known")  # or pd_gravity, singular_perturbation, backstepping
 
 One call of `step` is one sample of the digital controller: stage choice with the
 switching rule, the torque, the Euler update of the estimates with the K^ floor and
@@ -17,11 +17,13 @@ Keyword overrides use the names of the description's `[controller]` table: `swit
 `pd_kp`, `pd_kd`, `gamma`, `lambda`; also as `gains={...}`),
 `initial_estimates={"P": [...], "K": [...]}`, `torque_limit` (|tau| per joint, default
 the description's TORQUE_LIMIT, inf where none: the step clips tau to it) and the
-safeguards `estimate_box` and `xi_in_stage2` (`[controller.safeguards]`).  The switching-free
-controllers take the keys of `[controller.singular_perturbation]` / `[controller.backstepping]`
-(e.g. `Controller("backstepping", bandwidth_max=5.0)`).  Robot-scaled defaults are not
-re-derived when Ts is overridden.  Every field of the controller's state z is readable by
-name (`ctl.K_hat`, `ctl.d_c`, ...; model.json "controller"."step"."state").
+safeguards `estimate_box` and `xi_in_stage2` (`[controller.safeguards]`).
+The controllers with rules of their own take the keys of their subtable
+(`[controller.singular_perturbation]`, `[controller.backstepping]`),
+e.g. `Controller("backstepping", bandwidth_max=...)`.
+Robot-scaled defaults are not re-derived when Ts is overridden.  Every field of the
+controller's state z is readable by name (`ctl.K_hat`, `ctl.d_c`, ...; model.json
+"controller"."step"."state").
 """
 
 import json
@@ -41,13 +43,14 @@ _ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
 _NONNEGATIVE = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask") + ('sp_adaptation', 'sp_composite', 'sp_stiffness_adaptation', 'bs_adaptation', 'bs_composite',)  # may be 0
 _ANY_SIGN = ("mu_min", "mu_max", "P_initial")
 _MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
-K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (ERRATA 3)
+K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (eq 34 divides by K_l^)
 
 
 class Controller:
     """One `planar_2r_<controller>_step` per sample, with the state kept between samples."""
 
-    def __init__(self, controller="adaptive", *, gains=None, initial_estimates=None, **overrides):
+    def __init__(self, controller=None, *, gains=None, initial_estimates=None, **overrides):
+        controller = _LAYOUT["default"] if controller is None else controller
         if controller not in _LAYOUT["controllers"]:
             raise ValueError(f"Controller: controller must be one of {', '.join(_LAYOUT['controllers'])}, "
                              f"got {controller!r}")
@@ -111,7 +114,7 @@ class Controller:
     @property
     def stage(self):
         """Stage of the last sample: 1 or 2 (2 - sigma for the blend rule), 0 for the controllers without stages."""
-        return float(self.__getattr__("stage")[0]) if self.controller in ("adaptive", "known") else 0.0
+        return float(self.__getattr__("stage")[0]) if self.controller in _LAYOUT["staged"] else 0.0
 
 
 def _numbers(values):

@@ -1,0 +1,26 @@
+"""The layouts the switching-free controllers share (singular_perturbation, backstepping).
+
+theta: the arm's numbers (D_m, B_m, diag D(0), the torque scale tau_ref, Ts, the torque limit,
+P^(0), P_scale, K^(0), the adaptation mask of [P; K]) then the controller's rules (prefixed).
+z ends with the identification filters of eqs 1 + 2 and of eq 2 (laws/switching_free.py).
+"""
+
+from __future__ import annotations
+
+from .registry import Fields
+
+FILTERS = ("Yw_f", "dqm_f", "tau_f", "w_f")
+
+
+def filter_fields(n: int, r: int) -> Fields:
+    return (("Yw_f", n * r), ("dqm_f", n), ("tau_f", n), ("w_f", n))
+
+
+def arm_settings(n: int, r: int) -> Fields:
+    return (("Dm", n), ("Bm", n), ("D0", n), ("tau_ref", n), ("Ts", 1), ("torque_limit", n), ("P_initial", r),
+            ("P_scale", r), ("K_initial", n), ("adapt_mask", r + n))
+
+
+def hint(name: str, other: str) -> str:
+    return (f"a smaller Ts (now {{Ts:g}} s), the other switching-free controller ({other}), "
+            f"lower adaptation ([controller.{name}] adaptation, composite)")
