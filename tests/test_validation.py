@@ -399,7 +399,7 @@ def test_urdf_where_a_toml_is_expected(tmp_path, capsys):
     path.write_text(small_urdf(), encoding="utf-8")
     rc = generate(path, tmp_path / "out")
     line = assert_reported(capsys.readouterr().err, "arm.urdf", "looks like a URDF", "flexjoint-gen inspect",
-                           "--write ROBOT.toml")
+                           "--tip tool --write two.toml")  # a command that works (tests/test_edges.py runs one)
     assert rc == 2 and len(error_lines(line)) == 1 and not (tmp_path / "out").exists()
 
 

@@ -81,7 +81,8 @@ def installed(request):
             (src / rel).parent.mkdir(parents=True, exist_ok=True)
             (src / rel).write_text("scratch: must not be shipped\n")
         start = time.perf_counter()
-        _ok(_run([sys.executable, "-m", "build", "--wheel", "--outdir", tmp / "dist", src], tmp, env))
+        built = _ok(_run([sys.executable, "-m", "build", "--wheel", "--outdir", tmp / "dist", src], tmp, env))
+        assert "project.license" not in built.stdout + built.stderr, "setuptools warns about the license format"
         wheel = next((tmp / "dist").glob("flexjoint_gen-*.whl"))
         note(f"built {wheel.name} in {time.perf_counter() - start:.1f} s")
         start = time.perf_counter()

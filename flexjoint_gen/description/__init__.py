@@ -17,9 +17,9 @@ from pathlib import Path
 
 from ..errors import DescriptionError
 from .chain import load_urdf_description
-from .urdf import read_urdf
 from .model import FLEX_FIELDS, JOINT_FIELDS, LINK_FIELDS, Body, Joint, Robot
 from .tables import load_table_description
+from .urdf import read_urdf
 
 __all__ = ["load_robot", "Robot", "Joint", "Body", "FLEX_FIELDS", "JOINT_FIELDS", "LINK_FIELDS",
            "description_digest"]

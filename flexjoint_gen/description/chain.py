@@ -117,7 +117,10 @@ class UrdfChain:
 def _path(tree: UrdfTree, base: str, tip: str, problems: Problems) -> list[UrdfJoint]:
     for which, link in (("base_link", base), ("tip_link", tip)):
         if link not in tree.links:
-            problems.add(which, f"no link named {link!r} in the URDF")
+            tips = [leaf for leaf in tree.leaves(base) if leaf != base] if base in tree.links else []
+            hint = (f"leaf links below {base}: {', '.join(tips)}" if which == "tip_link" and tips
+                    else f"the root link is {tree.root_link}")  # as `inspect` lists them
+            problems.add(which, f"no link named {link!r} in the URDF ({hint})")
     problems.raise_if_any()
     path = tree.joints_between(base, tip)
     if path is None:
@@ -174,6 +177,8 @@ def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) ->
             order.append(j.child)
     parts: list[list[tuple[np.ndarray, Body]]] = [[] for _ in movable]
     members: list[list[str]] = [[] for _ in movable]
+    shaped = {link.get("name") for link in tree.root.findall("link")
+              if link.find("visual") is not None or link.find("collision") is not None}
     for lname, (idx, pose) in owner.items():
         if idx < 0:
             continue
@@ -182,6 +187,9 @@ def build_urdf_chain(tree: UrdfTree, base: str, tip: str, problems: Problems) ->
             problems.add(where, rule)
         if tree.links.get(lname) is not None:
             parts[idx].append((pose, tree.links[lname]))
+        elif lname in shaped:  # a body with a shape but no mass; a bare frame (a tool point) is massless anyway
+            problems.warn(f"link {lname!r}", "has a <visual> or <collision> but no <inertial>: it moves with "
+                                             "the chain as massless (give it an <inertial> if it has mass)")
     bodies = [merge_bodies(p) for p in parts]
     origins = [owner[m.parent][1] @ m.transform for m in movable]
     labels = [f"body of joint {m.name!r} (links {', '.join(names)})" for m, names in zip(movable, members)]

@@ -6,12 +6,15 @@ chain from.  Problems of the tree as a whole (not XML, duplicate names, not a
 tree) are raised at once; a problem of one link or joint (a bad number, a
 negative mass) stays with that element, because it only matters when the
 element moves with the chosen chain (chain.py decides).  The axis of a fixed
-joint means nothing and is not read, as in urdfdom.
+joint means nothing and is not read, as in urdfdom.  Vendor extensions under an
+undeclared namespace prefix (`drake:acceleration="..."`, `<gazebo:plugin>`) are
+read as in urdfdom, which ignores them: they are not dynamics.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +28,8 @@ from .physics import negative_moment_problem
 from .problems import Problems, inertia_matrix
 
 Found = list[tuple[str, str]]  # (where, rule) problems of one element
+_PREFIXED = re.compile(rb"[<\s/]([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*")  # prefix:name of a tag or an attribute
+_ROBOT_TAG = re.compile(rb"<robot\b")
 
 
 @dataclass
@@ -70,7 +75,8 @@ def _origin(elem, found: Found, where: str) -> np.ndarray:
 def read_urdf_xml(path: Path, label: str) -> ET.Element:
     """The <robot> element of a URDF file; unreadable or non-XML files are description errors."""
     try:
-        root = ET.fromstring(Path(path).read_bytes())
+        text = Path(path).read_bytes()
+        root = ET.fromstring(_declare_prefixes(text))
     except OSError as exc:
         raise DescriptionError([f"{label}: cannot read file ({exc.strerror}; looked in {Path(path).absolute()})"]) \
             from None
@@ -81,6 +87,20 @@ def read_urdf_xml(path: Path, label: str) -> ET.Element:
     if root.tag != "robot":
         raise DescriptionError([f"{label}: root element must be <robot>, got <{root.tag}>"])
     return root
+
+
+def _declare_prefixes(text: bytes) -> bytes:
+    """The URDF with every undeclared namespace prefix declared on <robot> (to a placeholder URI), so that
+    an extension attribute or element parses and, its name being namespaced, is never read as dynamics."""
+    declared = set(re.findall(rb"xmlns:([A-Za-z_][\w.-]*)\s*=", text)) | {b"xml", b"xmlns"}
+    used = sorted(set(_PREFIXED.findall(text)) - declared)
+    if not used:
+        return text
+    found = _ROBOT_TAG.search(text)
+    if found is None:
+        return text
+    xmlns = b"".join(b' xmlns:%s="urn:flexjoint-gen:undeclared:%s"' % (p, p) for p in used)
+    return text[:found.end()] + xmlns + text[found.end():]
 
 
 def _parse_link(link, where: str, found: Found) -> Body | None:
