@@ -1,6 +1,10 @@
 """Leaf module: the machine's tools that generator and runtime share.
 
-* the C compiler (`c_compiler`, `run_compiler`, `build_shared_library`);
+* the C build policy, one for every C flexjoint_gen compiles or writes a recipe for (the runtime's
+  chunks, a package's c/Makefile, a package's `compiled()`): the compiler `c_compiler()` (`$CC`, split
+  like a shell, else `cc`) and the flags `c_flags()` (OPTIMISATION, or `$FLEXJOINT_GEN_CFLAGS`
+  instead, and -fPIC); `run_compiler`, `build_shared_library`.  A generated package cannot import
+  flexjoint_gen: its compiled.py gets these functions' source rendered in (`C_POLICY`);
 * `write_atomically`, the one way any output is written: built under a
   temporary name beside its target, then renamed into place, so a reader
   never sees half a file or half a directory;
@@ -10,7 +14,9 @@
 
 from __future__ import annotations
 
+import inspect
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -21,6 +27,10 @@ from pathlib import Path
 from .errors import OutputError
 
 LIBS = ("-lm",)
+# CasADi's C is long straight-line code: at -Og its calls are as fast as at -O1 and it compiles 3-4 times
+# quicker (bench/bench_c_export.py measures both levels, docs/benchmarks of the README)
+OPTIMISATION = "-Og"
+CFLAGS_ENV = "FLEXJOINT_GEN_CFLAGS"  # replaces OPTIMISATION, e.g. "-O3 -march=native" (for this machine only)
 
 
 class CCompilerNotFound(RuntimeError):
@@ -34,13 +44,25 @@ class CCompileError(RuntimeError):
 # ------------------------------------------------------------- C compiler
 
 
-def c_compiler() -> str:
-    """The system C compiler: `$CC` if set, else `cc` on PATH."""
-    name = os.environ.get("CC") or "cc"
-    found = shutil.which(name)
+def c_compiler(needed_by: str = "flexjoint_gen") -> list[str]:
+    """The C compiler command: `$CC` split like a shell (it may carry flags), else `cc`, found on PATH."""
+    command = shlex.split(os.environ.get("CC") or "cc")
+    found = shutil.which(command[0]) if command else None
     if found is None:
-        raise CCompilerNotFound(f"no C compiler: {name!r} is not on PATH (install gcc or clang, or set CC)")
-    return found
+        raise CCompilerNotFound(f"no C compiler: {needed_by} needs a C compiler, and CC="
+                                f"{os.environ.get('CC') or 'cc'!r} is not on PATH (install gcc or clang, or set CC)")
+    return [found, *command[1:]]
+
+
+def c_flags() -> tuple[str, ...]:
+    """The compile flags of every C build: `$FLEXJOINT_GEN_CFLAGS` (default OPTIMISATION) and -fPIC."""
+    return (*shlex.split(os.environ.get(CFLAGS_ENV) or OPTIMISATION), "-fPIC")
+
+
+# the policy's source, for the generated packages that cannot import flexjoint_gen (templates/compiled.py.j2)
+C_POLICY = "\n".join([f"OPTIMISATION = {OPTIMISATION!r}", f"CFLAGS_ENV = {CFLAGS_ENV!r}", "", "",
+                      inspect.getsource(CCompilerNotFound), "", inspect.getsource(c_compiler), "",
+                      inspect.getsource(c_flags)])
 
 
 def run_compiler(command: list[str], cwd: Path) -> None:
@@ -51,19 +73,19 @@ def run_compiler(command: list[str], cwd: Path) -> None:
                             + result.stderr[-4000:])
 
 
-def build_shared_library(sources: list[Path], target: Path, opt: str = "-O1") -> Path:
+def build_shared_library(sources: list[Path], target: Path) -> Path:
     """Compile `sources` (one object each, in parallel) and link them into the shared library `target`."""
-    compiler = c_compiler()
+    compiler, flags = c_compiler(), c_flags()
 
     def compile_one(source: Path) -> str:
         obj = source.with_suffix(".o")
-        run_compiler([compiler, opt, "-fPIC", "-c", source.name, "-o", obj.name], source.parent)
+        run_compiler([*compiler, *flags, "-c", source.name, "-o", obj.name], source.parent)
         return str(obj.resolve())
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         objects = list(pool.map(compile_one, sources))
     return write_atomically(target, lambda tmp: run_compiler(
-        [compiler, "-shared", *objects, "-o", str(tmp.resolve()), *LIBS], target.parent))
+        [*compiler, "-shared", *objects, "-o", str(tmp.resolve()), *LIBS], target.parent))
 
 
 # ------------------------------------------------------------- atomic writes

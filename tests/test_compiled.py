@@ -168,7 +168,7 @@ def test_cached_library_is_reused_without_a_compiler(monkeypatch, tmp_path):
     monkeypatch.delenv("FLEXJOINT_GEN_CACHE")
     assert pkg.compiled("gravity").library.parent == tmp_path / "xdg" / "flexjoint_gen" / "compiled"
     module = sys.modules[pkg.compiled.__module__]
-    monkeypatch.setenv("FLEXJOINT_GEN_CFLAGS", "-O1")
+    monkeypatch.setenv("FLEXJOINT_GEN_CFLAGS", "-O3")
     assert module.library_path(("gravity",)) != first.library  # other flags, another library
 
 

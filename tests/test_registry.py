@@ -138,6 +138,11 @@ def test_the_registry_is_the_cli_choice(toy, robot, tmp_path, capsys):
                  "-o", str(tmp_path / "sim")])
     assert code == 0, capsys.readouterr().err
     assert (tmp_path / "sim" / "metrics.json").is_file()
+    capsys.readouterr()
+    assert main(["list", "--controllers"]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| `")]
+    assert [row.split("`")[1] for row in rows] == list(controllers.names())
+    assert f"| `{TOY}` | no: true values | none | none | `[controller.{TOY}]` | a toy motor PD (tests) |" in rows
 
 
 @pytest.mark.slow

@@ -63,7 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("list", help="list the bundled robots", epilog="example: flexjoint-gen list")
+    p = sub.add_parser("list", help="list the bundled robots (or the controllers)",
+                       epilog="example: flexjoint-gen list --controllers")
+    p.add_argument("--controllers", action="store_true", help="list the registered controllers instead")
     p.set_defaults(func=cmd_list)
     sweep.add_parser(sub)
     inspect.add_parser(sub)

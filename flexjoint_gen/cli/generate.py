@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from ..codegen.writer import SOURCE_FILE, write_package
+from ..controllers.registry import markdown_table
 from ..pipeline import generate
 from ..resources import robots_dir
 
@@ -115,6 +116,9 @@ def cmd_check(args) -> int:
 
 
 def cmd_list(args) -> int:
+    if getattr(args, "controllers", False):
+        print(markdown_table())
+        return 0
     print(f"{'robot':<17} {'joints':>6} {'base params':>11}  description")
     for description in bundled_robots():
         package = generate(description)

@@ -31,12 +31,12 @@ from pathlib import Path
 import casadi as ca
 
 from ..laws import LawContext, build_functions
-from ..toolchain import LIBS, CCompileError, build_shared_library
+from ..toolchain import LIBS, OPTIMISATION, CCompileError, build_shared_library
 from .c_controller import controller_files
 from .c_units import call_form_sources
 
 C_DIR = "c"
-OPT = "-Og"  # as fast as -O1 on CasADi's straight-line C (bench/bench_c_export.py), about a quarter cheaper to compile
+OPT = OPTIMISATION  # the one C build policy (toolchain.py); `make OPT=...` or $FLEXJOINT_GEN_CFLAGS changes it
 # things that must never reach a generated file: dates, clock times
 _DERIVATIVE = re.compile(r"^(?:(?:fwd|adj)\d+_|jac_)+")  # CasADi's names of derivative Functions: fwd1_fwd1_<f>
 _UNSTABLE = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{2}:\d{2}:\d{2}\b")
@@ -203,11 +203,11 @@ int call_{fn}(const casadi_real** arg, casadi_real** res) {{
 # ------------------------------------------------------------- compiling
 
 
-def compile_shared_library(c_dir: Path, opt: str = OPT) -> Path:
+def compile_shared_library(c_dir: Path) -> Path:
     """Build `lib<robot>.so` in `c_dir` as the Makefile does (objects in parallel, largest first); returns its path."""
     c_dir = Path(c_dir)
     headers = [h for h in sorted(c_dir.glob("*.h")) if not (c_dir / f"{h.stem}.c").exists()]
     sources = sorted(c_dir.glob("*.c"), key=lambda path: (-path.stat().st_size, path.name))
     if len(headers) != 1 or not sources:
         raise CCompileError(f"{c_dir}: expected generated <fn>.c files and one umbrella header")
-    return build_shared_library(sources, c_dir / f"lib{headers[0].stem}.so", opt)
+    return build_shared_library(sources, c_dir / f"lib{headers[0].stem}.so")

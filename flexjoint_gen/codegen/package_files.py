@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 
 import casadi as ca
@@ -16,9 +17,12 @@ import numpy as np
 
 from .. import __version__
 from ..controllers import SWITCHING_RULES, ControllerConfig, specs, zero_allowed
-from ..description import Robot
+from ..controllers.config import K_FLOOR_FRACTION, k_estimate_fields, p_estimate_fields
+from ..controllers.schema import freeze_known
+from ..description import FLEX_FIELDS, Robot
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
+from ..toolchain import C_POLICY, OPTIMISATION
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
 
@@ -84,8 +88,7 @@ def model_description(model: RegressorModel, sources: list[FunctionSource], cont
              "grouping": [{"raw": raw, "coefficient": coef} for raw, coef in terms]}
             for name, value, terms in zip(model.base.names, model.base.values, model.base.terms(model.raw_names))],
         "raw_parameters": [{"name": n, "value": float(v)} for n, v in zip(model.raw_names, model.raw_values)],
-        "flexibility": {key: [float(v) for v in robot.flexibility(key)]
-                        for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "flexibility": {key: [float(v) for v in robot.flexibility(key)] for key in FLEX_FIELDS},
         "torque_limit": [j.torque_limit for j in robot.joints],
         "controller": controller_description(model, controller),
         "notes": list(robot.notes) + [f"warning: {w}" for w in robot.warnings],
@@ -111,8 +114,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "derived": [s for s in package.steps if isinstance(s, DerivedSource)],
         "public": package.public, "operations": OPERATIONS,
         "base_names": model.base.names, "base_values": _array(model.base.values),
-        "flex": {key: _array(robot.flexibility(key)) for key in
-                 ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "flex": {key: _array(robot.flexibility(key)) for key in FLEX_FIELDS},
         "n_base": len(model.base.names),
         "joint_names": _tuple([j.name for j in robot.joints]),
         "joint_identifiers": _tuple([j.identifier for j in robot.joints]),
@@ -120,6 +122,9 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
         "zero_allowed_rules": _tuple(list(zero_allowed())),
         "default_controller": controller.default,
+        "c_policy": C_POLICY, "c_optimisation": OPTIMISATION, "k_floor_fraction": repr(K_FLOOR_FRACTION),
+        "shared_rules": "\n\n".join(inspect.getsource(f) for f in (freeze_known, p_estimate_fields,
+                                                                     k_estimate_fields)),
         "other_controllers": [s.name for s in specs() if s.name != controller.default],
         "ruled": [(s.name, next(iter(s.rules))) for s in specs() if s.rules],
     }

@@ -115,14 +115,23 @@ class ControllerConfig:
 
     def initial_state(self) -> dict[str, np.ndarray]:
         """z at t = 0 by field name, for every controller's layout (each spec's `state_fields` picks its own):
-        xi = 0, the estimates, stage 1; 1 / K^(0) for backstepping; zero filters and command filter
-        (`started` = 0: the step starts the command filter at its input)."""
+        xi = 0, the estimates (`p_estimate_fields`, `k_estimate_fields`), stage 1; zero filters and command
+        filter (`started` = 0: the step starts the command filter at its input)."""
         n, r = len(self.K_hat0), len(self.P_hat0)
         zero = np.zeros(n)
-        return {"xi": zero, "P_hat": self.P_hat0, "Kl_hat": self.K_hat0, "Km_hat": self.K_hat0,
-                "stage": np.array([1.0]), "K_hat": self.K_hat0, "Kinv_hat": 1.0 / self.K_hat0, "d_c": zero,
-                "v_c": zero, "started": np.zeros(1), "Yw_f": np.zeros(n * r),
+        return {"xi": zero, **p_estimate_fields(self.P_hat0), **k_estimate_fields(self.K_hat0),
+                "stage": np.array([1.0]), "d_c": zero, "v_c": zero, "started": np.zeros(1), "Yw_f": np.zeros(n * r),
                 "dqm_f": zero, "tau_f": zero, "w_f": zero}
+
+
+def p_estimate_fields(p0):
+    """The z fields that start at P^(0) (the generated Controller's `initial_estimates` uses this source too)."""
+    return {"P_hat": p0}
+
+
+def k_estimate_fields(k0):
+    """The z fields that start from K^(0): K_l^, K_m^, one K^ (singular_perturbation), K^-1 (backstepping)."""
+    return {"Kl_hat": k0, "Km_hat": k0, "K_hat": k0, "Kinv_hat": 1.0 / k0}
 
 
 def torque_limits(limits, n: int) -> np.ndarray:

@@ -138,6 +138,18 @@ def default_controller(table: dict | None) -> str:
     return spec(name, "controller.default").name
 
 
+def markdown_table() -> str:
+    """The registered controllers as a Markdown table (`flexjoint-gen list --controllers`; the docs' table)."""
+    switching = {"table": "`[controller] switching`", "literal": "eq 33 as written", "none": "none"}
+    rows = ["| controller | adapts P, K | stages | switching | own table | what it is |", "|---|---|---|---|---|---|"]
+    for s in _REGISTRY.values():
+        own = f"`[controller.{s.name}]`" if s.rules else ""
+        name = f"`{s.name}`" + (" (default)" if s.name == DEFAULT else "")
+        rows.append(f"| {name} | {'yes' if s.adapts else 'no: true values'} | {'1, 2' if s.stages else 'none'} | "
+                    f"{switching[s.switching]} | {own} | {s.summary} |")
+    return "\n".join(rows)
+
+
 def registry_digest() -> str:
     """The registered controllers and their modules' sources (keys the package cache: a controller added
     or changed outside flexjoint_gen regenerates the packages)."""

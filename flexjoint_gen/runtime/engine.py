@@ -22,7 +22,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..toolchain import CCompilerNotFound, c_compiler, cache_dir, run_compiler, write_atomically
+from ..toolchain import CCompilerNotFound, c_compiler, c_flags, cache_dir, run_compiler, write_atomically
 from . import step as step_module
 from .step import sample_step
 
@@ -93,7 +93,7 @@ def _cache_key(pkg, controller: str, substeps: int) -> str:
     h = hashlib.sha256()
     h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
     h.update(inspect.getsource(step_module).encode())
-    h.update(f"{controller}|{substeps}|{CHUNK}|{ca.__version__}".encode())
+    h.update(f"{controller}|{substeps}|{CHUNK}|{ca.__version__}|{' '.join(c_flags())}".encode())
     return h.hexdigest()[:20]
 
 
@@ -113,7 +113,7 @@ def _compile(fn: ca.Function, target: Path) -> None:
         cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
         cg.add(fn)
         cg.generate(tmp + os.sep)
-        run_compiler([c_compiler(), "-O1", "-fPIC", "-shared", f"{fn.name()}.c", "-o", str(target.resolve()), "-lm"],
+        run_compiler([*c_compiler(), *c_flags(), "-shared", f"{fn.name()}.c", "-o", str(target.resolve()), "-lm"],
                      Path(tmp))
 
 

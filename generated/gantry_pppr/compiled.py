@@ -10,8 +10,8 @@ Do NOT modify by hand.
 
 The C of every Function comes from casadi.CodeGenerator; a small wrapper (written below) adds a
 context (argument/result pointers and work arrays preallocated once) and a batch loop.  The
-library is compiled with `$CC` (else `cc`), `-O2 -fPIC -shared` (`$FLEXJOINT_GEN_CFLAGS`
-replaces -O2), one object per file in parallel, and cached under `$FLEXJOINT_GEN_CACHE/compiled/`
+library is compiled with `$CC` (else `cc`), `-Og -fPIC -shared` (`$FLEXJOINT_GEN_CFLAGS`
+replaces -Og: flexjoint_gen's one C build policy), one object per file in parallel, and cached under `$FLEXJOINT_GEN_CACHE/compiled/`
 (else `$XDG_CACHE_HOME/flexjoint_gen/compiled/`, ~/.cache by default), keyed by this package's
 MANIFEST.json, the casadi version and the flags.
 A cached library needs neither a compiler nor the CasADi Functions.
@@ -79,8 +79,8 @@ _SQUARE = ("inertia", "coriolis")  # n x n by definition: stay 2-D for n = 1 too
 
 
 # ------------------------------------------------------------- where the library lives
-# The package cannot import flexjoint_gen (it needs only casadi and numpy), so these few lines
-# repeat flexjoint_gen.toolchain's cache_dir / c_compiler / write-then-rename conventions.
+# The package cannot import flexjoint_gen (it needs only casadi and numpy): cache_dir repeats
+# flexjoint_gen.toolchain's convention, and the compiler and flags below are its source, rendered in.
 
 
 def cache_dir():
@@ -90,20 +90,29 @@ def cache_dir():
     return Path(base) / "compiled"
 
 
-def c_compiler():
-    """The C compiler command: `$CC` (may carry flags), else `cc`; RuntimeError if it is not on PATH."""
+# the C build policy: rendered from flexjoint_gen/toolchain.py (one source)
+OPTIMISATION = '-Og'
+CFLAGS_ENV = 'FLEXJOINT_GEN_CFLAGS'
+
+
+class CCompilerNotFound(RuntimeError):
+    """No C compiler on this machine (`cc`, or `$CC`)."""
+
+
+def c_compiler(needed_by: str = "flexjoint_gen") -> list[str]:
+    """The C compiler command: `$CC` split like a shell (it may carry flags), else `cc`, found on PATH."""
     command = shlex.split(os.environ.get("CC") or "cc")
     found = shutil.which(command[0]) if command else None
     if found is None:
-        raise RuntimeError(f"{NAME}.compiled() needs a C compiler to build its library once: "
-                           f"CC={os.environ.get('CC') or 'cc'!r} is not on PATH "
-                           "(install gcc or clang, or set CC to one)")
+        raise CCompilerNotFound(f"no C compiler: {needed_by} needs a C compiler, and CC="
+                                f"{os.environ.get('CC') or 'cc'!r} is not on PATH (install gcc or clang, or set CC)")
     return [found, *command[1:]]
 
 
-def cflags():
-    """`$FLEXJOINT_GEN_CFLAGS` (default -O2; e.g. "-O3 -march=native" for this machine only) and -fPIC."""
-    return (*shlex.split(os.environ.get("FLEXJOINT_GEN_CFLAGS") or "-O2"), "-fPIC")
+def c_flags() -> tuple[str, ...]:
+    """The compile flags of every C build: `$FLEXJOINT_GEN_CFLAGS` (default OPTIMISATION) and -fPIC."""
+    return (*shlex.split(os.environ.get(CFLAGS_ENV) or OPTIMISATION), "-fPIC")
+
 
 
 def library_path(quantities):
@@ -113,7 +122,7 @@ def library_path(quantities):
 
     manifest = (Path(__file__).parent / "MANIFEST.json").read_bytes()
     key = hashlib.sha256(b"\0".join([
-        manifest, casadi.__version__.encode(), " ".join(cflags()).encode(), ",".join(quantities).encode(),
+        manifest, casadi.__version__.encode(), " ".join(c_flags()).encode(), ",".join(quantities).encode(),
         _WRAPPER_VERSION.encode()])).hexdigest()[:20]
     return cache_dir() / f"lib{NAME}-{key}.so"
 
@@ -162,7 +171,7 @@ def build(quantities, target):
 
     from .functions import functions
 
-    compiler = c_compiler()
+    compiler = c_compiler(f"{NAME}.compiled()")
     fs = functions(inline=True)  # one flat graph per Function: faster C than calls of sub-Functions
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f".{NAME}-build-", dir=target.parent) as tmp:
@@ -181,7 +190,7 @@ def build(quantities, target):
             (tmp / f"{name}_wrap.c").write_text(wrapper_source(name, f.n_in(), shapes))
             sources += [f"{name}.c", f"{name}_wrap.c"]
 
-        flags = cflags()
+        flags = c_flags()
 
         def compile_one(source):
             _run([*compiler, *flags, "-c", source, "-o", source[:-2] + ".o"], tmp)

@@ -43,7 +43,30 @@ _ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
 _NONNEGATIVE = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask") + ('sp_adaptation', 'sp_composite', 'sp_stiffness_adaptation', 'bs_adaptation', 'bs_composite',)  # may be 0
 _ANY_SIGN = ("mu_min", "mu_max", "P_initial")
 _MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
-K_FLOOR_FRACTION = 1e-3  # K^ >= 1e-3 of its initial value (eq 34 divides by K_l^)
+_FROZEN = np.array(_SETTINGS["settings"]["adapt_mask"]) == 0  # the description's known entries of [P; K]
+K_FLOOR_FRACTION = 0.001  # K^ >= this fraction of its initial value (eq 34 divides by K_l^)
+
+
+# rendered from flexjoint_gen/controllers/ (one source: the rules the description was resolved with)
+def freeze_known(gamma: np.ndarray, lam: np.ndarray, frozen) -> tuple[np.ndarray, np.ndarray]:
+    """Known parameters are not adapted: their adaptation gains are zero.  `frozen`: one flag per entry of
+    [P; K] (`known_entries`); Gamma's K_l and K_m parts follow K's flags."""
+    frozen = np.asarray(frozen, dtype=bool)
+    r = lam.size
+    gamma, lam = gamma.copy(), lam.copy()
+    lam[frozen[:r]] = 0.0
+    gamma[np.concatenate([frozen, frozen[r:]])] = 0.0
+    return gamma, lam
+
+
+def p_estimate_fields(p0):
+    """The z fields that start at P^(0) (the generated Controller's `initial_estimates` uses this source too)."""
+    return {"P_hat": p0}
+
+
+def k_estimate_fields(k0):
+    """The z fields that start from K^(0): K_l^, K_m^, one K^ (singular_perturbation), K^-1 (backstepping)."""
+    return {"Kl_hat": k0, "Km_hat": k0, "K_hat": k0, "Kinv_hat": 1.0 / k0}
 
 
 class Controller:
@@ -157,16 +180,9 @@ def _override(settings, key, value, prefix=None):
 
 
 def _freeze_known(settings):
-    """Known parameters are not adapted: their adaptation gains stay zero (adapt_mask is the description's)."""
-    if "Gamma" not in settings:
-        return
-    known = set(_SETTINGS["table"]["known"])
-    names = [p["name"] for p in _MODEL["base_parameters"]]
-    for k, name in enumerate(names):
-        if name in known:
-            settings["Gamma"][k] = settings["Lambda"][k] = 0.0
-    if "stiffness" in known:
-        settings["Gamma"][len(names):] = 0.0
+    """Known parameters are not adapted: their adaptation gains stay zero (the description's known entries)."""
+    if "Gamma" in settings:
+        settings["Gamma"], settings["Lambda"] = freeze_known(settings["Gamma"], settings["Lambda"], _FROZEN)
 
 
 def _initial_estimates(state, settings, table, floor_given):
@@ -179,7 +195,7 @@ def _initial_estimates(state, settings, table, floor_given):
             raise ValueError(f"Controller: initial_estimates.{key} must be {size} finite numbers")
         if key == "K" and np.any(arr <= 0):
             raise ValueError("Controller: initial_estimates.K must be > 0")
-        values = {"P_hat": arr} if key == "P" else {"Kl_hat": arr, "Km_hat": arr, "K_hat": arr, "Kinv_hat": 1.0 / arr}
+        values = p_estimate_fields(arr) if key == "P" else k_estimate_fields(arr)
         for name, v in values.items():
             if name in state:
                 state[name] = v.copy()
