@@ -24,6 +24,7 @@ from ..description.problems import Problems
 from ..description.scaffold import (
     CONTROLLER_EXAMPLE,
     FLEX_COMMENTS,
+    FLEX_PLACEHOLDERS,
     PRISMATIC_UNITS,
     TORQUE_LIMIT_COMMENT,
     comment_line,
@@ -33,7 +34,6 @@ from ..description.urdf import UrdfJoint, UrdfTree, read_urdf
 from ..errors import DescriptionError
 
 # Placeholders for the [flexibility] table: valid (load_robot accepts them) but not identified for any robot.
-FLEXIBILITY_PLACEHOLDERS = {"stiffness": 1000.0, "motor_inertia": 0.1, "motor_damping": 0.1, "link_damping": 0.1}
 LIMIT_UNITS = {"revolute": "rad", "prismatic": "m"}
 
 
@@ -208,7 +208,7 @@ def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str
         "",
         comment_line("[flexibility]", "defaults for every movable joint on the chain"),
     ]
-    lines += [comment_line(f"{key} = {value!r}", FLEX_COMMENTS[key]) for key, value in FLEXIBILITY_PLACEHOLDERS.items()]
+    lines += [comment_line(f"{key} = {value!r}", FLEX_COMMENTS[key]) for key, value in FLEX_PLACEHOLDERS.items()]
     lines.append(comment_line("# torque_limit = 100.0", TORQUE_LIMIT_COMMENT))
     if any(j.kind == "prismatic" for j in chain.movable):
         lines += ["# For a prismatic joint the same fields are in N/m, kg, N s/m and N (q is in m)."]
@@ -219,7 +219,7 @@ def description_toml(tree: UrdfTree, base: str, tip: str, toml_dir: Path) -> str
         prismatic = joint.kind == "prismatic"
         lines += ["", comment_line(f"# [joints.{_toml_key(joint.name)}]",
                                    f"joint {number}: {_comment(joint_summary(tree, joint))}")]
-        for key, value in FLEXIBILITY_PLACEHOLDERS.items():
+        for key, value in FLEX_PLACEHOLDERS.items():
             unit = PRISMATIC_UNITS[key] if prismatic else FLEX_COMMENTS[key].split(",")[0]
             if key == "link_damping" and joint.damping is not None:
                 lines.append(comment_line(f"# {key} = {joint.damping!r}", f"{unit} (from the URDF <dynamics damping>)"))

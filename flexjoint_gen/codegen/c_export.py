@@ -34,6 +34,7 @@ from ..laws import LawContext, build_functions
 from ..toolchain import LIBS, OPTIMISATION, CCompileError, build_shared_library
 from .c_controller import controller_files
 from .c_units import call_form_sources
+from .package_files import render
 
 C_DIR = "c"
 OPT = OPTIMISATION  # the one C build policy (toolchain.py); `make OPT=...` or $FLEXJOINT_GEN_CFLAGS changes it
@@ -74,7 +75,7 @@ def c_export_files(functions: dict[str, ca.Function], robot_name: str,
         step = functions[f"{robot_name}_{controller['step']['controllers'][0]}_step"]
         truth = {"P": [float(v) for v in plant["P"]], "K": [float(v) for v in plant["K"]],
                  "Dm": controller["settings"]["Dm"], "Bm": controller["settings"]["Bm"]}
-        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, truth, step, C_DIR)
+        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, truth, step, C_DIR, render)
     sources = sorted((path for path in files if path.endswith(".c")), key=lambda path: (-len(files[path]), path))
     files[f"{C_DIR}/Makefile"] = makefile(robot_name, [Path(path).name for path in sources])
     files[f"{C_DIR}/README.md"] = readme(functions, robot_name)

@@ -32,6 +32,11 @@ def _environment() -> jinja2.Environment:
                               trim_blocks=True, lstrip_blocks=True)
 
 
+def render(template: str, context: dict) -> str:
+    """One template of templates/ filled with `context` (the C export's too: c_controller.py)."""
+    return _environment().get_template(template).render(template=template, **context)
+
+
 def _array(values: np.ndarray) -> str:
     return "np.array([" + ", ".join(repr(float(v)) for v in values) + "])"
 

@@ -20,7 +20,8 @@ from .model import LINK_FIELDS
 
 LINK_LENGTH = 0.3  # m, each placeholder rod
 LINK_MASS = 1.0  # kg
-FLEX_PLACEHOLDERS = {"stiffness": 100.0, "motor_inertia": 0.05, "motor_damping": 0.05, "link_damping": 0.1}
+# one set of placeholders for both writers (`new` here, `inspect --write` for a URDF): a geared joint of a small arm
+FLEX_PLACEHOLDERS = {"stiffness": 1000.0, "motor_inertia": 0.1, "motor_damping": 0.1, "link_damping": 0.1}
 FLEX_COMMENTS = {  # unit, meaning (eqs 1-2) and rule of each flexibility field
     "stiffness": "N m/rad, joint spring K between motor and link (> 0)",
     "motor_inertia": "kg m^2, rotor inertia reflected to the link side, D_m (> 0)",
@@ -37,7 +38,8 @@ CONTROLLER_EXAMPLE = [
     "# Controller defaults of this robot (optional; `flexjoint-gen simulate` reads them):",
     "# [controller]",
     '# known = ["motor_inertia", "motor_damping"]',
-    "# Ts = 0.001                     # s; default: the largest of 10, 5, 2, 1, 0.5 ... ms with omega_max Ts <= 0.4",
+    "# Ts = 0.001                     # s; left out: the largest of 10, 5, 2, 1, 0.5 ... ms with omega_max Ts <= 0.4",
+    "#                                 # for the fastest spring mode (`generate` prints the one it chose)",
     "# gains = { kv1 = 30.0, kv2 = 100.0 }   # default: scaled to the robot and Ts (docs/robot-description.md)",
 ]
 
