@@ -4,7 +4,7 @@
   chunks, a package's c/Makefile, a package's `compiled()`): the compiler `c_compiler()` (`$CC`, split
   like a shell, else `cc`) and the flags `c_flags()` (OPTIMISATION, or `$FLEXJOINT_GEN_CFLAGS`
   instead, and -fPIC); `run_compiler`, `build_shared_library`.  A generated package cannot import
-  flexjoint_gen: its compiled.py gets these functions' source rendered in (`C_POLICY`);
+  flexjoint_gen: its compiled.py gets these functions' source rendered in (`PACKAGE_TOOLCHAIN`);
 * `write_atomically`, the one way any output is written: built under a
   temporary name beside its target, then renamed into place, so a reader
   never sees half a file or half a directory;
@@ -58,11 +58,6 @@ def c_flags() -> tuple[str, ...]:
     """The compile flags of every C build: `$FLEXJOINT_GEN_CFLAGS` (default OPTIMISATION) and -fPIC."""
     return (*shlex.split(os.environ.get(CFLAGS_ENV) or OPTIMISATION), "-fPIC")
 
-
-# the policy's source, for the generated packages that cannot import flexjoint_gen (templates/compiled.py.j2)
-C_POLICY = "\n".join([f"OPTIMISATION = {OPTIMISATION!r}", f"CFLAGS_ENV = {CFLAGS_ENV!r}", "", "",
-                      inspect.getsource(CCompilerNotFound), "", inspect.getsource(c_compiler), "",
-                      inspect.getsource(c_flags)])
 
 
 def run_compiler(command: list[str], cwd: Path) -> None:
@@ -145,7 +140,14 @@ def _remove(path: Path) -> None:
 
 
 def cache_dir() -> Path:
-    """Compiled chunks and cached packages: `$FLEXJOINT_GEN_CACHE`, else the user's cache directory."""
+    """Compiled chunks and cached packages: `$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`
+    (an empty XDG_CACHE_HOME counts as unset), ~/.cache/flexjoint_gen by default."""
     base = os.environ.get("FLEXJOINT_GEN_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "flexjoint_gen")
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "flexjoint_gen")
     return Path(base)
+
+
+# what a generated package shares with flexjoint_gen but cannot import (templates/compiled.py.j2 renders it)
+PACKAGE_TOOLCHAIN = "\n".join([f"OPTIMISATION = {OPTIMISATION!r}", f"CFLAGS_ENV = {CFLAGS_ENV!r}", "", "",
+                               *(inspect.getsource(item) + "\n" for item in (CCompilerNotFound, c_compiler, c_flags,
+                                                                                cache_dir))]).rstrip("\n") + "\n"

@@ -22,7 +22,7 @@ from ..controllers.schema import freeze_known
 from ..description import FLEX_FIELDS, Robot
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
-from ..toolchain import C_POLICY, OPTIMISATION
+from ..toolchain import OPTIMISATION, PACKAGE_TOOLCHAIN
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
 
@@ -127,7 +127,8 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
         "zero_allowed_rules": _tuple(list(zero_allowed())),
         "default_controller": controller.default,
-        "c_policy": C_POLICY, "c_optimisation": OPTIMISATION, "k_floor_fraction": repr(K_FLOOR_FRACTION),
+        "package_toolchain": PACKAGE_TOOLCHAIN, "c_optimisation": OPTIMISATION,
+        "k_floor_fraction": repr(K_FLOOR_FRACTION),
         "shared_rules": "\n\n".join(inspect.getsource(f) for f in (freeze_known, p_estimate_fields,
                                                                      k_estimate_fields)),
         "other_controllers": [s.name for s in specs() if s.name != controller.default],

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from ..controllers import spec
+from ..controllers import spec as controller_spec  # (study.spec is the sweep-spec module)
 from ..errors import OutputError, SpecError
 from ..pipeline import cached_package_dir
 from ..plotting.figures import caption
@@ -122,7 +122,7 @@ def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
     """Paper-style kinds for a replay: positions, errors (Figures 1.1-1.2 or 2.1, 2.3), then the controller's
     own panels (its spec's: the estimates of an adaptive one)."""
     kinds = ("fig1_1", "fig1_2") if sample.reference == "regulation" else ("fig2_1", "fig2_3")
-    return kinds + spec(sample.controller).panels
+    return kinds + controller_spec(sample.controller).panels
 
 
 def write_figures(folder: Path, table: pa.Table, pkg, spec: SweepSpec, samples: list[SampleInputs]) -> tuple[Path, ...]:

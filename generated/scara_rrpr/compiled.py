@@ -79,18 +79,16 @@ _SQUARE = ("inertia", "coriolis")  # n x n by definition: stay 2-D for n = 1 too
 
 
 # ------------------------------------------------------------- where the library lives
-# The package cannot import flexjoint_gen (it needs only casadi and numpy): cache_dir repeats
-# flexjoint_gen.toolchain's convention, and the compiler and flags below are its source, rendered in.
+# The package cannot import flexjoint_gen (it needs only casadi and numpy): the cache, compiler and
+# flags below are flexjoint_gen.toolchain's source, rendered in.
 
 
-def cache_dir():
-    """`$FLEXJOINT_GEN_CACHE/compiled`, else `$XDG_CACHE_HOME/flexjoint_gen/compiled` (~/.cache by default)."""
-    base = os.environ.get("FLEXJOINT_GEN_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "flexjoint_gen")
-    return Path(base) / "compiled"
+def compiled_dir():
+    """The package's libraries: `cache_dir()/compiled` (cache_dir: flexjoint_gen's, rendered below)."""
+    return cache_dir() / "compiled"
 
 
-# the C build policy: rendered from flexjoint_gen/toolchain.py (one source)
+# the C build policy and the cache: rendered from flexjoint_gen/toolchain.py (one source)
 OPTIMISATION = '-Og'
 CFLAGS_ENV = 'FLEXJOINT_GEN_CFLAGS'
 
@@ -114,6 +112,13 @@ def c_flags() -> tuple[str, ...]:
     return (*shlex.split(os.environ.get(CFLAGS_ENV) or OPTIMISATION), "-fPIC")
 
 
+def cache_dir() -> Path:
+    """Compiled chunks and cached packages: `$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`
+    (an empty XDG_CACHE_HOME counts as unset), ~/.cache/flexjoint_gen by default."""
+    base = os.environ.get("FLEXJOINT_GEN_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "flexjoint_gen")
+    return Path(base)
+
 
 def library_path(quantities):
     """The cached library of `quantities`: its name hashes MANIFEST.json, the casadi version and the flags
@@ -124,7 +129,7 @@ def library_path(quantities):
     key = hashlib.sha256(b"\0".join([
         manifest, casadi.__version__.encode(), " ".join(c_flags()).encode(), ",".join(quantities).encode(),
         _WRAPPER_VERSION.encode()])).hexdigest()[:20]
-    return cache_dir() / f"lib{NAME}-{key}.so"
+    return compiled_dir() / f"lib{NAME}-{key}.so"
 
 
 # ------------------------------------------------------------- the C
