@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from flexjoint_gen.description.controller_table import CONTROLLERS, default_controller
+from flexjoint_gen.controllers import default_controller, names
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
@@ -65,7 +65,7 @@ def summary(verdicts: dict[tuple[str, str, str], str], robots, controllers) -> s
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS))
-    parser.add_argument("--controllers", nargs="+", default=["default", *CONTROLLERS])
+    parser.add_argument("--controllers", nargs="+", default=["default", *names()])
     parser.add_argument("--conditions", default="ideal")
     parser.add_argument("--t-end", type=float, default=None, help="default: 20 s for 1-2 joints, else 5 s")
     args = parser.parse_args()

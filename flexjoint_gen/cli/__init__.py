@@ -13,7 +13,7 @@ import argparse
 import sys
 
 from .. import __version__
-from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
+from ..controllers import SWITCHING_RULES, names
 from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
@@ -54,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", choices=CASES, default="regulation")
     p.add_argument("--reference", metavar="FILE.csv", default=None,
                    help="a trajectory file (t, q_<joint> ...) instead of --case; --t-end defaults to its length")
-    p.add_argument("--controller", choices=CONTROLLERS, default=None,
+    p.add_argument("--controller", choices=names(), default=None,
                    help="default: the description's [controller] default")
     p.add_argument("--conditions", default="ideal",
                    help="run conditions: ideal (exact sensors), realistic, or a [conditions.NAME] of the description")
@@ -76,7 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("list", help="list the bundled robots", epilog="example: flexjoint-gen list")
+    p = sub.add_parser("list", help="list the bundled robots (or the controllers)",
+                       epilog="example: flexjoint-gen list --controllers")
+    p.add_argument("--controllers", action="store_true", help="list the registered controllers instead")
     p.set_defaults(func=cmd_list)
     sweep.add_parser(sub)
     inspect.add_parser(sub)

@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..description.controller_table import default_controller
+from ..controllers import default_controller
 from ..errors import ConfigError, OutputError
 from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, reference

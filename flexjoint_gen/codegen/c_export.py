@@ -31,12 +31,13 @@ from pathlib import Path
 import casadi as ca
 
 from ..laws import LawContext, build_functions
-from ..toolchain import LIBS, CCompileError, build_shared_library
+from ..toolchain import LIBS, OPTIMISATION, CCompileError, build_shared_library
 from .c_controller import controller_files
 from .c_units import call_form_sources
+from .package_files import render
 
 C_DIR = "c"
-OPT = "-Og"  # as fast as -O1 on CasADi's straight-line C (bench/bench_c_export.py), about a quarter cheaper to compile
+OPT = OPTIMISATION  # the one C build policy (toolchain.py); `make OPT=...` or $FLEXJOINT_GEN_CFLAGS changes it
 # things that must never reach a generated file: dates, clock times
 _DERIVATIVE = re.compile(r"^(?:(?:fwd|adj)\d+_|jac_)+")  # CasADi's names of derivative Functions: fwd1_fwd1_<f>
 _UNSTABLE = re.compile(r"\b\d{4}-\d{2}-\d{2}\b|\b\d{2}:\d{2}:\d{2}\b")
@@ -62,19 +63,19 @@ def c_functions(context: LawContext, functions: dict[str, ca.Function]) -> dict[
 
 
 def c_export_files(functions: dict[str, ca.Function], robot_name: str,
-                   controller: dict | None = None) -> dict[str, str]:
+                   controller: dict | None = None, plant: dict | None = None) -> dict[str, str]:
     """The files of `c/` for these Functions, keyed by path relative to the package directory.
 
     With `controller` (model.json's "controller": resolved settings and the step layout) also
-    `c/<robot>_controller.{h,c}`, the whole sampled controller as a C struct (c_controller.py).
+    `c/<robot>_controller.{h,c}`, the whole sampled controller as a C struct (c_controller.py), with
+    `plant` (the description's true P and K) for its `<robot>_plant_parameters`.
     """
     files = {f"{C_DIR}/{name}": text for name, text in casadi_sources(functions, robot_name).items()}
     if controller is not None:
         step = functions[f"{robot_name}_{controller['step']['controllers'][0]}_step"]
-        init = controller["initial_state"]["known"]  # the baselines' z holds the true P and K
-        plant = {"P": init["P_hat"], "K": init["Kl_hat"], "Dm": controller["settings"]["Dm"],
-                 "Bm": controller["settings"]["Bm"]}
-        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, plant, step, C_DIR)
+        truth = {"P": [float(v) for v in plant["P"]], "K": [float(v) for v in plant["K"]],
+                 "Dm": controller["settings"]["Dm"], "Bm": controller["settings"]["Bm"]}
+        files |= controller_files(robot_name, step.size1_in("y") // 4, controller, truth, step, C_DIR, render)
     sources = sorted((path for path in files if path.endswith(".c")), key=lambda path: (-len(files[path]), path))
     files[f"{C_DIR}/Makefile"] = makefile(robot_name, [Path(path).name for path in sources])
     files[f"{C_DIR}/README.md"] = readme(functions, robot_name)
@@ -203,11 +204,11 @@ int call_{fn}(const casadi_real** arg, casadi_real** res) {{
 # ------------------------------------------------------------- compiling
 
 
-def compile_shared_library(c_dir: Path, opt: str = OPT) -> Path:
+def compile_shared_library(c_dir: Path) -> Path:
     """Build `lib<robot>.so` in `c_dir` as the Makefile does (objects in parallel, largest first); returns its path."""
     c_dir = Path(c_dir)
     headers = [h for h in sorted(c_dir.glob("*.h")) if not (c_dir / f"{h.stem}.c").exists()]
     sources = sorted(c_dir.glob("*.c"), key=lambda path: (-path.stat().st_size, path.name))
     if len(headers) != 1 or not sources:
         raise CCompileError(f"{c_dir}: expected generated <fn>.c files and one umbrella header")
-    return build_shared_library(sources, c_dir / f"lib{headers[0].stem}.so", opt)
+    return build_shared_library(sources, c_dir / f"lib{headers[0].stem}.so")

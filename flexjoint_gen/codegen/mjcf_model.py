@@ -33,8 +33,8 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from .. import __version__
+from ..controllers import ArmData, fastest_mode
 from ..description import Robot
-from ..description.controller_table import ArmData, fastest_mode
 from ..description.physics import mass_matrix
 
 OMEGA_H = 1.0  # timestep h with h omega_max <= 1 (RK4 is stable to 2.8)

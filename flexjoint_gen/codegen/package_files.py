@@ -9,6 +9,7 @@ and `MANIFEST.json`, all as a
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 
 import casadi as ca
@@ -16,11 +17,13 @@ import jinja2
 import numpy as np
 
 from .. import __version__
-from ..description import Robot
-from ..description.controller_table import CONTROLLERS, PREFIX, SWITCHING_RULES, ControllerConfig, zero_allowed
-from ..laws import setting_fields, state_fields
+from ..controllers import SWITCHING_RULES, ControllerConfig, specs, zero_allowed
+from ..controllers.config import K_FLOOR_FRACTION, k_estimate_fields, p_estimate_fields
+from ..controllers.schema import freeze_known
+from ..description import FLEX_FIELDS, Robot
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
+from ..toolchain import OPTIMISATION, PACKAGE_TOOLCHAIN
 from .mjcf_model import mjcf_text
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
@@ -29,6 +32,11 @@ def _environment() -> jinja2.Environment:
     return jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())),
                               undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
                               trim_blocks=True, lstrip_blocks=True)
+
+
+def render(template: str, context: dict) -> str:
+    """One template of templates/ filled with `context` (the C export's too: c_controller.py)."""
+    return _environment().get_template(template).render(template=template, **context)
 
 
 def _array(values: np.ndarray) -> str:
@@ -51,22 +59,24 @@ def controller_description(model: RegressorModel, controller: ControllerConfig) 
     order of its theta's and z's fields), so every user packs them alike.
     theta's torque_limit is null where the joint has no limit (+inf wherever it is packed)."""
     robot, n, r = model.robot, model.robot.n_joints, len(model.base.names)
+    layouts = {s.name: (s.state_fields(n, r), s.setting_fields(n, r)) for s in specs()}
     settings = controller.settings(robot.flexibility("motor_inertia"), robot.flexibility("motor_damping"),
                                    torque_limit=[j.torque_limit for j in robot.joints])
     return {"table": controller.to_table(), "automatic": list(controller.automatic),
             "settings": {k: [_json_float(x) for x in v] for k, v in settings.items()},
-            "initial_state": {name: {k: [float(x) for x in state.initial_state()[k]]
-                                     for k, _ in state_fields(n, r, name)}
+            "initial_state": {name: {k: [float(x) for x in state.initial_state()[k]] for k, _ in layouts[name][0]}
                               for name, state in _per_controller(controller, model).items()},
-            "step": {"controllers": list(CONTROLLERS), "switching_rules": list(SWITCHING_RULES), "prefixes": PREFIX,
-                     "state": {c: [[name, size] for name, size in state_fields(n, r, c)] for c in CONTROLLERS},
-                     "settings": {c: [[name, size] for name, size in setting_fields(n, r, c)] for c in CONTROLLERS}}}
+            "step": {"controllers": list(layouts), "default": controller.default,
+                     "staged": [s.name for s in specs() if s.stages], "switching_rules": list(SWITCHING_RULES),
+                     "prefixes": {s.name: s.prefix for s in specs() if s.prefix},
+                     "state": {c: [[name, size] for name, size in state] for c, (state, _) in layouts.items()},
+                     "settings": {c: [[name, size] for name, size in theta] for c, (_, theta) in layouts.items()}}}
 
 
 def _per_controller(controller: ControllerConfig, model: RegressorModel) -> dict[str, ControllerConfig]:
     """Each controller's settings with the description's values as the true plant."""
     p, k = model.base.values, model.robot.flexibility("stiffness")
-    return {name: controller.for_controller(name, p, k) for name in CONTROLLERS}
+    return {s.name: controller.for_controller(s.name, p, k) for s in specs()}
 
 
 def model_description(model: RegressorModel, sources: list[FunctionSource], controller: ControllerConfig) -> dict:
@@ -85,8 +95,7 @@ def model_description(model: RegressorModel, sources: list[FunctionSource], cont
              "grouping": [{"raw": raw, "coefficient": coef} for raw, coef in terms]}
             for name, value, terms in zip(model.base.names, model.base.values, model.base.terms(model.raw_names))],
         "raw_parameters": [{"name": n, "value": float(v)} for n, v in zip(model.raw_names, model.raw_values)],
-        "flexibility": {key: [float(v) for v in robot.flexibility(key)]
-                        for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "flexibility": {key: [float(v) for v in robot.flexibility(key)] for key in FLEX_FIELDS},
         "torque_limit": [j.torque_limit for j in robot.joints],
         "position_limits": [list(j.limits) if j.limits is not None else None for j in robot.joints],
         "home": [float(v) for v in robot.home],
@@ -118,8 +127,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "derived": [s for s in package.steps if isinstance(s, DerivedSource)],
         "public": package.public, "operations": OPERATIONS,
         "base_names": model.base.names, "base_values": _array(model.base.values),
-        "flex": {key: _array(robot.flexibility(key)) for key in
-                 ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
+        "flex": {key: _array(robot.flexibility(key)) for key in FLEX_FIELDS},
         "n_base": len(model.base.names),
         "joint_names": _tuple([j.name for j in robot.joints]),
         "joint_identifiers": _tuple([j.identifier for j in robot.joints]),
@@ -128,6 +136,13 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "position_limits": _tuple([tuple(j.limits) if j.limits is not None else None for j in robot.joints]),
         "home": _array(robot.home),
         "zero_allowed_rules": _tuple(list(zero_allowed())),
+        "default_controller": controller.default,
+        "package_toolchain": PACKAGE_TOOLCHAIN, "c_optimisation": OPTIMISATION,
+        "k_floor_fraction": repr(K_FLOOR_FRACTION),
+        "shared_rules": "\n\n".join(inspect.getsource(f) for f in (freeze_known, p_estimate_fields,
+                                                                     k_estimate_fields)),
+        "other_controllers": [s.name for s in specs() if s.name != controller.default],
+        "ruled": [(s.name, next(iter(s.rules))) for s in specs() if s.rules],
     }
     files = {}
     for template in ("__init__.py", "functions.py", "controller.py", "compiled.py", "README.md"):

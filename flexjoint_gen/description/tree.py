@@ -59,6 +59,7 @@ class KinematicTree:
     gravity: np.ndarray | None = None
     notes: tuple[str, ...] = ()
     visuals: dict[str, list[Visual]] = field(default_factory=dict)  # link -> shapes in its frame (MJCF)
+    shaped: frozenset[str] = frozenset()  # links with a URDF <visual> or <collision> (a body, not a bare frame)
 
     @property
     def limits(self) -> dict[str, tuple[float, float]]:

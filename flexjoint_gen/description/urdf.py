@@ -6,12 +6,15 @@ chain from.  Problems of the tree as a whole (not XML, duplicate names, not a
 tree) are raised at once; a problem of one link or joint (a bad number, a
 negative mass) stays with that element, because it only matters when the
 element moves with the chosen chain (chain.py decides).  The axis of a fixed
-joint means nothing and is not read, as in urdfdom.
+joint means nothing and is not read, as in urdfdom.  Vendor extensions under an
+undeclared namespace prefix (`drake:acceleration="..."`, `<gazebo:plugin>`) are
+read as in urdfdom, which ignores them: they are not dynamics.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -23,6 +26,9 @@ from .model import Body
 from .physics import negative_moment_problem
 from .problems import Problems, inertia_matrix
 from .tree import Found, KinematicTree, TreeJoint
+
+_PREFIXED = re.compile(rb"[<\s/]([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*")  # prefix:name of a tag or an attribute
+_ROBOT_TAG = re.compile(rb"<robot\b")
 
 
 def _floats(text: str | None, count: int, default: tuple[float, ...], found: Found, where: str) -> np.ndarray:
@@ -51,7 +57,8 @@ def _origin(elem, found: Found, where: str) -> np.ndarray:
 def read_urdf_xml(path: Path, label: str) -> ET.Element:
     """The <robot> element of a URDF file; unreadable or non-XML files are description errors."""
     try:
-        root = ET.fromstring(Path(path).read_bytes())
+        text = Path(path).read_bytes()
+        root = ET.fromstring(_declare_prefixes(text))
     except OSError as exc:
         raise DescriptionError([f"{label}: cannot read file ({exc.strerror}; looked in {Path(path).absolute()})"]) \
             from None
@@ -62,6 +69,20 @@ def read_urdf_xml(path: Path, label: str) -> ET.Element:
     if root.tag != "robot":
         raise DescriptionError([f"{label}: root element must be <robot>, got <{root.tag}>"])
     return root
+
+
+def _declare_prefixes(text: bytes) -> bytes:
+    """The URDF with every undeclared namespace prefix declared on <robot> (to a placeholder URI), so that
+    an extension attribute or element parses and, its name being namespaced, is never read as dynamics."""
+    declared = set(re.findall(rb"xmlns:([A-Za-z_][\w.-]*)\s*=", text)) | {b"xml", b"xmlns"}
+    used = sorted(set(_PREFIXED.findall(text)) - declared)
+    if not used:
+        return text
+    found = _ROBOT_TAG.search(text)
+    if found is None:
+        return text
+    xmlns = b"".join(b' xmlns:%s="urn:flexjoint-gen:undeclared:%s"' % (p, p) for p in used)
+    return text[:found.end()] + xmlns + text[found.end():]
 
 
 def _parse_link(link, where: str, found: Found) -> Body | None:
@@ -166,7 +187,10 @@ def read_urdf(path: str | Path, label: str | None = None) -> KinematicTree:
     problems.raise_if_any()
     root_link = _tree_root(links, joints, problems)
     problems.raise_if_any()
-    return KinematicTree(root.get("name") or path.stem, path, links, joints, root_link, label, link_problems)
+    shaped = frozenset(link.get("name") for link in root.findall("link")
+                       if link.find("visual") is not None or link.find("collision") is not None)
+    return KinematicTree(root.get("name") or path.stem, path, links, joints, root_link, label, link_problems,
+                         shaped=shaped)
 
 
 def _tree_root(links: dict, joints: list[TreeJoint], problems: Problems) -> str:

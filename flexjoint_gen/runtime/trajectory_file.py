@@ -1,6 +1,6 @@
 """A user's trajectory from a CSV file -> a reference with the four derivatives the controllers need.
 
-The file (one CSV convention for every time series of the tool, docs/references.md): a header row,
+The file (one CSV convention for every time series of the tool, docs/real-arm.md): a header row,
 a column `t` (s) and per joint a column `q_<joint>` (or the bare `<joint>`), where `<joint>` is the
 joint's name or its 1-based index; rad for a revolute joint, m for a prismatic one.  Other columns
 of the convention (`dq_*`, `ddq_*`, `tau_*`, ...) are ignored: the derivatives come from the

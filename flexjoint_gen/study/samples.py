@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..controllers import ControllerConfig, default_controller, fastest_mode, safeguard_set
 from ..description.conditions import IDEAL
-from ..description.controller_table import ControllerConfig, fastest_mode, safeguard_set
 from ..errors import SpecError
 from ..runtime.config import arm_data, controller_config
 from ..runtime.substeps import default_substeps, stable_substeps
@@ -44,9 +44,9 @@ class SampleInputs:
 def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     """The spec's samples for a generated package, in index order (module docstring)."""
     base = controller_config(pkg)
-    defaults = {"controller": base.default, "switching": base.switching, "safeguards": "description",
-                "reference": "regulation", "stiffness_scale": 1.0, "conditions": "ideal", "payload": 0.0,
-                "friction_scale": 1.0}
+    defaults = {"controller": default_controller(pkg.MODEL["controller"]["table"]), "switching": base.switching,
+                "safeguards": "description", "reference": "regulation", "stiffness_scale": 1.0, "conditions": "ideal",
+                "payload": 0.0, "friction_scale": 1.0}
     profiles = pkg.MODEL.get("conditions") or {"ideal": None}
     for axis in (a for a in spec.axes if a.name == "conditions"):
         unknown = [v for v in (axis.bounds if axis.is_random else axis.values) if v not in profiles]

@@ -19,20 +19,26 @@ from pathlib import Path
 
 import numpy as np
 
-from ..description.controller_table import CONTROLLERS, GAIN_DEFAULTS, SAFEGUARD_SETS, SWITCHING_RULES
+from ..controllers import GAIN_DEFAULTS, SAFEGUARD_SETS, SWITCHING_RULES, names
 from ..errors import SpecError
 from ..runtime.cases import CASES
 from ..runtime.config import controller_config
 
 SETTINGS = {"samples": None, "seed": 0, "t_end": 20.0, "Ts": None, "batch": 25, "converged_below": 1e-2,
             "max_substeps": 320}
-CHOICE_AXES = {"controller": (*CONTROLLERS, "default"), "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
-               "reference": CASES, "conditions": None}  # None: any name (checked against the description's)
+CHOICE_AXES = ("controller", "switching", "safeguards", "reference", "conditions")
 NUMBER_AXES = ("stiffness_scale", "estimate_error", "payload", "friction_scale")
 NUMBER_RULES = {"stiffness_scale": (lambda v: v > 0, "> 0"), "estimate_error": (lambda v: v > -1, "> -1"),
                 "payload": (lambda v: v >= 0, ">= 0"), "friction_scale": (lambda v: v >= 0, ">= 0")}
 INTEGER_SETTINGS = {"samples": 1, "seed": 0, "batch": 1, "max_substeps": 1}  # key: minimum
 NONNEGATIVE_GAINS = ("gamma", "lambda")  # adaptation gains may be 0 (frozen); every other gain must be > 0
+
+
+def choices(axis: str) -> tuple[str, ...]:
+    """The values a choice axis may take (the controllers: every registered one at the time of the spec, and
+    "default": the description's `[controller] default`; None: any name)."""
+    return {"controller": (*names(), "default"), "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
+            "reference": CASES, "conditions": None}[axis]  # conditions: any name, checked against the description
 
 
 @dataclass(frozen=True)
@@ -149,7 +155,7 @@ def _parse_axes(table, source: str, problems: list[str]) -> tuple[Axis, ...]:
         if name == "gains":
             continue
         if name in CHOICE_AXES:
-            axes.append(_choice_axis(name, value, CHOICE_AXES[name], f"{source}: axes.{name}", problems))
+            axes.append(_choice_axis(name, value, choices(name), f"{source}: axes.{name}", problems))
         elif name in NUMBER_AXES:
             axes.append(_number_axis(name, value, NUMBER_RULES[name], f"{source}: axes.{name}", problems))
         else:
