@@ -255,3 +255,11 @@ def test_layout_of_default_controller_is_the_description_default():
     assert pkg.MODEL["controller"]["table"]["default"] == "adaptive"
     res = simulate(pkg, 1.0, t_end=0.2, progress=False)
     assert res.controller == "adaptive" and Layout.of(pkg, "adaptive").n == 1
+
+
+def test_one_joint_with_every_sensor_stage_and_delay():
+    """n = 1: the delay line's buffer of one torque (an empty slice in CasADi) builds and runs on both engines."""
+    pkg = generated("single_link")
+    vm, py = (simulate(pkg, 1.0, "adaptive", t_end=0.2, conditions="realistic", engine=e, progress=False, seed=2)
+              for e in ("vm", "python"))
+    assert_close(vm.tau, py.tau, 1e-9, "single link realistic, vm vs python")

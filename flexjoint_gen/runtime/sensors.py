@@ -101,6 +101,7 @@ def noise_rows(model: SensorModel, steps: int, n: int, seed) -> np.ndarray:
 
 
 def _cat(*parts):
+    """Stack column vectors (numpy or CasADi); empty parts dropped (CasADi slices an empty one as 1 x 0)."""
     if all(isinstance(a, np.ndarray) for a in parts):
         return np.concatenate(parts)
-    return ca.vertcat(*parts)
+    return ca.vertcat(*(a for a in parts if a.numel() > 0))
