@@ -25,10 +25,11 @@ ALLOWED = {
     "laws": {"errors", "description.controller_table"},
     "codegen": {"laws", "symbolic", "description", "errors", "resources", "toolchain", "flexjoint_gen"},
     "pipeline": GENERATOR | LEAVES,
+    "identification": {"description", "symbolic", "errors", "toolchain"},
     "plotting": {"errors"},
     "runtime": {"errors", "toolchain", "plotting", "description.controller_table"},
     "study": {"pipeline", "runtime", "plotting", "description.controller_table", "errors", "toolchain"},
-    "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study"},
+    "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study", "identification"},
     "flexjoint_gen": set(),  # the package __init__: lazy entry points only (importlib strings)
 }
 MAX_LINES = 450
