@@ -25,7 +25,7 @@ ALLOWED = {
     "laws": {"errors", "description.controller_table"},
     "codegen": {"laws", "symbolic", "description", "errors", "resources", "toolchain", "flexjoint_gen"},
     "pipeline": GENERATOR | LEAVES,
-    "identification": {"description", "symbolic", "errors", "toolchain"},
+    "identification": {"description", "symbolic", "errors", "toolchain", "plotting"},
     "plotting": {"errors"},
     "runtime": {"errors", "toolchain", "plotting", "description.controller_table"},
     "study": {"pipeline", "runtime", "plotting", "description.controller_table", "errors", "toolchain"},

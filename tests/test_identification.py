@@ -1,11 +1,13 @@
 """Identification from messy synthetic logs of the generated plant, against the description's own values.
 
-The logs (tests/support/identification.py): an optimised exciting trajectory, the planar 2R's
-generated plant along it at 1 kHz (20 s, |q'| <= 2 rad/s, |q''| <= 6 rad/s^2), then 6 % duplicated rows, 5 % skipped ticks (gaps of 2-8 ms),
-+-0.15 ms time-stamp jitter (steps 0.7-8.3 ms), torque offsets up to 0.4 N m, Gaussian torque noise 0.3 N m, encoder
-noise 1e-5 rad and a 3 ms velocity delay.  Tolerances: every base parameter the fit calls well
-excited (relative std < 1 %) within 2 % of the description, K within 1 %, the consistent fit's
-validation RMS within 10 % of least squares'; pseudo-inertias PSD by numpy's eigvalsh (-1e-9 relative).
+The logs (tests/support/identification.py): an optimised exciting trajectory (20 s, |q'| <= 2 rad/s,
+|q''| <= 6 rad/s^2), the planar 2R's generated plant along it at 1 kHz, then 6 % duplicated rows,
+5 % skipped ticks (gaps of 2-8 ms), +-0.15 ms time-stamp jitter (steps 0.7-8.3 ms), torque offsets
+up to 0.4 N m (the same sensors in both logs), Gaussian torque noise 0.3 N m, encoder noise 1e-5 rad
+and a 3 ms velocity delay.  Tolerances: every base parameter the fit calls well excited (relative
+std < 1 %) within 2 % of the description, every parameter within 5 standard deviations, K within
+1 %, the consistent fit's validation RMS within 10 % of least squares'; pseudo-inertias PSD by
+numpy's eigvalsh (-1e-9 relative).
 """
 
 from __future__ import annotations

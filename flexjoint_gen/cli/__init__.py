@@ -1,4 +1,4 @@
-"""`flexjoint-gen`: generate, check, list, simulate, sweep, inspect and new for flexible-joint adaptive controllers.
+"""`flexjoint-gen`: generate, check, list, simulate, sweep, inspect, new, identify, excite: flexible-joint arms.
 
 Errors the user can fix print one line per problem to stderr and exit 2; a
 simulation that diverges exits 3; a stale `generated/` makes `check` exit 1.
@@ -15,7 +15,7 @@ from ..description.controller_table import CONTROLLERS, SWITCHING_RULES
 from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
-from . import inspect, new, sweep
+from . import excite, identify, inspect, new, sweep
 from .generate import cmd_check, cmd_generate, cmd_list
 from .simulate import cmd_simulate
 
@@ -68,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_parser(sub)
     inspect.add_parser(sub)
     new.add_parser(sub)
+    identify.add_parser(sub)
+    excite.add_parser(sub)
     return parser
 
 

@@ -140,7 +140,8 @@ def consistent_fit(observation: Observation, ls: Fit, prior_weight: float = PRIO
     objective = data + prior_weight / rows * ca.sumsqr(deviation) + BOUNDARY_WEIGHT / rows * ca.sumsqr(logs)
     x = ca.vertcat(theta, friction, offsets)
     solver = ca.nlpsol("consistent", "ipopt", {"x": x, "f": objective},
-                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": MAX_ITERATIONS,
+                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+                        "ipopt.max_iter": MAX_ITERATIONS,
                         "ipopt.tol": 1e-9, "ipopt.acceptable_tol": 1e-3, "ipopt.acceptable_iter": 10,
                         "ipopt.acceptable_obj_change_tol": 1e-10})
     lower = np.concatenate([-np.inf * np.ones(10 * n), np.zeros(2 * n), -np.inf * np.ones(n)])
@@ -153,7 +154,9 @@ def consistent_fit(observation: Observation, ls: Fit, prior_weight: float = PRIO
             best = (solution, solver.stats()["return_status"])
     solution, status = best
     evaluate = ca.Function("evaluate", [x], [ca.vertcat(*bodies), beta])
-    values, beta_value = (np.array(v).ravel() for v in evaluate(solution["x"]))
+    x_value = np.array(solution["x"]).ravel()
+    x_value[10 * n:12 * n] = np.maximum(x_value[10 * n:12 * n], 0.0)  # ipopt may end 1e-9 outside a bound
+    values, beta_value = (np.array(v).ravel() for v in evaluate(x_value))
     beta_value = np.asarray(beta_value)
     return ConsistentFit(values.reshape(n, 10), beta_value[r:r + n], beta_value[r + n:r + 2 * n],
                          beta_value[r + 2 * n:], beta_value, ls.weighted_cost(beta_value) / rows,

@@ -7,8 +7,8 @@ robot excitation trajectories", 1997),
     q_j(t) = c_j + r(t) (f_j(t) - f_j(0)),
 
 with c_j the middle of the joint's range and r(t) a cosine ramp (0 -> 1 over the first `ramp`
-seconds, 1 -> 0 over the last), so the trajectory starts and ends at rest at c_j.  The
-coefficients minimise the condition number of the observation matrix W (observation.py, unit-norm
+seconds, 1 -> 0 over the last, its rate a raised cosine: `_ramp`), so the trajectory starts and
+ends at rest at c_j.  The coefficients minimise the condition number of the observation matrix W (observation.py, unit-norm
 columns) sampled along the trajectory; every candidate is first scaled so that its tightest
 limit (joint range, velocity, acceleration) is reached exactly, which keeps it feasible and uses
 the whole admissible motion.  The optimisation is L-BFGS-B from a seeded random start.
@@ -27,6 +27,7 @@ from .observation import Observation
 DEFAULT_RANGE = np.pi / 2  # rad (m for prismatic) either side of the middle when a joint has no limits
 RANGE_MARGIN = 0.9  # use this share of each joint's half range
 SAMPLES = 240  # points along the trajectory where W is evaluated during the optimisation
+DENSE_SAMPLES = 200_001  # points where the final trajectory's limits are checked
 
 
 @dataclass(frozen=True)
@@ -83,17 +84,21 @@ def fourier(coefficients: np.ndarray, settings: Excitation, t: np.ndarray,
 
 
 def _ramp(t: np.ndarray, settings: Excitation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """r(t): 0.5 (1 - cos(pi t / T_r)) at the start, mirrored at the end, 1 between; and its derivatives."""
+    """r(t) = s - sin(2 pi s) / (2 pi), s = t / T_r, at the start (mirrored at the end, 1 between); derivatives.
+
+    Its rate is a raised cosine, (1 - cos(2 pi s)) / T_r: r' and r'' vanish at both ends of the ramp, so
+    the trajectory's acceleration is continuous.
+    """
     r, dr, ddr = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
     if settings.ramp <= 0:
         return r, dr, ddr
-    k = np.pi / settings.ramp
+    w = 2 * np.pi / settings.ramp
     for mask, tau, sign in ((t < settings.ramp, t, 1.0), (t > settings.duration - settings.ramp,
                                                            settings.duration - t, -1.0)):
         x = tau[mask]
-        r[mask] = 0.5 * (1 - np.cos(k * x))
-        dr[mask] = sign * 0.5 * k * np.sin(k * x)
-        ddr[mask] = 0.5 * k * k * np.cos(k * x)
+        r[mask] = x / settings.ramp - np.sin(w * x) / (2 * np.pi)
+        dr[mask] = sign * (1 - np.cos(w * x)) / settings.ramp
+        ddr[mask] = w * np.sin(w * x) / settings.ramp
     return r, dr, ddr
 
 
@@ -136,6 +141,8 @@ def optimise(observation: Observation, settings: Excitation = Excitation(), repo
 
     result = minimize(cost, x0, method="L-BFGS-B", callback=progress, options={"maxiter": settings.iterations})
     best = scaled(result.x if result.fun <= cost(x0) else x0)
+    dense = np.linspace(0.0, settings.duration, DENSE_SAMPLES)  # the limits hold between the optimiser's points too
+    best = best * min(1.0, feasible_scale(*fourier(best, settings, dense, middle), middle, half, settings))
     return best, {"condition_number_start": start, "condition_number": float(np.exp(min(result.fun, cost(x0)))),
                   "iterations": int(result.nit)}
 

@@ -70,9 +70,7 @@ def read_log(path: str | Path, joint_names: tuple[str, ...], need: tuple[str, ..
     problems = _header_problems(label, header)
     index = {name: k for k, name in enumerate(header)}
     columns = _joint_columns(label, index, joint_names, need, problems)
-    data = None
-    if not problems:
-        data = _numbers(label, header, rows[1:], problems)
+    data = _numbers(label, header, rows[1:], problems)
     if problems:
         raise LogError(problems)
     t = data[:, index["t"]]

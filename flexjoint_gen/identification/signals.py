@@ -68,7 +68,7 @@ def scipy_signal():
 
 
 def drop_repeated_rows(log: Log) -> tuple[np.ndarray, dict[str, np.ndarray], dict]:
-    """Step 1: exact duplicates and stale rows out (module docstring); a time stamp repeated with new values is refused."""
+    """Step 1: exact duplicates and stale rows out; a time stamp repeated with other values is refused."""
     stacked = np.column_stack([log.signals[s] for s in sorted(log.signals)])
     same_time = np.diff(log.t) == 0
     same_values = np.all(np.diff(stacked, axis=0) == 0, axis=1)
