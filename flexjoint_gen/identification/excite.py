@@ -8,8 +8,8 @@ robot excitation trajectories", 1997),
 
 with c_j the middle of the joint's range and r(t) a cosine ramp (0 -> 1 over the first `ramp`
 seconds, 1 -> 0 over the last, its rate a raised cosine: `_ramp`), so the trajectory starts and
-ends at rest at c_j.  The coefficients minimise the condition number of the observation matrix W (observation.py, unit-norm
-columns) sampled along the trajectory; every candidate is first scaled so that its tightest
+ends at rest at c_j.  The coefficients minimise the condition number of the observation matrix W
+(observation.py, unit-norm columns) sampled along the trajectory; every candidate is first scaled so that its tightest
 limit (joint range, velocity, acceleration) is reached exactly, which keeps it feasible and uses
 the whole admissible motion.  The optimisation is L-BFGS-B from a seeded random start.
 """
