@@ -14,13 +14,15 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "flexjoint_gen"
 GENERATOR = {"description", "symbolic", "laws", "codegen", "pipeline"}
-LEAVES = {"flexjoint_gen", "errors", "resources", "toolchain"}  # "flexjoint_gen": the package's __version__
+# "flexjoint_gen": the package's __version__
+LEAVES = {"flexjoint_gen", "errors", "resources", "toolchain", "estimates"}
 # stage -> the stages it may import (besides itself, its own folder)
 ALLOWED = {
     "errors": set(),
+    "estimates": {"errors"},
     "resources": set(),
     "toolchain": {"errors"},
-    "description": {"errors", "toolchain"},
+    "description": {"errors", "toolchain", "estimates"},
     "symbolic": {"description", "errors"},
     "laws": {"errors", "description.controller_table"},
     "codegen": {"laws", "symbolic", "description", "errors", "resources", "toolchain", "flexjoint_gen"},

@@ -59,6 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=ENGINES, default="compiled")
     p.add_argument("--log-every", type=int, default=1, metavar="N",
                    help="write every N-th sample to log.csv (default 1: every sample)")
+    p.add_argument("--estimates", metavar="identified.json", default=None,
+                   help="start the adaptation from identified parameters (flexjoint-gen identify's output)")
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_simulate)

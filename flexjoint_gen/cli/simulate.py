@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from ..errors import OutputError
+from ..estimates import load_estimates
 from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, reference
 from ..runtime.package import load_package
@@ -66,6 +67,8 @@ def cmd_simulate(args) -> int:
               "engine": args.engine, "progress": False if args.quiet else None}
     if args.eps is not None:
         kwargs["eps"] = args.eps
+    if args.estimates is not None:  # identify's identified.json: P^(0) (and K^(0)) from a log
+        kwargs["initial_estimates"] = load_estimates(args.estimates, pkg.BASE_PARAMETER_NAMES, pkg.N_JOINTS)
     if not args.quiet:
         settings = pkg.MODEL["controller"]  # resolved at generate time: Ts, and what was chosen automatically
         note = (f"Ts = {args.Ts:g} s (from --Ts)" if args.Ts is not None

@@ -15,7 +15,8 @@ import hashlib
 import tomllib
 from pathlib import Path
 
-from ..errors import DescriptionError
+from ..errors import ConfigError, DescriptionError
+from ..estimates import read_estimates
 from .chain import load_urdf_description
 from .model import FLEX_FIELDS, JOINT_FIELDS, LINK_FIELDS, Body, Joint, Robot
 from .tables import load_table_description
@@ -34,6 +35,7 @@ def load_robot(path: str | Path, strict: bool = False) -> Robot:
     label = path.name
     data, raw_bytes = _read_toml(path, label)
     digest = hashlib.sha256(raw_bytes).hexdigest()
+    data = _identified_estimates(data, path, label)
     if "urdf" in data:
         return load_urdf_description(data, path, label, digest, strict)
     return load_table_description(data, label, digest, strict)
@@ -52,9 +54,32 @@ def description_digest(path: str | Path) -> str:
         urdf = tomllib.loads(raw.decode("utf-8")).get("urdf")
         if isinstance(urdf, str):
             h.update((path.parent / urdf).read_bytes())
+        estimates = _estimates_file(tomllib.loads(raw.decode("utf-8")))
+        if estimates is not None:
+            h.update((path.parent / estimates).read_bytes())
     except (OSError, ValueError):
         pass  # load_robot reports it
     return h.hexdigest()
+
+
+def _estimates_file(data: dict) -> str | None:
+    """`[controller] initial_estimates = "identified.json"`: the file named, else None."""
+    controller = data.get("controller")
+    name = controller.get("initial_estimates") if isinstance(controller, dict) else None
+    return name if isinstance(name, str) else None
+
+
+def _identified_estimates(data: dict, path: Path, label: str) -> dict:
+    """The named identified.json's estimates (P by name, K) in place of the file name; mapped onto the
+    base parameters by controller_table once the symbolic stage has named them."""
+    name = _estimates_file(data)
+    if name is None:
+        return data
+    try:
+        table = read_estimates(path.parent / name)
+    except ConfigError as exc:
+        raise DescriptionError([f"{label}: controller.initial_estimates: {p}" for p in exc.problems]) from None
+    return {**data, "controller": {**data["controller"], "initial_estimates": table}}
 
 
 def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:

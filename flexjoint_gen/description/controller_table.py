@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import ConfigError
+from ..estimates import estimates_for
 
 # the switching-free controllers' part of the schema; laws/ and runtime/ import it through this module
 from .switching_free_table import (  # noqa: F401
@@ -344,6 +345,9 @@ def _freeze_known(gamma: np.ndarray, lam: np.ndarray, known, arm: ArmData) -> tu
 def _initial_estimates(arm: ArmData, table: dict, known, source: str) -> tuple[np.ndarray, np.ndarray]:
     """P^(0) = P_scale * P, K^(0) = K_scale * K (each a scalar or a vector); known ones exact."""
     n, r = arm.n, len(arm.base_names)
+    if "P_names" in table:  # an identified.json's estimates (`initial_estimates = "identified.json"`), P by name
+        table = {k: v for k, v in table.items() if k not in ("P_names", "P", "K")} | \
+            estimates_for(table, arm.base_names, n, source)
     for key in table:
         if key not in ("P_scale", "K_scale", "P", "K"):
             raise ConfigError([f"{source}.{key}: unknown field (allowed: P_scale, K_scale, P, K)"])
