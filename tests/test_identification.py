@@ -20,7 +20,7 @@ import pytest
 from support.identification import observation_of, write_messy_log
 
 from flexjoint_gen.description.export import to_urdf
-from flexjoint_gen.description.friction import DEFAULT_VELOCITY_SCALE, friction_torque
+from flexjoint_gen.description.friction import friction_torque
 from flexjoint_gen.identification import excite
 from flexjoint_gen.identification.consistent import body_of, pseudo_inertia
 from flexjoint_gen.identification.identify import identify
@@ -106,7 +106,7 @@ def test_identified_bodies_predict_like_pinocchio(result, seed):
     predicted = result.observation.matrix(q, dq, ddq) @ fit.beta
     for k in range(5):
         expected = pin.rnea(model, data, q[k], dq[k], ddq[k]) + friction_torque(
-            dq[k], fit.viscous, fit.coulomb, DEFAULT_VELOCITY_SCALE, np.tanh) + fit.offsets
+            dq[k], fit.viscous, fit.coulomb, result.observation.velocity_scale, np.tanh) + fit.offsets
         assert np.allclose(predicted[k], expected, rtol=1e-8, atol=1e-8), (seed, predicted[k], expected)
 
 

@@ -78,7 +78,7 @@ def identify(robot: Robot, log_path: str | Path, validate: str | Path | None = N
     motor = None
     if signals.has("qm"):
         with stage("motor_side"):
-            motor = motor_fit(signals)
+            motor = motor_fit(signals, observation.velocity_scale)
     errors = {"fit": _errors(w, signals["tau"], ls, physical)}
     if validation is not None:
         w_val = observation.matrix(validation["q"], validation["dq"], validation["ddq"])

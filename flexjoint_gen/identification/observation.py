@@ -46,12 +46,16 @@ def is_friction(name: str) -> bool:
 
 @dataclass
 class Observation:
-    """The rigid base columns of a robot's regressor, its grouping, and the friction/offset columns."""
+    """The rigid base columns of a robot's regressor, its grouping, and the friction/offset columns.
+
+    The Coulomb columns use each joint's velocity scale v_s (the description's, where it gives one).
+    """
 
     model: RegressorModel
-    velocity_scale: float = DEFAULT_VELOCITY_SCALE
 
     def __post_init__(self):
+        joints = self.model.robot.joints
+        self.velocity_scale = np.array([getattr(j, "friction_velocity_scale", DEFAULT_VELOCITY_SCALE) for j in joints])
         base = self.model.base
         self.rigid_rows = [k for k, name in enumerate(base.names) if not is_friction(name)]
         self.rigid_names = tuple(base.names[k] for k in self.rigid_rows)
@@ -82,9 +86,10 @@ class Observation:
                 for j in range(self.n)]
 
     def description_values(self) -> np.ndarray:
-        """beta of the description: base values, its viscous friction F_l, no Coulomb, no offset."""
+        """beta of the description: base values, its viscous friction F_l and Coulomb F_c, no offset."""
         rigid = self.grouping @ self.model.raw_values[self.raw_inertial]
-        return np.concatenate([rigid, self.model.robot.flexibility("link_damping"), np.zeros(2 * self.n)])
+        coulomb = [getattr(j, "coulomb_friction", None) or 0.0 for j in self.model.robot.joints]
+        return np.concatenate([rigid, self.model.robot.flexibility("link_damping"), coulomb, np.zeros(self.n)])
 
     def matrix(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """W of shape (N, n, len(names)): rigid base columns Y(q, q', q', q''), then F_v, F_c, offset columns."""

@@ -66,7 +66,7 @@ def identified(result: Identification, log_name: str) -> dict:
     out = {"format": FORMAT, "robot": result.robot.name, "log": log_name, "consistent": is_consistent(result),
            "fit": "consistent" if fit is not None else "least_squares",
            "condition_number": ls.condition_number, "poorly_excited": ls.poorly_excited(),
-           "signals": result.signals.report, "velocity_scale": obs.velocity_scale,
+           "signals": result.signals.report, "velocity_scale": _list(obs.velocity_scale),
            "base_parameters": {"names": list(obs.rigid_names), "least_squares": _list(ls.values[:r]),
                                "std": _list(ls.std[:r]), "chosen": _list(chosen[:r])},
            "friction": [{"joint": joints[j], "viscous": float(chosen[r + j]), "coulomb": float(chosen[r + n + j]),
@@ -98,7 +98,8 @@ def identified_toml(data: dict) -> str:
              "# [joints.NAME] tables are description syntax (they set the per-joint values); mass, com and",
              "# inertia ([ixx, iyy, izz, ixy, ixz, iyz] about the centre of mass) are in the joint's frame of the",
              "# URDF convention (`flexjoint-gen inspect --urdf` shows it): copy them into the body of that joint.",
-             f"# Coulomb friction uses the smooth sign tanh(v / {data['velocity_scale']:g}).", ""]
+             "# Coulomb friction uses the smooth sign tanh(v / v_s), v_s per joint: "
+             f"{', '.join(f'{v:g}' for v in data['velocity_scale'])} (friction_velocity_scale).", ""]
     motor = data.get("motor", {})
     bodies = {b["joint"]: b for b in data.get("bodies", [])}
     for j, friction in enumerate(data["friction"]):

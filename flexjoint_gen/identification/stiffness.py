@@ -45,10 +45,11 @@ def _ols(columns: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return x, np.sqrt(np.maximum(np.diag(covariance), 0.0))
 
 
-def motor_fit(signals: Signals, velocity_scale: float = DEFAULT_VELOCITY_SCALE) -> MotorFit:
-    """The fits of the module docstring, joint by joint."""
+def motor_fit(signals: Signals, velocity_scale=DEFAULT_VELOCITY_SCALE) -> MotorFit:
+    """The fits of the module docstring, joint by joint (`velocity_scale`: v_s, one or per joint)."""
     q, qm, tau = signals["q"], signals["qm"], signals["tau"]
     count, n = q.shape
+    scale = np.broadcast_to(np.asarray(velocity_scale, dtype=float), (n,))
     ones = np.ones(count)
     spring = [_ols(np.column_stack([qm[:, j] - q[:, j], ones]), tau[:, j]) for j in range(n)]
     k = np.array([s[0][0] for s in spring])
@@ -56,7 +57,7 @@ def motor_fit(signals: Signals, velocity_scale: float = DEFAULT_VELOCITY_SCALE) 
     if not signals.has("u"):
         return MotorFit(k, k_std)
     dqm, ddqm, u = signals["dqm"], signals["ddqm"], signals["u"]
-    motor = [_ols(np.column_stack([ddqm[:, j], dqm[:, j], coulomb_shape(dqm[:, j], velocity_scale, np.tanh), ones]),
+    motor = [_ols(np.column_stack([ddqm[:, j], dqm[:, j], coulomb_shape(dqm[:, j], scale[j], np.tanh), ones]),
                   u[:, j] - tau[:, j]) for j in range(n)]
     values = np.array([m[0][:3] for m in motor])
     stds = np.array([m[1][:3] for m in motor])

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..description.friction import COULOMB_PARAMETER
 from ..toolchain import write_atomically
 from .observation import Observation
 
@@ -55,8 +56,8 @@ def simulate_plant(plant: ca.Function, observation: Observation, p_base: np.ndar
     n = observation.n
     step = float(t[1] - t[0])
     k, dm, bm = (np.asarray(flex[key], dtype=float) for key in ("K", "Dm", "Bm"))
-    beta = np.concatenate([np.asarray(p_base)[observation.rigid_rows],
-                           _viscous(observation, p_base), np.zeros(2 * n)])
+    beta = np.concatenate([np.asarray(p_base)[observation.rigid_rows], _friction(observation, p_base, "FV"),
+                           _friction(observation, p_base, COULOMB_PARAMETER), np.zeros(n)])
     tau_d = observation.matrix(q_d, dq_d, ddq_d) @ beta
     qm_d = q_d + tau_d / k
     dqm_d = np.gradient(qm_d, step, axis=0)
@@ -90,10 +91,10 @@ def simulate_plant(plant: ca.Function, observation: Observation, p_base: np.ndar
     return Motion(t, q, dq, qm, dqm, k * (qm - q), torques)
 
 
-def _viscous(observation: Observation, p_base: np.ndarray) -> np.ndarray:
-    """F_l per joint from the base vector (its FV entries), zero where the regressor has none."""
+def _friction(observation: Observation, p_base: np.ndarray, prefix: str) -> np.ndarray:
+    """F_v (prefix FV) or F_c (FC) per joint from the base vector, zero where the regressor has none."""
     names = observation.model.base.names
-    return np.array([p_base[names.index(f"FV{j + 1}")] if f"FV{j + 1}" in names else 0.0
+    return np.array([p_base[names.index(f"{prefix}{j + 1}")] if f"{prefix}{j + 1}" in names else 0.0
                      for j in range(observation.n)])
 
 
