@@ -22,8 +22,9 @@ from support.identification import observation_of, write_messy_log
 from flexjoint_gen.description.export import to_urdf
 from flexjoint_gen.description.friction import friction_torque
 from flexjoint_gen.identification import excite
-from flexjoint_gen.identification.consistent import body_of, pseudo_inertia
+from flexjoint_gen.identification.consistent import body_of, consistent_fit, pseudo_inertia
 from flexjoint_gen.identification.identify import identify
+from flexjoint_gen.identification.least_squares import fit as least_squares_fit
 from flexjoint_gen.identification.log import LogError, read_log
 from flexjoint_gen.identification.signals import prepare
 
@@ -137,3 +138,32 @@ def test_repeated_stamp_with_other_values_is_refused(tmp_path):
     log = read_log(_write(tmp_path / "bad.csv", f"t,q_1,q_2,tau_1,tau_2\n{rows}\n0.019,5,5,0,0\n"), JOINTS)
     with pytest.raises(LogError, match="repeated with other values"):
         prepare(log)
+
+
+@pytest.mark.slow
+def test_consistent_panda_bodies_predict_like_pinocchio(seed):
+    """7 bodies in 3D: a consistent fit to noisy torques at random states, checked by Pinocchio and eigvalsh."""
+    obs = observation_of("panda")
+    robot = obs.model.robot
+    rng = np.random.default_rng(seed)
+    q, dq, ddq = rng.uniform(-2, 2, (400, 7)), rng.normal(size=(400, 7)), rng.normal(size=(400, 7))
+    w = obs.matrix(q, dq, ddq)
+    truth = obs.description_values()
+    truth[-14:-7] = 0.3  # Coulomb levels
+    truth[-7:] = rng.uniform(-0.4, 0.4, 7)  # offsets
+    tau = w @ truth + rng.normal(0, 0.3, (400, 7))
+    fit = consistent_fit(obs, least_squares_fit(w, tau, obs.names))
+    for j, body in enumerate(fit.bodies):
+        eig = np.linalg.eigvalsh(pseudo_inertia(body))
+        assert eig.min() >= -1e-9 * eig.max(), f"seed {seed}: body {j + 1}: pseudo-inertia eigenvalues {eig}"
+    joints = tuple(dataclasses.replace(j, body=body_of(b)) for j, b in zip(robot.joints, fit.bodies))
+    model = pin.buildModelFromXML(to_urdf(dataclasses.replace(robot, joints=joints)))
+    model.gravity.linear = np.asarray(robot.gravity)
+    data = model.createData()
+    predicted = w @ fit.beta
+    for k in range(0, 400, 80):
+        expected = pin.rnea(model, data, q[k], dq[k], ddq[k]) + friction_torque(
+            dq[k], fit.viscous, fit.coulomb, obs.velocity_scale, np.tanh) + fit.offsets
+        assert np.allclose(predicted[k], expected, rtol=1e-8, atol=1e-7), (seed, predicted[k], expected)
+    # the description's arm is consistent, so the consistent fit costs little over least squares
+    assert fit.cost <= 1.10 * fit.least_squares_cost, (seed, fit.cost, fit.least_squares_cost)
