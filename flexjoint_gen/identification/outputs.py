@@ -97,7 +97,7 @@ def identified_toml(data: dict) -> str:
              f"physically consistent: {str(data['consistent']).lower()}).",
              "# [joints.NAME] tables are description syntax (they set the per-joint values); mass, com and",
              "# inertia ([ixx, iyy, izz, ixy, ixz, iyz] about the centre of mass) are in the joint's frame of the",
-             "# URDF convention (`flexjoint-gen inspect --urdf` shows it): copy them into the body of that joint.",
+             "# URDF convention (description.export.to_urdf writes the chain so): copy them into that joint's body.",
              "# Coulomb friction uses the smooth sign tanh(v / v_s), v_s per joint: "
              f"{', '.join(f'{v:g}' for v in data['velocity_scale'])} (friction_velocity_scale).", ""]
     motor = data.get("motor", {})
