@@ -86,8 +86,11 @@ def drop_repeated_rows(log: Log) -> tuple[np.ndarray, dict[str, np.ndarray], dic
     return log.t[keep], {s: v[keep] for s, v in log.signals.items()}, report
 
 
-def prepare(log: Log, cutoff: float | None = None, step: float | None = None) -> Signals:
-    """Steps 1-5 of the module docstring; `cutoff` (Hz) and the grid `step` (s) default as described there."""
+def prepare(log: Log, cutoff: float | None = None, step: float | None = None, decimate: bool = True) -> Signals:
+    """Steps 1-5 of the module docstring; `cutoff` (Hz) and the grid `step` (s) default as described there.
+
+    `decimate=False` keeps every grid sample (step 5 skipped).
+    """
     signal, interpolate = scipy_signal()
     t, raw, report = drop_repeated_rows(log)
     spacing = np.diff(t)
@@ -112,7 +115,7 @@ def prepare(log: Log, cutoff: float | None = None, step: float | None = None) ->
     if len(grid) <= 2 * edge + 10:
         raise LogError(f"{log.source}: t: {grid[-1] - grid[0]:g} s is too short for a {cutoff:g} Hz filter "
                        f"(needs more than {2 * edge * step:g} s)")
-    every = max(1, int(1.0 / (RATE_PER_CUTOFF * cutoff * step)))
+    every = max(1, int(1.0 / (RATE_PER_CUTOFF * cutoff * step))) if decimate else 1
     report |= {"grid_step": step, "grid_samples": int(len(grid) - 2 * edge), "cutoff_hz": cutoff,
                "decimation": every,
                "filter": f"Butterworth order {FILTER_ORDER}, zero-phase (forward-backward)",
