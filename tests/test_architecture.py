@@ -29,8 +29,10 @@ ALLOWED = {
     "pipeline": GENERATOR | LEAVES,
     "identification": {"description", "symbolic", "errors", "toolchain", "plotting"},
     "plotting": {"errors"},
-    "runtime": {"errors", "toolchain", "plotting", "description.controller_table"},
-    "study": {"pipeline", "runtime", "plotting", "description.controller_table", "errors", "toolchain"},
+    "runtime": {"errors", "toolchain", "plotting", "description.controller_table", "description.conditions",
+                "description.friction"},
+    "study": {"pipeline", "runtime", "plotting", "description.controller_table", "description.conditions", "errors",
+              "toolchain"},
     "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study", "identification"},
     "flexjoint_gen": set(),  # the package __init__: lazy entry points only (importlib strings)
 }

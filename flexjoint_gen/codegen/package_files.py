@@ -1,7 +1,8 @@
 """Stage 4 (codegen): Functions and the regressor model -> the files of `generated/<robot>/`.
 
 `render_package` renders the Jinja2 templates (`__init__.py`, `functions.py`,
-`compiled.py`, `README.md`) and writes `model.json` and `MANIFEST.json`, all as a
+`compiled.py`, `README.md`) and writes `model.json`, the MJCF model `<robot>.xml` (mjcf_model.py)
+and `MANIFEST.json`, all as a
 `dict[relative path, text]`: nothing is written here (writer.py does that).
 """
 
@@ -20,6 +21,7 @@ from ..description.controller_table import CONTROLLERS, PREFIX, SWITCHING_RULES,
 from ..laws import setting_fields, state_fields
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
+from .mjcf_model import mjcf_text
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
 
@@ -86,6 +88,12 @@ def model_description(model: RegressorModel, sources: list[FunctionSource], cont
         "flexibility": {key: [float(v) for v in robot.flexibility(key)]
                         for key in ("stiffness", "motor_inertia", "motor_damping", "link_damping")},
         "torque_limit": [j.torque_limit for j in robot.joints],
+        "position_limits": [list(j.limits) if j.limits is not None else None for j in robot.joints],
+        "home": [float(v) for v in robot.home],
+        "coulomb_friction": [j.coulomb_friction for j in robot.joints] if robot.has_coulomb else None,
+        "friction_velocity_scale": [j.friction_velocity_scale for j in robot.joints],
+        "tip_pose": [[float(v) for v in row] for row in robot.tip_pose],
+        "conditions": robot.conditions,
         "controller": controller_description(model, controller),
         "notes": list(robot.notes) + [f"warning: {w}" for w in robot.warnings],
         "functions": {
@@ -117,12 +125,15 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "joint_identifiers": _tuple([j.identifier for j in robot.joints]),
         "joint_types": _tuple([j.kind for j in robot.joints]),
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
+        "position_limits": _tuple([tuple(j.limits) if j.limits is not None else None for j in robot.joints]),
+        "home": _array(robot.home),
         "zero_allowed_rules": _tuple(list(zero_allowed())),
     }
     files = {}
     for template in ("__init__.py", "functions.py", "controller.py", "compiled.py", "README.md"):
         files[template] = env.get_template(template + ".j2").render(template=template + ".j2", **context)
     files["model.json"] = json.dumps(model_description(model, sources, controller), indent=2) + "\n"
+    files[f"{robot.name}.xml"] = mjcf_text(robot, controller.Ts)
     files.update(extra or {})
     files["MANIFEST.json"] = manifest(robot, files)
     return files
