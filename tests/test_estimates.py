@@ -73,8 +73,9 @@ def test_description_names_a_missing_file(tmp_path):
 def test_simulate_with_estimates(tmp_path, capfd):
     path = identified(tmp_path)
     out = tmp_path / "sim"
-    assert main(["simulate", str(ROBOTS / "planar_2r.toml"), "--case", "regulation", "--t-end", "1",
-                 "--estimates", str(path), "-o", str(out), "--quiet"]) == 0
+    code = main(["simulate", str(ROBOTS / "planar_2r.toml"), "--case", "regulation", "--t-end", "1",
+                 "--controller", "adaptive", "--estimates", str(path), "-o", str(out), "--quiet"])
+    assert code in (0, 4)  # 4: not settled within 1 s (the verdict), beside the point here
     capfd.readouterr()
     with (out / "log.csv").open() as handle:
         header = handle.readline().strip().split(",")
