@@ -15,24 +15,27 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "flexjoint_gen"
 GENERATOR = {"description", "symbolic", "laws", "codegen", "pipeline"}
-# "flexjoint_gen": the package's __version__; "controllers": the registry and the [controller] schema
-LEAVES = {"flexjoint_gen", "errors", "resources", "toolchain", "controllers"}
+# "flexjoint_gen": the package's __version__; "controllers": the registry and the [controller] schema;
+# "estimates": reading identify's identified.json
+LEAVES = {"flexjoint_gen", "errors", "resources", "toolchain", "controllers", "estimates"}
 # stage -> the stages it may import (besides itself, its own folder)
 ALLOWED = {
     "errors": set(),
+    "estimates": {"errors"},
     "resources": set(),
     "toolchain": {"errors"},
-    "controllers": {"errors"},  # the registry and the [controller] schema: a leaf, no law (laws/ has those)
-    "description": {"errors", "toolchain"},
+    "controllers": {"errors", "estimates"},  # the registry and the [controller] schema: a leaf, no law (laws/ has those)
+    "description": {"errors", "toolchain", "estimates"},
     "symbolic": {"description", "errors"},
     "laws": {"errors", "controllers"},
     "codegen": {"laws", "symbolic", "description", "controllers", "errors", "resources", "toolchain",
                 "flexjoint_gen"},
     "pipeline": GENERATOR | LEAVES,
+    "identification": {"description", "symbolic", "errors", "toolchain", "plotting"},
     "plotting": {"errors", "controllers"},
     "runtime": {"errors", "toolchain", "plotting", "controllers", "description.conditions", "description.friction"},
     "study": {"pipeline", "runtime", "plotting", "controllers", "description.conditions", "errors", "toolchain"},
-    "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study"},
+    "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study", "identification"},
     "flexjoint_gen": set(),  # the package __init__: lazy entry points only (importlib strings)
 }
 MAX_LINES = 450

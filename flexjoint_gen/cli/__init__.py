@@ -1,4 +1,4 @@
-"""`flexjoint-gen`: generate, check, list, simulate, sweep, inspect and new for flexible-joint adaptive controllers.
+"""`flexjoint-gen`: generate, check, list, simulate, sweep, inspect, new, identify, excite: flexible-joint arms.
 
 Errors the user can fix print one line per problem to stderr and exit 2; a
 simulation ends with a verdict line and exits 0 when it tracked, 4 when it finished but did
@@ -18,7 +18,7 @@ from ..errors import FlexjointError
 from ..runtime.cases import CASES
 from ..runtime.simulate import ENGINES
 from ..runtime.verdict import DEFAULT_TOLERANCE
-from . import export_mjcf, inspect, new, sweep
+from . import excite, export_mjcf, identify, inspect, new, sweep
 from .generate import cmd_check, cmd_generate, cmd_list
 from .simulate import cmd_simulate
 
@@ -72,6 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=ENGINES, default="compiled")
     p.add_argument("--log-every", type=int, default=1, metavar="N",
                    help="write every N-th sample to log.csv (default 1: every sample)")
+    p.add_argument("--estimates", metavar="identified.json", default=None,
+                   help="start the adaptation from identified parameters (flexjoint-gen identify's output)")
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_simulate)
@@ -84,6 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
     inspect.add_parser(sub)
     new.add_parser(sub)
     export_mjcf.add_parser(sub)
+    identify.add_parser(sub)
+    excite.add_parser(sub)
     return parser
 
 

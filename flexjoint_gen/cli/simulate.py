@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..controllers import default_controller
 from ..errors import ConfigError, OutputError
+from ..estimates import load_estimates
 from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, reference
 from ..runtime.package import load_package
@@ -73,6 +74,8 @@ def cmd_simulate(args) -> int:
               "payload": args.payload, "seed": args.seed}
     if args.eps is not None:
         kwargs["eps"] = args.eps
+    if args.estimates is not None:  # identify's identified.json: P^(0) (and K^(0)) from a log
+        kwargs["initial_estimates"] = load_estimates(args.estimates, pkg.BASE_PARAMETER_NAMES, pkg.N_JOINTS)
     if not args.quiet:
         settings = pkg.MODEL["controller"]  # resolved at generate time: Ts, and what was chosen automatically
         note = (f"Ts = {args.Ts:g} s (from --Ts)" if args.Ts is not None

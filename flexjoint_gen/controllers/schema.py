@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
+from ..estimates import estimates_for
 from .config import SWITCHING_RULES, ControllerConfig, Gains, known_entries
 from .registry import DEFAULT, spec
 from .rules import resolve_rules, with_rules
@@ -138,6 +139,9 @@ def _check_known(known, arm: ArmData, source: str) -> None:
 def _initial_estimates(arm: ArmData, table: dict, known, source: str) -> tuple[np.ndarray, np.ndarray]:
     """P^(0) = P_scale * P, K^(0) = K_scale * K (each a scalar or a vector); known ones exact."""
     n, r = arm.n, len(arm.base_names)
+    if "P_names" in table:  # an identified.json's estimates (`initial_estimates = "identified.json"`), P by name
+        table = {k: v for k, v in table.items() if k not in ("P_names", "P", "K")} | \
+            estimates_for(table, arm.base_names, n, source)
     for key in table:
         if key not in ("P_scale", "K_scale", "P", "K"):
             raise ConfigError([f"{source}.{key}: unknown field (allowed: P_scale, K_scale, P, K)"])

@@ -16,7 +16,8 @@ import hashlib
 import tomllib
 from pathlib import Path
 
-from ..errors import DescriptionError
+from ..errors import ConfigError, DescriptionError
+from ..estimates import read_estimates
 from .chain import load_urdf_description
 from .model import FLEX_FIELDS, JOINT_FIELDS, LINK_FIELDS, Body, Joint, Robot
 from .tables import load_table_description
@@ -36,6 +37,7 @@ def load_robot(path: str | Path, strict: bool = False) -> Robot:
     label = path.name
     data, raw_bytes = _read_toml(path, label)
     digest = hashlib.sha256(raw_bytes).hexdigest()
+    data = _identified_estimates(data, path, label)
     if "urdf" in data or "mjcf" in data:
         return load_urdf_description(data, path, label, digest, strict)
     return load_table_description(data, label, digest, strict)
@@ -56,6 +58,9 @@ def description_digest(path: str | Path) -> str:
         robot_file = data.get("urdf", data.get("mjcf"))
         if isinstance(robot_file, str):
             h.update((path.parent / robot_file).read_bytes())
+        estimates = _estimates_file(data)
+        if estimates is not None:
+            h.update((path.parent / estimates).read_bytes())
     except (OSError, ValueError):
         pass  # load_robot reports it
     return h.hexdigest()
@@ -72,6 +77,26 @@ def _urdf_hint(path: Path) -> str:
         return f"it has no link below its root {tree.root_link}: nothing moves"
     others = f" (other leaf links: {', '.join(tips[1:])})" if len(tips) > 1 else ""
     return f"run `flexjoint-gen inspect {path} --tip {tips[0]} --write {tree.name}.toml`{others}"
+
+
+def _estimates_file(data: dict) -> str | None:
+    """`[controller] initial_estimates = "identified.json"`: the file named, else None."""
+    controller = data.get("controller")
+    name = controller.get("initial_estimates") if isinstance(controller, dict) else None
+    return name if isinstance(name, str) else None
+
+
+def _identified_estimates(data: dict, path: Path, label: str) -> dict:
+    """The named identified.json's estimates (P by name, K) in place of the file name; mapped onto the
+    base parameters by controller_table once the symbolic stage has named them."""
+    name = _estimates_file(data)
+    if name is None:
+        return data
+    try:
+        table = read_estimates(path.parent / name)
+    except ConfigError as exc:
+        raise DescriptionError([f"{label}: controller.initial_estimates: {p}" for p in exc.problems]) from None
+    return {**data, "controller": {**data["controller"], "initial_estimates": table}}
 
 
 def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:
