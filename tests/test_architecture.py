@@ -24,7 +24,7 @@ ALLOWED = {
     "estimates": {"errors"},
     "resources": set(),
     "toolchain": {"errors"},
-    "controllers": {"errors", "estimates"},  # the registry and the [controller] schema: a leaf, no law (laws/ has those)
+    "controllers": {"errors", "estimates"},  # the registry and the [controller] schema: a leaf, no law
     "description": {"errors", "toolchain", "estimates"},
     "symbolic": {"description", "errors"},
     "laws": {"errors", "controllers"},
