@@ -41,14 +41,7 @@ generate: $(STAMP)
 	$(VENV)/bin/flexjoint-gen generate $(ROBOTS) -o generated
 
 bench: $(TEST_STAMP)
-	$(PY) bench/bench_derivation.py
-	$(PY) bench/bench_functions.py
-	$(PY) bench/bench_package_load.py
-	$(PY) bench/bench_runtime.py
-	$(PY) bench/bench_sweep.py
-	$(PY) bench/bench_c_export.py
-	$(PY) bench/bench_compiled.py
-	$(PY) bench/bench_mujoco.py
+	$(PY) bench/write_benchmarks.py
 
 clean:
 	rm -rf out build dist *.egg-info

@@ -1,0 +1,71 @@
+"""`make bench`: run every benchmark script and write docs/benchmarks.md from what they print.
+
+Each script runs in a fresh process; its table goes into the page under a heading with the command
+that reproduces it, the machine line (processor, cores, Python, load when it started) and its wall
+time.  A script that fails is reported on the page and makes this command exit 1 (the page is still
+written, atomically, so a failed run never leaves half a page).
+
+    python bench/write_benchmarks.py [--only bench_runtime.py ...] [-o docs/benchmarks.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from flexjoint_gen.toolchain import write_atomically
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPTS = ("bench_derivation.py", "bench_functions.py", "bench_package_load.py", "bench_runtime.py",
+           "bench_sweep.py", "bench_c_export.py", "bench_compiled.py", "bench_mujoco.py", "identification.py")
+INTRO = """# Benchmarks
+
+Written by `make bench` (`bench/write_benchmarks.py`): every script under `bench/` that measures speed
+or memory, run in a fresh process on this machine, its output as it printed it. The numbers carry tens
+of percent with the machine's load (the load average is on each section's machine line). The real-arm
+gauntlet is in [real-arm.md](real-arm.md), the controller comparisons in [evidence.md](evidence.md).
+"""
+
+
+def machine_line() -> str:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+            f"{platform.python_version()}, load {load:.1f}")
+
+
+def run(script: str) -> tuple[str, bool]:
+    """The page section of one script, and whether it succeeded."""
+    machine = machine_line()
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, str(ROOT / "bench" / script)], cwd=ROOT, capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    ok = proc.returncode == 0
+    body = proc.stdout.strip() if ok else f"FAILED (exit {proc.returncode}):\n\n```text\n{proc.stderr[-3000:]}\n```"
+    return (f"## `python bench/{script}`\n\n{machine}; {seconds:.0f} s.\n\n{body}\n", ok)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", default=list(SCRIPTS), choices=SCRIPTS)
+    parser.add_argument("-o", "--output", default=str(ROOT / "docs" / "benchmarks.md"))
+    args = parser.parse_args()
+    sections, failed = [], []
+    for script in args.only:
+        print(f"running bench/{script}", file=sys.stderr, flush=True)
+        section, ok = run(script)
+        sections.append(section)
+        failed += [] if ok else [script]
+    text = INTRO + "\n" + "\n".join(sections)
+    write_atomically(Path(args.output), lambda target: target.write_text(text))
+    for script in failed:
+        print(f"error: bench/{script} failed (see {args.output})", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
