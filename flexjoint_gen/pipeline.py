@@ -34,6 +34,7 @@ from .resources import templates_dir
 from .symbolic.articulated import forward_dynamics_function
 from .symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
 from .symbolic.newton_euler import joint_torque_columns
+from .symbolic.recursive import rigid_body_functions
 from .symbolic.regressor import RegressorModel, regressor_model
 from .symbolic.to_casadi import regressor_function
 from .toolchain import cache_dir
@@ -97,10 +98,13 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
 
 
 def law_context(model: RegressorModel) -> LawContext:
-    """What the laws need from the symbolic stage: the SX regressor, the forward dynamics and the dimensions."""
+    """What the laws need from the symbolic stage: the SX regressor, the forward dynamics, D, C, G and the bias,
+    and the dimensions."""
     robot = model.robot
     forward_dynamics = forward_dynamics_function(robot, model.raw_names, model.base)
-    return LawContext(robot.name, regressor_function(model), forward_dynamics, robot.n_joints, len(model.base.names))
+    rigid_body = rigid_body_functions(robot, model.raw_names, model.base)
+    return LawContext(robot.name, regressor_function(model), forward_dynamics, rigid_body, robot.n_joints,
+                      len(model.base.names))
 
 
 def resolve_controller_table(robot: Robot, model: RegressorModel,

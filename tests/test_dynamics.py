@@ -46,8 +46,13 @@ def test_generated_dynamics_match_pinocchio(case, seed):
         assert_close(d, pin.crba(model, data, q), RTOL, "D vs crba", seed)
         g = np.array(f[f"{name}_gravity"](q=q, P=p)["G"]).ravel()
         assert_close(g, pin.computeGeneralizedGravity(model, data, q), RTOL, "G vs gravity", seed)
-        cv = np.array(f[f"{name}_coriolis"](q=q, dq=v, P=p)["C"]) @ v
-        assert_close(cv, pin.nonLinearEffects(model, data, q, v) - g, RTOL, "C q' vs nle - G", seed)
+        c = np.array(f[f"{name}_coriolis"](q=q, dq=v, P=p)["C"]).reshape(n, n)
+        assert_close(c, pin.computeCoriolisMatrix(model, data, q, v), RTOL, "C vs Christoffel C", seed)
+        cv = c @ v
+        nle = pin.nonLinearEffects(model, data, q, v)
+        assert_close(cv, nle - g, RTOL, "C q' vs nle - G", seed)
+        h = np.array(f[f"{name}_bias"](q=q, dq=v, P=p)["h"]).ravel()
+        assert_close(h, nle, RTOL, "h = C q' + G vs nonLinearEffects", seed)
         y = np.array(f[f"{name}_regressor"](q=q, dq=v, dq_ref=v, ddq_ref=a)["Y"])
         assert_close(y @ p, pin.rnea(model, data, q, v, a) + link_friction(robot, v), RTOL,
                      "Y P vs rnea + F_l q' + F_c tanh(q' / v_s)", seed)

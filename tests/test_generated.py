@@ -28,7 +28,7 @@ RTOL = 1e-12
 N_INPUTS = 20
 ROUND_TRIP = ("single_link", "planar_2r", "puma560")
 
-QUANTITIES = ("inertia", "coriolis", "gravity", "regressor", "plant", "motor_reference", "stage1_control",
+QUANTITIES = ("inertia", "coriolis", "gravity", "bias", "regressor", "plant", "motor_reference", "stage1_control",
               "stage1_adaptation", "stage2_control", "stage2_adaptation", "known_control", "adaptive_step",
               "known_step", "pd_gravity_step", "singular_perturbation_step", "backstepping_step")
 _STEP = (("y", "ref", "z", "theta"), ("tau", "z_next", "stage", "qmd", "s", "sm"))
@@ -39,6 +39,7 @@ CONTRACT = {
     "inertia": (("q", "P"), ("D",)),
     "coriolis": (("q", "dq", "P"), ("C",)),
     "gravity": (("q", "P"), ("G",)),
+    "bias": (("q", "dq", "P"), ("h",)),
     "regressor": (("q", "dq", "dq_ref", "ddq_ref"), ("Y",)),
     "plant": (("x", "tau", "P", "K", "Dm", "Bm"), ("dx",)),
     "motor_reference": ((*_REF, "P_hat", "Kl_hat"), ("qmd", "dqmd", "ddqmd")),
@@ -170,17 +171,18 @@ def test_panda_package_is_light():
     """Issue 10: the laws call the shared sub-Functions, each printed once (was 99,205 lines).
 
     The paper's controllers take < 20,000 lines; the switching-free controllers' identification
-    filters (2 n r states, the 7 x 50 regressor split in two) add about 25,000 (issue 11's note).
+    filters (2 n r states, the 7 x 50 regressor split in two) add about 25,000 (issue 11's note);
+    the bias h = C q' + G (issue 21, Newton-Euler, 1,082 instructions) about 1,100.
     """
     source = (GENERATED / "panda" / "functions.py").read_text(encoding="utf-8")
-    assert source.count("\n") < 42_000
+    assert source.count("\n") < 43_000
     switching_free = ("singular_perturbation_step", "backstepping_step", "identification", "split_regressor")
     bodies = re.split(r"^def _build_panda_", source, flags=re.M)[1:]
     paper = [b for b in bodies if not b.startswith(switching_free)]
     assert sum(b.count("\n") for b in paper) < 20_000
     builders = re.findall(r"^def (_build_\w+)\(", source, re.M)
     assert len(builders) == len(set(builders))
-    assert "_build_panda_torque" in builders and '"fwd7_panda_torque": ("panda_torque", "forward", 7)' in source
+    assert "_build_panda_bias" in builders and '"fwd7_panda_bias": ("panda_bias", "forward", 7)' in source
 
 
 # ------------------------------------------------------------- 2. generated regressor vs SymPy

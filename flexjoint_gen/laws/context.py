@@ -1,5 +1,5 @@
-"""Stage 3 (laws): what every law needs, `LawContext`: the regressor and the forward-dynamics Functions as SX,
-the dimensions and the shared sub-Functions.
+"""Stage 3 (laws): what every law needs, `LawContext`: the regressor, the forward-dynamics and the D, C, G, bias
+Functions as SX, the dimensions and the shared sub-Functions.
 
 Gains, eps, mu and true parameters are Function inputs, never constants.
 Input and output names and their order are the generated package's contract.
@@ -26,11 +26,13 @@ Terms = tuple[dict[str, SX], dict[str, SX]]  # (inputs, outputs) of one Function
 
 @dataclass(frozen=True)
 class LawContext:
-    """What every law needs: the regressor and forward-dynamics Functions, the dimensions, the shared sub-Functions."""
+    """What every law needs: the regressor, forward-dynamics and rigid-body Functions, the dimensions, the shared
+    sub-Functions."""
 
     name: str
     regressor: ca.Function  # (q, dq, dq_ref, ddq_ref) -> Y, n x r, from the symbolic stage
     forward_dynamics: ca.Function  # (q, dq, tau, P) -> ddq of eq 1's rigid part (ABA), from the symbolic stage
+    rigid_body: dict[str, ca.Function]  # inertia, coriolis, gravity, bias of eq 1 by recursions (symbolic/recursive.py)
     n: int
     r: int
     inline: bool = False  # True: shared sub-Functions expand into every law (for compiled C) ...
@@ -54,7 +56,8 @@ class LawContext:
 
     def with_inline(self, inline: bool, calls: frozenset[str] = frozenset()) -> LawContext:
         """The same robot with its own, empty set of shared sub-Functions (inline but `calls`)."""
-        return LawContext(self.name, self.regressor, self.forward_dynamics, self.n, self.r, inline, frozenset(calls))
+        return LawContext(self.name, self.regressor, self.forward_dynamics, self.rigid_body, self.n, self.r, inline,
+                          frozenset(calls))
 
     def vec(self, name: str, size: int | None = None) -> SX:
         return SX.sym(name, self.n if size is None else size)

@@ -1,16 +1,16 @@
-"""Stage 3 (laws): the flexible-joint plant (eqs 1-2) and D, C, G of eq 1, read off the linear map Y P.
+"""Stage 3 (laws): the flexible-joint plant (eqs 1-2) and D, C, G and the bias h = C q' + G of eq 1.
 
 The plant's link side is the symbolic stage's forward dynamics (the Articulated-Body Algorithm,
 symbolic/articulated.py: O(n), no D(q) formed or solved), under the spring torque -K (q - q_m).
 
-D = d(YP)/dq''_ref, C = d(YP)/dq'_ref - F_l, G = YP at zero velocities and
-accelerations; exact, since YP is linear in q''_ref and q'_ref
-(symbolic/newton_euler.py); F_l = d(YP)/dq'_ref at q' = 0, since C is linear in
-q'.  Every one takes the base parameters P as an input (the description's
-values are the package's BASE_PARAMETER_VALUES), so perturbed arms need no new
-package.  x = [q, q', q_m, q_m'].
+D, G and h are the symbolic stage's recursions on the same frames and raw parameters
+(symbolic/recursive.py: composite-rigid-body D, Newton-Euler h, G from the composite first
+moments) and C = 1/2 dh/dq', not derivatives of Y P: the same values as d(YP)/dq''_ref,
+d(YP)/dq'_ref - F_l and YP at rest, with a fraction of the instructions.  Every one takes the
+base parameters P as an input (the description's values are the package's BASE_PARAMETER_VALUES),
+so perturbed arms need no new package.  x = [q, q', q_m, q_m'].
 
-The regressor and the torque Y P are the shared sub-Functions of every law (context.py).
+The regressor, the torque Y P, h and G are shared sub-Functions (context.py).
 """
 
 from __future__ import annotations
@@ -43,28 +43,6 @@ def torque(ctx: LawContext) -> ca.Function:
     return ctx.shared("torque", _torque_terms)
 
 
-def linear_part(ctx: LawContext, q: SX, dq: SX, p: SX, wrt: str) -> SX:
-    """d(Y P)/d`wrt` (n x n) for `wrt` = dq_ref or ddq_ref, at q'_ref = q''_ref = 0.
-
-    Exact for any q'_ref, q''_ref since Y P is linear in both.  One call of the n-direction forward
-    derivative (identity seeds), not n one-direction calls.
-    """
-    f = torque(ctx)
-    zero = SX.zeros(ctx.n)
-    seeds = [SX.zeros(f.size1_in(k), ctx.n) for k in range(f.n_in())]
-    seeds[f.index_in(wrt)] = SX.eye(ctx.n)
-    # forward mode does not read the nominal output: zeros of its shape
-    return f.forward(ctx.n)(q, dq, zero, zero, p, zero, *seeds)
-
-
-def rigid_terms(ctx: LawContext, q: SX, dq: SX, p: SX) -> tuple[SX, SX]:
-    """D(q) and h = C(q,q')q' + G(q) + F_l q' of eq 1, from Y P (linear in q''_ref)."""
-    zero = SX.zeros(ctx.n)
-    d = linear_part(ctx, q, zero, p, "ddq_ref")
-    h = torque(ctx)(q, dq, dq, zero, p)
-    return d, h
-
-
 def plant(ctx: LawContext) -> ca.Function:
     """Eqs 1-2: x' for x = [q, q', q_m, q_m'], true base parameters P and K, D_m, B_m."""
     i = {"x": ctx.vec("x", 4 * ctx.n), "tau": ctx.vec("tau"), "P": ctx.vec("P", ctx.r),
@@ -77,27 +55,46 @@ def plant(ctx: LawContext) -> ca.Function:
 
 
 def inertia(ctx: LawContext) -> ca.Function:
-    """D(q) for base parameters P."""
+    """D(q) for base parameters P (composite-rigid-body algorithm)."""
     i = {"q": ctx.vec("q"), "P": ctx.vec("P", ctx.r)}
-    d, _ = rigid_terms(ctx, i["q"], SX.zeros(ctx.n), i["P"])
-    return ctx.fn("inertia", i, {"D": d})
+    return ctx.fn("inertia", i, {"D": ctx.rigid_body["inertia"](i["q"], i["P"])})
+
+
+def _bias_terms(ctx: LawContext) -> Terms:
+    i = {"q": ctx.vec("q"), "dq": ctx.vec("dq"), "P": ctx.vec("P", ctx.r)}
+    return i, {"h": ctx.rigid_body["bias"](i["q"], i["dq"], i["P"])}
+
+
+def bias(ctx: LawContext) -> ca.Function:
+    """h = C(q, q') q' + G(q) of eq 1 for base parameters P (recursive Newton-Euler at q'' = 0), no friction
+    (shared: C is its derivative)."""
+    return ctx.shared("bias", _bias_terms)
 
 
 def coriolis(ctx: LawContext) -> ca.Function:
-    """C(q, q') with property P2 (ERRATA 1): d(Y P)/dq'_ref - F_l; G and D q''_ref do not depend on q'_ref."""
+    """C(q, q') = 1/2 dh/dq' (the Christoffel C, property P2; symbolic/recursive.py).
+
+    One call of the n-direction forward derivative of h, seeded with 1/2 times the identity (the
+    derivative is linear in its seeds), not n one-direction calls.
+    """
     i = {"q": ctx.vec("q"), "dq": ctx.vec("dq"), "P": ctx.vec("P", ctx.r)}
-    c = linear_part(ctx, i["q"], i["dq"], i["P"], "dq_ref")
-    friction = linear_part(ctx, i["q"], SX.zeros(ctx.n), i["P"], "dq_ref")  # F_l: C(q, 0) = 0
-    return ctx.fn("coriolis", i, {"C": c - friction})
+    f = bias(ctx)
+    seeds = [SX.zeros(f.size1_in(k), ctx.n) for k in range(f.n_in())]
+    seeds[f.index_in("dq")] = 0.5 * SX.eye(ctx.n)
+    # forward mode does not read the nominal output: zeros of its shape
+    return ctx.fn("coriolis", i, {"C": f.forward(ctx.n)(i["q"], i["dq"], i["P"], SX.zeros(ctx.n), *seeds)})
 
 
-def gravity_terms(ctx: LawContext, q: SX, p: SX) -> SX:
-    """G(q) of eq 1 for base parameters p: Y P at zero velocities and accelerations."""
-    zero = SX.zeros(ctx.n)
-    return torque(ctx)(q, zero, zero, zero, p)
+def _gravity_terms(ctx: LawContext) -> Terms:
+    i = {"q": ctx.vec("q"), "P": ctx.vec("P", ctx.r)}
+    return i, {"G": ctx.rigid_body["gravity"](i["q"], i["P"])}
 
 
 def gravity(ctx: LawContext) -> ca.Function:
-    """G(q) for base parameters P."""
-    i = {"q": ctx.vec("q"), "P": ctx.vec("P", ctx.r)}
-    return ctx.fn("gravity", i, {"G": gravity_terms(ctx, i["q"], i["P"])})
+    """G(q) for base parameters P, the subtrees' weights (shared: the gravity-compensating controller calls it)."""
+    return ctx.shared("gravity", _gravity_terms)
+
+
+def gravity_terms(ctx: LawContext, q: SX, p: SX) -> SX:
+    """G(q) of eq 1 for base parameters p."""
+    return gravity(ctx)(q, p)

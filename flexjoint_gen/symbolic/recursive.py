@@ -1,4 +1,4 @@
-"""Stage 2 (symbolic): `Robot` + base parameters -> D(q), C(q, q'), G(q) and the bias h = C q' + G of eq 1, O(n) to O(n^2).
+"""Stage 2 (symbolic): `Robot` + base parameters -> D(q), G(q) and the bias h = C(q, q') q' + G(q) of eq 1, as SX.
 
     D(q) q'' + C(q, q') q' + G(q) + F_l q' + F_c tanh(q' / v_s) = tau              (eq 1, rigid part)
 
@@ -12,10 +12,11 @@ the same aligned joint frames, bodies and raw-parameter lift as the articulated-
   acceleration -g: f_i = I_i a_i + v_i x* I_i v_i, tau_i = S_i^T (sum of the f of the subtree);
 * G from the composite masses and first moments: at rest every body only feels -g, so
   G_i = S_i^T (h^c_i x (-g_i), m^c_i (-g_i))  (the subtree's first moment h^c about O_i);
-* C column by column: column j is the passivity-form (Slotine-Li) Newton-Euler torque of
-  newton_euler.py for q'_ref = e_j, q''_ref = 0, no gravity,
-  F_i = I_i Ar_i + B_i(V_i) Vr_i,  B_i(V) = 1/2 [V x* I + I (V x) + (I V) xbar*],
-  the same C as d(Y P)/dq'_ref - F_l, so D' - 2C is skew-symmetric (property P2).
+and C(q, q') = 1/2 dh/dq' (laws/rigid.py): h - G = sum_jk c_ijk q'_j q'_k with the Christoffel
+symbols c_ijk = 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i), symmetric in j and k, so that
+d(h - G)/dq'_j = 2 sum_k c_ijk q'_k = 2 C_ij: the Christoffel C, for which D' - 2C is
+skew-symmetric (property P2), the same C as the passivity-form (Slotine-Li) Newton-Euler C of
+the regressor (newton_euler.py).
 
 A rigid body's (and a composite body's) inertia is kept as (Ibar, h, m): B = S(h), M = m 1, so a
 transform to the parent is  Ibar_p = R Ibar R^T - (p h'^T + h' p^T) + 2 (h'.p) 1 - m S(p) S(p),
@@ -29,7 +30,7 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
-from .articulated import inertial_parameters, lifted_parameters
+from .articulated import RAW_PER_JOINT, base_lift, raw_parameter_values
 from .base_parameters import BaseParameters
 from .spatial import (
     add,
@@ -189,58 +190,33 @@ class Recursions:
                 forces[i - 1] = [vadd(forces[i - 1][0], pn), vadd(forces[i - 1][1], pf)]
         return tau
 
-    def coriolis(self, dq) -> list:
-        """C(q, q'), column j the passivity-form torque for q'_ref = e_j, q''_ref = 0, no gravity."""
-        velocities, w, v = [], ZERO, ZERO
-        for i in range(self.n):
-            w, v = _motion_in(self.frames[i], w, v)
-            sw, sv = _unit(self.prismatic[i], dq[i])
-            w, v = vadd(w, sw), vadd(v, sv)
-            velocities.append((w, v, (sw, sv)))
-        # B_i(V_i) as 6 columns: B applied to the unit motions, numbers folding
-        units = [(e, ZERO) for e in ([1, 0, 0], [0, 1, 0], [0, 0, 1])] + \
-                [(ZERO, e) for e in ([1, 0, 0], [0, 1, 0], [0, 0, 1])]
-        couplings = [[self._coupling(i, w, v, *u) for u in units] for i, (w, v, _) in enumerate(velocities)]
-        c = [[0] * self.n for _ in range(self.n)]
-        for j in range(self.n):
-            forces = [[ZERO, ZERO] for _ in range(self.n)]
-            wr, vr = _unit(self.prismatic[j])
-            ar_w, ar_v = ZERO, ZERO  # Ar_j = -(S q'_j) x S = 0
-            for i in range(j, self.n):
-                if i > j:
-                    wr, vr = _motion_in(self.frames[i], wr, vr)
-                    ar_w, ar_v = _motion_in(self.frames[i], ar_w, ar_v)
-                    cw, cv = _cross_motion(*velocities[i][2], wr, vr)
-                    ar_w, ar_v = vsub(ar_w, cw), vsub(ar_v, cv)
-                n, f = _times(self.bodies[i], ar_w, ar_v)
-                for k, x in enumerate(wr + vr):
-                    if not (is_num(x) and x == 0):
-                        bn, bf = couplings[i][k]
-                        n, f = vadd(n, [mul(x, y) for y in bn]), vadd(f, [mul(x, y) for y in bf])
-                forces[i] = [n, f]
-            for i, t in enumerate(self._backward(forces)):
-                c[i][j] = t
-        return c
 
-    def _coupling(self, i: int, w, v, wr, vr) -> tuple:
-        """B_i(V) Vr = 1/2 [V x* (I Vr) + I (V x Vr) + Vr x* (I V)]."""
-        body = self.bodies[i]
-        a = _cross_force(w, v, *_times(body, wr, vr))
-        b = _times(body, *_cross_motion(w, v, wr, vr))
-        c = _cross_force(wr, vr, *_times(body, w, v))
-        return ([mul(0.5, add(add(x, y), z)) for x, y, z in zip(a[0], b[0], c[0])],
-                [mul(0.5, add(add(x, y), z)) for x, y, z in zip(a[1], b[1], c[1])])
+def _raw_inertial(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters, p: SX) -> list:
+    """The 10 inertial parameters of every body from P, lifted as the plant's (articulated.py):
+    P_raw = P_raw0 + L (P - P0), written P_k + (P_raw0 - P0)_k on an independent column (no
+    instruction where the two values agree) and the description's number elsewhere."""
+    lift, values = base_lift(robot, raw_names, base), raw_parameter_values(robot)
+    out = []
+    for j in range(robot.n_joints):
+        for k in range(10):
+            row = RAW_PER_JOINT * j + k
+            columns = np.flatnonzero(lift[row])
+            if len(columns) == 0:
+                out.append(float(values[row]))
+            else:
+                offset = float(values[row] - base.values[columns[0]])
+                out.append(p[int(columns[0])] if offset == 0.0 else p[int(columns[0])] + offset)
+    return out
 
 
 def rigid_body_functions(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters) -> dict[str, ca.Function]:
-    """`inertia(q, P) -> D`, `coriolis(q, dq, P) -> C`, `gravity(q, P) -> G`, `bias(q, dq, P) -> h`.
+    """`inertia(q, P) -> D`, `gravity(q, P) -> G`, `bias(q, dq, P) -> h` (C = 1/2 dh/dq', module docstring).
 
     `raw_names` are the regressor's kept raw columns (base.independent indexes them).
     """
     n, r = robot.n_joints, len(base.names)
     q, dq, p = SX.sym("q", n), SX.sym("dq", n), SX.sym("P", r)
-    raw = lifted_parameters(robot, raw_names, base, p)
-    inertial = [float(x) if x.is_constant() else x for x in inertial_parameters(raw, n)]
+    inertial = _raw_inertial(robot, raw_names, base, p)
     chain = Recursions(robot, [q[j] for j in range(n)], inertial)
     dqs = [dq[j] for j in range(n)]
 
@@ -252,8 +228,6 @@ def rigid_body_functions(robot: Robot, raw_names: tuple[str, ...], base: BasePar
 
     return {
         "inertia": ca.Function("inertia", [q, p], [ca.cse(matrix(chain.inertia()))], ["q", "P"], ["D"]),
-        "coriolis": ca.Function("coriolis", [q, dq, p], [ca.cse(matrix(chain.coriolis(dqs)))],
-                                ["q", "dq", "P"], ["C"]),
         "gravity": ca.Function("gravity", [q, p], [ca.cse(vector(chain.gravity_torque()))], ["q", "P"], ["G"]),
         "bias": ca.Function("bias", [q, dq, p], [ca.cse(vector(chain.bias(dqs)))], ["q", "dq", "P"], ["h"]),
     }

@@ -52,6 +52,184 @@ ceil = partial(ca.SX.unary, ca.OP_CEIL)
 tanh = partial(ca.SX.unary, ca.OP_TANH)
 
 
+def _build_gantry_pppr_inertia(fns, q, P):
+    """gantry_pppr_inertia: 40 SX instructions (generated)."""
+    out0 = [0.0] * 16
+    w0 = P[0]
+    w1 = P[2]
+    w2 = P[4]
+    w3 = ca.SX(-1.0)
+    w4 = add(w2, w3)
+    w5 = ca.SX(1.0)
+    w6 = add(w4, w5)
+    w7 = add(w1, w6)
+    w8 = add(w0, w7)
+    out0[0] = w8
+    w9 = ca.SX(0.0)
+    out0[1] = w9
+    out0[2] = w9
+    w10 = q[3]
+    w11 = cos(w10)
+    w12 = P[8]
+    w13 = mul(w11, w12)
+    w14 = sin(w10)
+    w15 = P[7]
+    w16 = mul(w14, w15)
+    w17 = add(w13, w16)
+    w18 = neg(w17)
+    out0[3] = w18
+    out0[4] = w9
+    out0[5] = w7
+    out0[6] = w9
+    w19 = mul(w11, w15)
+    w20 = mul(w14, w12)
+    w21 = sub(w19, w20)
+    w22 = neg(w21)
+    out0[7] = w22
+    out0[8] = w9
+    out0[9] = w9
+    out0[10] = w6
+    out0[11] = w9
+    out0[12] = w18
+    out0[13] = w22
+    out0[14] = w9
+    w23 = P[6]
+    out0[15] = w23
+    return [ca.SX(ca.Sparsity(4, 4, [0, 4, 8, 12, 16], [0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]), ca.vertcat(*out0))]
+
+
+def _build_gantry_pppr_bias(fns, q, dq, P):
+    """gantry_pppr_bias: 49 SX instructions (generated)."""
+    out0 = [0.0] * 4
+    w0 = q[3]
+    w1 = cos(w0)
+    w2 = sin(w0)
+    w3 = dq[0]
+    w4 = mul(w2, w3)
+    w5 = dq[1]
+    w6 = mul(w1, w5)
+    w7 = add(w4, w6)
+    w8 = dq[3]
+    w9 = mul(w7, w8)
+    w10 = P[7]
+    w11 = mul(w10, w8)
+    w12 = sub(w11, w7)
+    w13 = mul(w8, w12)
+    w14 = add(w9, w13)
+    w15 = mul(w1, w14)
+    w16 = mul(w1, w3)
+    w17 = mul(w2, w5)
+    w18 = sub(w16, w17)
+    w19 = P[8]
+    w20 = mul(w19, w8)
+    w21 = sub(w18, w20)
+    w22 = mul(w8, w21)
+    w23 = mul(w18, w8)
+    w24 = sub(w22, w23)
+    w25 = mul(w2, w24)
+    w26 = add(w15, w25)
+    w27 = neg(w26)
+    out0[0] = w27
+    w28 = mul(w1, w24)
+    w29 = mul(w2, w14)
+    w30 = sub(w28, w29)
+    w31 = neg(w30)
+    out0[1] = w31
+    w32 = ca.SX(9.81)
+    w33 = P[4]
+    w34 = ca.SX(-1.0)
+    w35 = add(w33, w34)
+    w36 = mul(w32, w35)
+    w37 = add(w36, w32)
+    out0[2] = w37
+    w38 = mul(w19, w9)
+    w39 = mul(w10, w23)
+    w40 = sub(w38, w39)
+    w41 = mul(w7, w21)
+    w42 = mul(w18, w12)
+    w43 = add(w41, w42)
+    w44 = add(w40, w43)
+    out0[3] = w44
+    return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
+
+
+def _build_gantry_pppr_coriolis(fns, q, dq, P):
+    """gantry_pppr_coriolis: 37 SX instructions (generated)."""
+    out0 = [0.0] * 16
+    w0 = q[0]
+    w1 = q[1]
+    w2 = q[2]
+    w3 = q[3]
+    w4 = dq[0]
+    w5 = dq[1]
+    w6 = dq[2]
+    w7 = dq[3]
+    w8 = P[0]
+    w9 = P[1]
+    w10 = P[2]
+    w11 = P[3]
+    w12 = P[4]
+    w13 = P[5]
+    w14 = P[6]
+    w15 = P[7]
+    w16 = P[8]
+    w17 = P[9]
+    w18 = ca.SX(0.0)
+    w19 = ca.SX(0.5)
+    call20 = [y.nonzeros() for y in fns["fwd4_gantry_pppr_bias"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w5, w6, w7), ca.vertcat(w8, w9, w10, w11, w12, w13, w14, w15, w16, w17), ca.SX(4, 1), ca.reshape(ca.vertcat(w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18), 4, 4), ca.reshape(ca.vertcat(w19, w18, w18, w18, w18, w19, w18, w18, w18, w18, w19, w18, w18, w18, w18, w19), 4, 4), ca.reshape(ca.vertcat(w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18, w18), 10, 4)])]
+    w20 = call20[0][0]
+    w21 = call20[0][1]
+    w22 = call20[0][2]
+    w23 = call20[0][3]
+    w24 = call20[0][4]
+    w25 = call20[0][5]
+    w26 = call20[0][6]
+    w27 = call20[0][7]
+    w28 = call20[0][8]
+    w29 = call20[0][9]
+    w30 = call20[0][10]
+    w31 = call20[0][11]
+    w32 = call20[0][12]
+    w33 = call20[0][13]
+    w34 = call20[0][14]
+    w35 = call20[0][15]
+    out0[0] = w20
+    out0[1] = w21
+    out0[2] = w22
+    out0[3] = w23
+    out0[4] = w24
+    out0[5] = w25
+    out0[6] = w26
+    out0[7] = w27
+    out0[8] = w28
+    out0[9] = w29
+    out0[10] = w30
+    out0[11] = w31
+    out0[12] = w32
+    out0[13] = w33
+    out0[14] = w34
+    out0[15] = w35
+    return [ca.SX(ca.Sparsity(4, 4, [0, 4, 8, 12, 16], [0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]), ca.vertcat(*out0))]
+
+
+def _build_gantry_pppr_gravity(fns, q, P):
+    """gantry_pppr_gravity: 12 SX instructions (generated)."""
+    out0 = [0.0] * 4
+    w0 = ca.SX(0.0)
+    out0[0] = w0
+    out0[1] = w0
+    w1 = ca.SX(9.81)
+    w2 = P[4]
+    w3 = ca.SX(-1.0)
+    w4 = add(w2, w3)
+    w5 = ca.SX(1.0)
+    w6 = add(w4, w5)
+    w7 = mul(w1, w6)
+    out0[2] = w7
+    out0[3] = w0
+    return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
+
+
 def _build_gantry_pppr_regressor(fns, q, dq, dq_ref, ddq_ref):
     """gantry_pppr_regressor: 110 SX instructions (generated)."""
     out0 = [0.0] * 40
@@ -166,336 +344,6 @@ def _build_gantry_pppr_regressor(fns, q, dq, dq_ref, ddq_ref):
     out0[38] = w1
     out0[39] = w13
     return [ca.SX(ca.Sparsity(4, 10, [0, 4, 8, 12, 16, 20, 24, 28, 32, 36, 40], [0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]), ca.vertcat(*out0))]
-
-
-def _build_gantry_pppr_torque(fns, q, dq, dq_ref, ddq_ref, P):
-    """gantry_pppr_torque: 107 SX instructions (generated)."""
-    out0 = [0.0] * 4
-    w0 = q[0]
-    w1 = q[1]
-    w2 = q[2]
-    w3 = q[3]
-    w4 = dq[0]
-    w5 = dq[1]
-    w6 = dq[2]
-    w7 = dq[3]
-    w8 = dq_ref[0]
-    w9 = dq_ref[1]
-    w10 = dq_ref[2]
-    w11 = dq_ref[3]
-    w12 = ddq_ref[0]
-    w13 = ddq_ref[1]
-    w14 = ddq_ref[2]
-    w15 = ddq_ref[3]
-    call16 = [y.nonzeros() for y in fns["gantry_pppr_regressor"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w5, w6, w7), ca.vertcat(w8, w9, w10, w11), ca.vertcat(w12, w13, w14, w15)])]
-    w16 = call16[0][0]
-    w17 = call16[0][1]
-    w18 = call16[0][2]
-    w19 = call16[0][3]
-    w20 = call16[0][4]
-    w21 = call16[0][5]
-    w22 = call16[0][6]
-    w23 = call16[0][7]
-    w24 = call16[0][8]
-    w25 = call16[0][9]
-    w26 = call16[0][10]
-    w27 = call16[0][11]
-    w28 = call16[0][12]
-    w29 = call16[0][13]
-    w30 = call16[0][14]
-    w31 = call16[0][15]
-    w32 = call16[0][16]
-    w33 = call16[0][17]
-    w34 = call16[0][18]
-    w35 = call16[0][19]
-    w36 = call16[0][20]
-    w37 = call16[0][21]
-    w38 = call16[0][22]
-    w39 = call16[0][23]
-    w40 = call16[0][24]
-    w41 = call16[0][25]
-    w42 = call16[0][26]
-    w43 = call16[0][27]
-    w44 = call16[0][28]
-    w45 = call16[0][29]
-    w46 = call16[0][30]
-    w47 = call16[0][31]
-    w48 = call16[0][32]
-    w49 = call16[0][33]
-    w50 = call16[0][34]
-    w51 = call16[0][35]
-    w52 = call16[0][36]
-    w53 = call16[0][37]
-    w54 = call16[0][38]
-    w55 = call16[0][39]
-    w56 = P[0]
-    w57 = mul(w16, w56)
-    w58 = P[1]
-    w59 = mul(w20, w58)
-    w60 = add(w57, w59)
-    w61 = P[2]
-    w62 = mul(w24, w61)
-    w63 = add(w60, w62)
-    w64 = P[3]
-    w65 = mul(w28, w64)
-    w66 = add(w63, w65)
-    w67 = P[4]
-    w68 = mul(w32, w67)
-    w69 = add(w66, w68)
-    w70 = P[5]
-    w71 = mul(w36, w70)
-    w72 = add(w69, w71)
-    w73 = P[6]
-    w74 = mul(w40, w73)
-    w75 = add(w72, w74)
-    w76 = P[7]
-    w77 = mul(w44, w76)
-    w78 = add(w75, w77)
-    w79 = P[8]
-    w80 = mul(w48, w79)
-    w81 = add(w78, w80)
-    w82 = P[9]
-    w83 = mul(w52, w82)
-    w84 = add(w81, w83)
-    out0[0] = w84
-    w85 = mul(w17, w56)
-    w86 = mul(w21, w58)
-    w87 = add(w85, w86)
-    w88 = mul(w25, w61)
-    w89 = add(w87, w88)
-    w90 = mul(w29, w64)
-    w91 = add(w89, w90)
-    w92 = mul(w33, w67)
-    w93 = add(w91, w92)
-    w94 = mul(w37, w70)
-    w95 = add(w93, w94)
-    w96 = mul(w41, w73)
-    w97 = add(w95, w96)
-    w98 = mul(w45, w76)
-    w99 = add(w97, w98)
-    w100 = mul(w49, w79)
-    w101 = add(w99, w100)
-    w102 = mul(w53, w82)
-    w103 = add(w101, w102)
-    out0[1] = w103
-    w104 = mul(w18, w56)
-    w105 = mul(w22, w58)
-    w106 = add(w104, w105)
-    w107 = mul(w26, w61)
-    w108 = add(w106, w107)
-    w109 = mul(w30, w64)
-    w110 = add(w108, w109)
-    w111 = mul(w34, w67)
-    w112 = add(w110, w111)
-    w113 = mul(w38, w70)
-    w114 = add(w112, w113)
-    w115 = mul(w42, w73)
-    w116 = add(w114, w115)
-    w117 = mul(w46, w76)
-    w118 = add(w116, w117)
-    w119 = mul(w50, w79)
-    w120 = add(w118, w119)
-    w121 = mul(w54, w82)
-    w122 = add(w120, w121)
-    out0[2] = w122
-    w123 = mul(w19, w56)
-    w124 = mul(w23, w58)
-    w125 = add(w123, w124)
-    w126 = mul(w27, w61)
-    w127 = add(w125, w126)
-    w128 = mul(w31, w64)
-    w129 = add(w127, w128)
-    w130 = mul(w35, w67)
-    w131 = add(w129, w130)
-    w132 = mul(w39, w70)
-    w133 = add(w131, w132)
-    w134 = mul(w43, w73)
-    w135 = add(w133, w134)
-    w136 = mul(w47, w76)
-    w137 = add(w135, w136)
-    w138 = mul(w51, w79)
-    w139 = add(w137, w138)
-    w140 = mul(w55, w82)
-    w141 = add(w139, w140)
-    out0[3] = w141
-    return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
-
-
-def _build_gantry_pppr_inertia(fns, q, P):
-    """gantry_pppr_inertia: 33 SX instructions (generated)."""
-    out0 = [0.0] * 16
-    w0 = q[0]
-    w1 = q[1]
-    w2 = q[2]
-    w3 = q[3]
-    w4 = ca.SX(0.0)
-    w5 = P[0]
-    w6 = P[1]
-    w7 = P[2]
-    w8 = P[3]
-    w9 = P[4]
-    w10 = P[5]
-    w11 = P[6]
-    w12 = P[7]
-    w13 = P[8]
-    w14 = P[9]
-    w15 = ca.SX(1.0)
-    call16 = [y.nonzeros() for y in fns["fwd4_gantry_pppr_torque"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12, w13, w14), ca.SX(4, 1), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 4, 4), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 4, 4), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 4, 4), ca.reshape(ca.vertcat(w15, w4, w4, w4, w4, w15, w4, w4, w4, w4, w15, w4, w4, w4, w4, w15), 4, 4), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 10, 4)])]
-    w16 = call16[0][0]
-    w17 = call16[0][1]
-    w18 = call16[0][2]
-    w19 = call16[0][3]
-    w20 = call16[0][4]
-    w21 = call16[0][5]
-    w22 = call16[0][6]
-    w23 = call16[0][7]
-    w24 = call16[0][8]
-    w25 = call16[0][9]
-    w26 = call16[0][10]
-    w27 = call16[0][11]
-    w28 = call16[0][12]
-    w29 = call16[0][13]
-    w30 = call16[0][14]
-    w31 = call16[0][15]
-    out0[0] = w16
-    out0[1] = w17
-    out0[2] = w18
-    out0[3] = w19
-    out0[4] = w20
-    out0[5] = w21
-    out0[6] = w22
-    out0[7] = w23
-    out0[8] = w24
-    out0[9] = w25
-    out0[10] = w26
-    out0[11] = w27
-    out0[12] = w28
-    out0[13] = w29
-    out0[14] = w30
-    out0[15] = w31
-    return [ca.SX(ca.Sparsity(4, 4, [0, 4, 8, 12, 16], [0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]), ca.vertcat(*out0))]
-
-
-def _build_gantry_pppr_coriolis(fns, q, dq, P):
-    """gantry_pppr_coriolis: 54 SX instructions (generated)."""
-    out0 = [0.0] * 16
-    w0 = q[0]
-    w1 = q[1]
-    w2 = q[2]
-    w3 = q[3]
-    w4 = dq[0]
-    w5 = dq[1]
-    w6 = dq[2]
-    w7 = dq[3]
-    w8 = ca.SX(0.0)
-    w9 = P[0]
-    w10 = P[1]
-    w11 = P[2]
-    w12 = P[3]
-    w13 = P[4]
-    w14 = P[5]
-    w15 = P[6]
-    w16 = P[7]
-    w17 = P[8]
-    w18 = P[9]
-    w19 = ca.SX(1.0)
-    call20 = [y.nonzeros() for y in fns["fwd4_gantry_pppr_torque"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w5, w6, w7), ca.vertcat(w8, w8, w8, w8), ca.vertcat(w8, w8, w8, w8), ca.vertcat(w9, w10, w11, w12, w13, w14, w15, w16, w17, w18), ca.SX(4, 1), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 4, 4), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 4, 4), ca.reshape(ca.vertcat(w19, w8, w8, w8, w8, w19, w8, w8, w8, w8, w19, w8, w8, w8, w8, w19), 4, 4), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 4, 4), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 10, 4)])]
-    w20 = call20[0][0]
-    w21 = call20[0][1]
-    w22 = call20[0][2]
-    w23 = call20[0][3]
-    w24 = call20[0][4]
-    w25 = call20[0][5]
-    w26 = call20[0][6]
-    w27 = call20[0][7]
-    w28 = call20[0][8]
-    w29 = call20[0][9]
-    w30 = call20[0][10]
-    w31 = call20[0][11]
-    w32 = call20[0][12]
-    w33 = call20[0][13]
-    w34 = call20[0][14]
-    w35 = call20[0][15]
-    call21 = [y.nonzeros() for y in fns["fwd4_gantry_pppr_torque"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w8, w8, w8, w8), ca.vertcat(w8, w8, w8, w8), ca.vertcat(w8, w8, w8, w8), ca.vertcat(w9, w10, w11, w12, w13, w14, w15, w16, w17, w18), ca.SX(4, 1), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 4, 4), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 4, 4), ca.reshape(ca.vertcat(w19, w8, w8, w8, w8, w19, w8, w8, w8, w8, w19, w8, w8, w8, w8, w19), 4, 4), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 4, 4), ca.reshape(ca.vertcat(w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8, w8), 10, 4)])]
-    w36 = call21[0][0]
-    w37 = call21[0][1]
-    w38 = call21[0][2]
-    w39 = call21[0][3]
-    w40 = call21[0][4]
-    w41 = call21[0][5]
-    w42 = call21[0][6]
-    w43 = call21[0][7]
-    w44 = call21[0][8]
-    w45 = call21[0][9]
-    w46 = call21[0][10]
-    w47 = call21[0][11]
-    w48 = call21[0][12]
-    w49 = call21[0][13]
-    w50 = call21[0][14]
-    w51 = call21[0][15]
-    w52 = sub(w20, w36)
-    out0[0] = w52
-    w53 = sub(w21, w37)
-    out0[1] = w53
-    w54 = sub(w22, w38)
-    out0[2] = w54
-    w55 = sub(w23, w39)
-    out0[3] = w55
-    w56 = sub(w24, w40)
-    out0[4] = w56
-    w57 = sub(w25, w41)
-    out0[5] = w57
-    w58 = sub(w26, w42)
-    out0[6] = w58
-    w59 = sub(w27, w43)
-    out0[7] = w59
-    w60 = sub(w28, w44)
-    out0[8] = w60
-    w61 = sub(w29, w45)
-    out0[9] = w61
-    w62 = sub(w30, w46)
-    out0[10] = w62
-    w63 = sub(w31, w47)
-    out0[11] = w63
-    w64 = sub(w32, w48)
-    out0[12] = w64
-    w65 = sub(w33, w49)
-    out0[13] = w65
-    w66 = sub(w34, w50)
-    out0[14] = w66
-    w67 = sub(w35, w51)
-    out0[15] = w67
-    return [ca.SX(ca.Sparsity(4, 4, [0, 4, 8, 12, 16], [0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]), ca.vertcat(*out0))]
-
-
-def _build_gantry_pppr_gravity(fns, q, P):
-    """gantry_pppr_gravity: 20 SX instructions (generated)."""
-    out0 = [0.0] * 4
-    w0 = q[0]
-    w1 = q[1]
-    w2 = q[2]
-    w3 = q[3]
-    w4 = ca.SX(0.0)
-    w5 = P[0]
-    w6 = P[1]
-    w7 = P[2]
-    w8 = P[3]
-    w9 = P[4]
-    w10 = P[5]
-    w11 = P[6]
-    w12 = P[7]
-    w13 = P[8]
-    w14 = P[9]
-    call15 = [y.nonzeros() for y in fns["gantry_pppr_torque"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12, w13, w14)])]
-    w15 = call15[0][0]
-    w16 = call15[0][1]
-    w17 = call15[0][2]
-    w18 = call15[0][3]
-    out0[0] = w15
-    out0[1] = w16
-    out0[2] = w17
-    out0[3] = w18
-    return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
 
 
 def _build_gantry_pppr_plant(fns, x, tau, P, K, Dm, Bm):
@@ -696,6 +544,159 @@ def _build_gantry_pppr_plant(fns, x, tau, P, K, Dm, Bm):
     w177 = div(w175, w176)
     out0[15] = w177
     return [ca.SX(ca.Sparsity(16, 1, [0, 16], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]), ca.vertcat(*out0))]
+
+
+def _build_gantry_pppr_torque(fns, q, dq, dq_ref, ddq_ref, P):
+    """gantry_pppr_torque: 107 SX instructions (generated)."""
+    out0 = [0.0] * 4
+    w0 = q[0]
+    w1 = q[1]
+    w2 = q[2]
+    w3 = q[3]
+    w4 = dq[0]
+    w5 = dq[1]
+    w6 = dq[2]
+    w7 = dq[3]
+    w8 = dq_ref[0]
+    w9 = dq_ref[1]
+    w10 = dq_ref[2]
+    w11 = dq_ref[3]
+    w12 = ddq_ref[0]
+    w13 = ddq_ref[1]
+    w14 = ddq_ref[2]
+    w15 = ddq_ref[3]
+    call16 = [y.nonzeros() for y in fns["gantry_pppr_regressor"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w5, w6, w7), ca.vertcat(w8, w9, w10, w11), ca.vertcat(w12, w13, w14, w15)])]
+    w16 = call16[0][0]
+    w17 = call16[0][1]
+    w18 = call16[0][2]
+    w19 = call16[0][3]
+    w20 = call16[0][4]
+    w21 = call16[0][5]
+    w22 = call16[0][6]
+    w23 = call16[0][7]
+    w24 = call16[0][8]
+    w25 = call16[0][9]
+    w26 = call16[0][10]
+    w27 = call16[0][11]
+    w28 = call16[0][12]
+    w29 = call16[0][13]
+    w30 = call16[0][14]
+    w31 = call16[0][15]
+    w32 = call16[0][16]
+    w33 = call16[0][17]
+    w34 = call16[0][18]
+    w35 = call16[0][19]
+    w36 = call16[0][20]
+    w37 = call16[0][21]
+    w38 = call16[0][22]
+    w39 = call16[0][23]
+    w40 = call16[0][24]
+    w41 = call16[0][25]
+    w42 = call16[0][26]
+    w43 = call16[0][27]
+    w44 = call16[0][28]
+    w45 = call16[0][29]
+    w46 = call16[0][30]
+    w47 = call16[0][31]
+    w48 = call16[0][32]
+    w49 = call16[0][33]
+    w50 = call16[0][34]
+    w51 = call16[0][35]
+    w52 = call16[0][36]
+    w53 = call16[0][37]
+    w54 = call16[0][38]
+    w55 = call16[0][39]
+    w56 = P[0]
+    w57 = mul(w16, w56)
+    w58 = P[1]
+    w59 = mul(w20, w58)
+    w60 = add(w57, w59)
+    w61 = P[2]
+    w62 = mul(w24, w61)
+    w63 = add(w60, w62)
+    w64 = P[3]
+    w65 = mul(w28, w64)
+    w66 = add(w63, w65)
+    w67 = P[4]
+    w68 = mul(w32, w67)
+    w69 = add(w66, w68)
+    w70 = P[5]
+    w71 = mul(w36, w70)
+    w72 = add(w69, w71)
+    w73 = P[6]
+    w74 = mul(w40, w73)
+    w75 = add(w72, w74)
+    w76 = P[7]
+    w77 = mul(w44, w76)
+    w78 = add(w75, w77)
+    w79 = P[8]
+    w80 = mul(w48, w79)
+    w81 = add(w78, w80)
+    w82 = P[9]
+    w83 = mul(w52, w82)
+    w84 = add(w81, w83)
+    out0[0] = w84
+    w85 = mul(w17, w56)
+    w86 = mul(w21, w58)
+    w87 = add(w85, w86)
+    w88 = mul(w25, w61)
+    w89 = add(w87, w88)
+    w90 = mul(w29, w64)
+    w91 = add(w89, w90)
+    w92 = mul(w33, w67)
+    w93 = add(w91, w92)
+    w94 = mul(w37, w70)
+    w95 = add(w93, w94)
+    w96 = mul(w41, w73)
+    w97 = add(w95, w96)
+    w98 = mul(w45, w76)
+    w99 = add(w97, w98)
+    w100 = mul(w49, w79)
+    w101 = add(w99, w100)
+    w102 = mul(w53, w82)
+    w103 = add(w101, w102)
+    out0[1] = w103
+    w104 = mul(w18, w56)
+    w105 = mul(w22, w58)
+    w106 = add(w104, w105)
+    w107 = mul(w26, w61)
+    w108 = add(w106, w107)
+    w109 = mul(w30, w64)
+    w110 = add(w108, w109)
+    w111 = mul(w34, w67)
+    w112 = add(w110, w111)
+    w113 = mul(w38, w70)
+    w114 = add(w112, w113)
+    w115 = mul(w42, w73)
+    w116 = add(w114, w115)
+    w117 = mul(w46, w76)
+    w118 = add(w116, w117)
+    w119 = mul(w50, w79)
+    w120 = add(w118, w119)
+    w121 = mul(w54, w82)
+    w122 = add(w120, w121)
+    out0[2] = w122
+    w123 = mul(w19, w56)
+    w124 = mul(w23, w58)
+    w125 = add(w123, w124)
+    w126 = mul(w27, w61)
+    w127 = add(w125, w126)
+    w128 = mul(w31, w64)
+    w129 = add(w127, w128)
+    w130 = mul(w35, w67)
+    w131 = add(w129, w130)
+    w132 = mul(w39, w70)
+    w133 = add(w131, w132)
+    w134 = mul(w43, w73)
+    w135 = add(w133, w134)
+    w136 = mul(w47, w76)
+    w137 = add(w135, w136)
+    w138 = mul(w51, w79)
+    w139 = add(w137, w138)
+    w140 = mul(w55, w82)
+    w141 = add(w139, w140)
+    out0[3] = w141
+    return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
 
 
 def _build_gantry_pppr_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat):
@@ -3693,195 +3694,195 @@ def _build_gantry_pppr_pd_gravity_step(fns, y, ref, z, theta):
     w1 = ref[1]
     w2 = ref[2]
     w3 = ref[3]
-    w4 = ca.SX(0.0)
-    w5 = z[4]
-    w6 = z[5]
-    w7 = z[6]
-    w8 = z[7]
-    w9 = z[8]
-    w10 = z[9]
-    w11 = z[10]
-    w12 = z[11]
-    w13 = z[12]
-    w14 = z[13]
-    call15 = [y.nonzeros() for y in fns["gantry_pppr_torque"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w4, w4, w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12, w13, w14)])]
-    w15 = call15[0][0]
-    w16 = call15[0][1]
-    w17 = call15[0][2]
-    w18 = call15[0][3]
-    w19 = theta[64]
-    w20 = z[14]
-    w21 = div(w15, w20)
-    w22 = add(w0, w21)
-    w23 = y[8]
-    w24 = sub(w22, w23)
-    w25 = mul(w19, w24)
-    w26 = add(w15, w25)
-    w27 = theta[68]
-    w28 = ref[4]
-    w29 = y[12]
-    w30 = sub(w28, w29)
-    w31 = mul(w27, w30)
-    w32 = add(w26, w31)
-    w33 = theta[79]
-    w34 = neg(w33)
-    w35 = fmax(w32, w34)
-    w36 = fmin(w35, w33)
-    out0[0] = w36
-    w37 = theta[65]
-    w38 = z[15]
-    w39 = div(w16, w38)
-    w40 = add(w1, w39)
-    w41 = y[9]
-    w42 = sub(w40, w41)
-    w43 = mul(w37, w42)
-    w44 = add(w16, w43)
-    w45 = theta[69]
-    w46 = ref[5]
-    w47 = y[13]
-    w48 = sub(w46, w47)
-    w49 = mul(w45, w48)
-    w50 = add(w44, w49)
-    w51 = theta[80]
-    w52 = neg(w51)
-    w53 = fmax(w50, w52)
-    w54 = fmin(w53, w51)
-    out0[1] = w54
-    w55 = theta[66]
-    w56 = z[16]
-    w57 = div(w17, w56)
-    w58 = add(w2, w57)
-    w59 = y[10]
-    w60 = sub(w58, w59)
-    w61 = mul(w55, w60)
-    w62 = add(w17, w61)
-    w63 = theta[70]
-    w64 = ref[6]
-    w65 = y[14]
-    w66 = sub(w64, w65)
-    w67 = mul(w63, w66)
-    w68 = add(w62, w67)
-    w69 = theta[81]
-    w70 = neg(w69)
-    w71 = fmax(w68, w70)
-    w72 = fmin(w71, w69)
-    out0[2] = w72
-    w73 = theta[67]
-    w74 = z[17]
-    w75 = div(w18, w74)
-    w76 = add(w3, w75)
-    w77 = y[11]
-    w78 = sub(w76, w77)
-    w79 = mul(w73, w78)
-    w80 = add(w18, w79)
-    w81 = theta[71]
-    w82 = ref[7]
-    w83 = y[15]
-    w84 = sub(w82, w83)
-    w85 = mul(w81, w84)
-    w86 = add(w80, w85)
-    w87 = theta[82]
-    w88 = neg(w87)
-    w89 = fmax(w86, w88)
-    w90 = fmin(w89, w87)
-    out0[3] = w90
-    w91 = z[0]
-    w92 = theta[74]
-    w93 = y[4]
-    w94 = sub(w28, w93)
-    w95 = theta[8]
-    w96 = y[0]
-    w97 = sub(w0, w96)
-    w98 = mul(w95, w97)
-    w99 = add(w94, w98)
-    w100 = theta[12]
-    w101 = mul(w100, w24)
-    w102 = add(w30, w101)
-    w103 = sub(w99, w102)
-    w104 = mul(w92, w103)
-    w105 = add(w91, w104)
-    out1[0] = w105
-    w106 = z[1]
-    w107 = y[5]
-    w108 = sub(w46, w107)
-    w109 = theta[9]
-    w110 = y[1]
-    w111 = sub(w1, w110)
-    w112 = mul(w109, w111)
-    w113 = add(w108, w112)
-    w114 = theta[13]
-    w115 = mul(w114, w42)
-    w116 = add(w48, w115)
-    w117 = sub(w113, w116)
-    w118 = mul(w92, w117)
-    w119 = add(w106, w118)
-    out1[1] = w119
-    w120 = z[2]
-    w121 = y[6]
-    w122 = sub(w64, w121)
-    w123 = theta[10]
-    w124 = y[2]
-    w125 = sub(w2, w124)
-    w126 = mul(w123, w125)
-    w127 = add(w122, w126)
-    w128 = theta[14]
-    w129 = mul(w128, w60)
-    w130 = add(w66, w129)
-    w131 = sub(w127, w130)
-    w132 = mul(w92, w131)
-    w133 = add(w120, w132)
-    out1[2] = w133
-    w134 = z[3]
-    w135 = y[7]
-    w136 = sub(w82, w135)
-    w137 = theta[11]
-    w138 = y[3]
-    w139 = sub(w3, w138)
-    w140 = mul(w137, w139)
-    w141 = add(w136, w140)
-    w142 = theta[15]
-    w143 = mul(w142, w78)
-    w144 = add(w84, w143)
-    w145 = sub(w141, w144)
-    w146 = mul(w92, w145)
-    w147 = add(w134, w146)
-    out1[3] = w147
-    out1[4] = w5
-    out1[5] = w6
-    out1[6] = w7
-    out1[7] = w8
-    out1[8] = w9
-    out1[9] = w10
-    out1[10] = w11
-    out1[11] = w12
-    out1[12] = w13
-    out1[13] = w14
-    out1[14] = w20
-    out1[15] = w38
-    out1[16] = w56
-    out1[17] = w74
-    w148 = z[18]
-    out1[18] = w148
-    w149 = z[19]
-    out1[19] = w149
-    w150 = z[20]
-    out1[20] = w150
-    w151 = z[21]
-    out1[21] = w151
-    out1[22] = w4
-    out2[0] = w4
-    out3[0] = w22
-    out3[1] = w40
-    out3[2] = w58
-    out3[3] = w76
-    out4[0] = w99
-    out4[1] = w113
-    out4[2] = w127
-    out4[3] = w141
-    out5[0] = w102
-    out5[1] = w116
-    out5[2] = w130
-    out5[3] = w144
+    w4 = z[4]
+    w5 = z[5]
+    w6 = z[6]
+    w7 = z[7]
+    w8 = z[8]
+    w9 = z[9]
+    w10 = z[10]
+    w11 = z[11]
+    w12 = z[12]
+    w13 = z[13]
+    call14 = [y.nonzeros() for y in fns["gantry_pppr_gravity"].call([ca.vertcat(w0, w1, w2, w3), ca.vertcat(w4, w5, w6, w7, w8, w9, w10, w11, w12, w13)])]
+    w14 = call14[0][0]
+    w15 = call14[0][1]
+    w16 = call14[0][2]
+    w17 = call14[0][3]
+    w18 = theta[64]
+    w19 = z[14]
+    w20 = div(w14, w19)
+    w21 = add(w0, w20)
+    w22 = y[8]
+    w23 = sub(w21, w22)
+    w24 = mul(w18, w23)
+    w25 = add(w14, w24)
+    w26 = theta[68]
+    w27 = ref[4]
+    w28 = y[12]
+    w29 = sub(w27, w28)
+    w30 = mul(w26, w29)
+    w31 = add(w25, w30)
+    w32 = theta[79]
+    w33 = neg(w32)
+    w34 = fmax(w31, w33)
+    w35 = fmin(w34, w32)
+    out0[0] = w35
+    w36 = theta[65]
+    w37 = z[15]
+    w38 = div(w15, w37)
+    w39 = add(w1, w38)
+    w40 = y[9]
+    w41 = sub(w39, w40)
+    w42 = mul(w36, w41)
+    w43 = add(w15, w42)
+    w44 = theta[69]
+    w45 = ref[5]
+    w46 = y[13]
+    w47 = sub(w45, w46)
+    w48 = mul(w44, w47)
+    w49 = add(w43, w48)
+    w50 = theta[80]
+    w51 = neg(w50)
+    w52 = fmax(w49, w51)
+    w53 = fmin(w52, w50)
+    out0[1] = w53
+    w54 = theta[66]
+    w55 = z[16]
+    w56 = div(w16, w55)
+    w57 = add(w2, w56)
+    w58 = y[10]
+    w59 = sub(w57, w58)
+    w60 = mul(w54, w59)
+    w61 = add(w16, w60)
+    w62 = theta[70]
+    w63 = ref[6]
+    w64 = y[14]
+    w65 = sub(w63, w64)
+    w66 = mul(w62, w65)
+    w67 = add(w61, w66)
+    w68 = theta[81]
+    w69 = neg(w68)
+    w70 = fmax(w67, w69)
+    w71 = fmin(w70, w68)
+    out0[2] = w71
+    w72 = theta[67]
+    w73 = z[17]
+    w74 = div(w17, w73)
+    w75 = add(w3, w74)
+    w76 = y[11]
+    w77 = sub(w75, w76)
+    w78 = mul(w72, w77)
+    w79 = add(w17, w78)
+    w80 = theta[71]
+    w81 = ref[7]
+    w82 = y[15]
+    w83 = sub(w81, w82)
+    w84 = mul(w80, w83)
+    w85 = add(w79, w84)
+    w86 = theta[82]
+    w87 = neg(w86)
+    w88 = fmax(w85, w87)
+    w89 = fmin(w88, w86)
+    out0[3] = w89
+    w90 = z[0]
+    w91 = theta[74]
+    w92 = y[4]
+    w93 = sub(w27, w92)
+    w94 = theta[8]
+    w95 = y[0]
+    w96 = sub(w0, w95)
+    w97 = mul(w94, w96)
+    w98 = add(w93, w97)
+    w99 = theta[12]
+    w100 = mul(w99, w23)
+    w101 = add(w29, w100)
+    w102 = sub(w98, w101)
+    w103 = mul(w91, w102)
+    w104 = add(w90, w103)
+    out1[0] = w104
+    w105 = z[1]
+    w106 = y[5]
+    w107 = sub(w45, w106)
+    w108 = theta[9]
+    w109 = y[1]
+    w110 = sub(w1, w109)
+    w111 = mul(w108, w110)
+    w112 = add(w107, w111)
+    w113 = theta[13]
+    w114 = mul(w113, w41)
+    w115 = add(w47, w114)
+    w116 = sub(w112, w115)
+    w117 = mul(w91, w116)
+    w118 = add(w105, w117)
+    out1[1] = w118
+    w119 = z[2]
+    w120 = y[6]
+    w121 = sub(w63, w120)
+    w122 = theta[10]
+    w123 = y[2]
+    w124 = sub(w2, w123)
+    w125 = mul(w122, w124)
+    w126 = add(w121, w125)
+    w127 = theta[14]
+    w128 = mul(w127, w59)
+    w129 = add(w65, w128)
+    w130 = sub(w126, w129)
+    w131 = mul(w91, w130)
+    w132 = add(w119, w131)
+    out1[2] = w132
+    w133 = z[3]
+    w134 = y[7]
+    w135 = sub(w81, w134)
+    w136 = theta[11]
+    w137 = y[3]
+    w138 = sub(w3, w137)
+    w139 = mul(w136, w138)
+    w140 = add(w135, w139)
+    w141 = theta[15]
+    w142 = mul(w141, w77)
+    w143 = add(w83, w142)
+    w144 = sub(w140, w143)
+    w145 = mul(w91, w144)
+    w146 = add(w133, w145)
+    out1[3] = w146
+    out1[4] = w4
+    out1[5] = w5
+    out1[6] = w6
+    out1[7] = w7
+    out1[8] = w8
+    out1[9] = w9
+    out1[10] = w10
+    out1[11] = w11
+    out1[12] = w12
+    out1[13] = w13
+    out1[14] = w19
+    out1[15] = w37
+    out1[16] = w55
+    out1[17] = w73
+    w147 = z[18]
+    out1[18] = w147
+    w148 = z[19]
+    out1[19] = w148
+    w149 = z[20]
+    out1[20] = w149
+    w150 = z[21]
+    out1[21] = w150
+    w151 = ca.SX(0.0)
+    out1[22] = w151
+    out2[0] = w151
+    out3[0] = w21
+    out3[1] = w39
+    out3[2] = w57
+    out3[3] = w75
+    out4[0] = w98
+    out4[1] = w112
+    out4[2] = w126
+    out4[3] = w140
+    out5[0] = w101
+    out5[1] = w115
+    out5[2] = w129
+    out5[3] = w143
     return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(23, 1, [0, 23], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out5))]
 
 
@@ -8035,12 +8036,13 @@ def _build_gantry_pppr_backstepping_step(fns, y, ref, z, theta):
 
 # name: (builder, input names, input sizes, output names)
 _BUILT = {
-    "gantry_pppr_regressor": (_build_gantry_pppr_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [4, 4, 4, 4], ['Y']),
-    "gantry_pppr_torque": (_build_gantry_pppr_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [4, 4, 4, 4, 10], ['tau']),
     "gantry_pppr_inertia": (_build_gantry_pppr_inertia, ['q', 'P'], [4, 10], ['D']),
+    "gantry_pppr_bias": (_build_gantry_pppr_bias, ['q', 'dq', 'P'], [4, 4, 10], ['h']),
     "gantry_pppr_coriolis": (_build_gantry_pppr_coriolis, ['q', 'dq', 'P'], [4, 4, 10], ['C']),
     "gantry_pppr_gravity": (_build_gantry_pppr_gravity, ['q', 'P'], [4, 10], ['G']),
+    "gantry_pppr_regressor": (_build_gantry_pppr_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [4, 4, 4, 4], ['Y']),
     "gantry_pppr_plant": (_build_gantry_pppr_plant, ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [16, 4, 10, 4, 4, 4], ['dx']),
+    "gantry_pppr_torque": (_build_gantry_pppr_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [4, 4, 4, 4, 10], ['tau']),
     "gantry_pppr_motor_reference": (_build_gantry_pppr_motor_reference, ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [4, 4, 4, 4, 4, 10, 4], ['qmd', 'dqmd', 'ddqmd']),
     "gantry_pppr_stage1_control": (_build_gantry_pppr_stage1_control, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [16, 4, 4, 4, 4, 4, 4, 10, 4, 4, 4, 4, 4, 4, 4, 4], ['tau', 's', 'sm']),
     "gantry_pppr_stage1_adaptation": (_build_gantry_pppr_stage1_adaptation, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'Gamma'], [16, 4, 4, 4, 4, 4, 4, 10, 4, 4, 4, 4, 4, 4, 4, 4, 18], ['dPE_hat']),
@@ -8057,20 +8059,21 @@ _BUILT = {
 }
 # name: (sub-Function, method, directions): sub-Functions CasADi's AD made for the calls
 _DERIVED = {
-    "fwd4_gantry_pppr_torque": ("gantry_pppr_torque", "forward", 4),
+    "fwd4_gantry_pppr_bias": ("gantry_pppr_bias", "forward", 4),
     "fwd1_gantry_pppr_torque": ("gantry_pppr_torque", "forward", 1),
     "fwd1_fwd1_gantry_pppr_torque": ("fwd1_gantry_pppr_torque", "forward", 1),
     "fwd1_gantry_pppr_regressor": ("gantry_pppr_regressor", "forward", 1),
 }
-_SHARED = ['gantry_pppr_regressor', 'gantry_pppr_torque', 'gantry_pppr_motor_reference', 'gantry_pppr_split_regressor', 'gantry_pppr_identification']
+_SHARED = ['gantry_pppr_bias', 'gantry_pppr_gravity', 'gantry_pppr_regressor', 'gantry_pppr_torque', 'gantry_pppr_motor_reference', 'gantry_pppr_split_regressor', 'gantry_pppr_identification']
 # name: the sub-Functions it calls (built before it)
 _CALLEES = {
+    "gantry_pppr_inertia": [],
+    "gantry_pppr_bias": [],
+    "gantry_pppr_coriolis": ['fwd4_gantry_pppr_bias'],
+    "gantry_pppr_gravity": [],
     "gantry_pppr_regressor": [],
-    "gantry_pppr_torque": ['gantry_pppr_regressor'],
-    "gantry_pppr_inertia": ['fwd4_gantry_pppr_torque'],
-    "gantry_pppr_coriolis": ['fwd4_gantry_pppr_torque'],
-    "gantry_pppr_gravity": ['gantry_pppr_torque'],
     "gantry_pppr_plant": [],
+    "gantry_pppr_torque": ['gantry_pppr_regressor'],
     "gantry_pppr_motor_reference": ['fwd1_fwd1_gantry_pppr_torque', 'fwd1_gantry_pppr_torque', 'gantry_pppr_torque'],
     "gantry_pppr_stage1_control": ['gantry_pppr_motor_reference', 'gantry_pppr_torque'],
     "gantry_pppr_stage1_adaptation": ['gantry_pppr_motor_reference', 'gantry_pppr_regressor'],
@@ -8079,17 +8082,17 @@ _CALLEES = {
     "gantry_pppr_known_control": ['gantry_pppr_motor_reference', 'gantry_pppr_torque'],
     "gantry_pppr_adaptive_step": ['gantry_pppr_motor_reference', 'gantry_pppr_regressor', 'gantry_pppr_torque'],
     "gantry_pppr_known_step": ['gantry_pppr_motor_reference', 'gantry_pppr_torque'],
-    "gantry_pppr_pd_gravity_step": ['gantry_pppr_torque'],
+    "gantry_pppr_pd_gravity_step": ['gantry_pppr_gravity'],
     "gantry_pppr_split_regressor": ['fwd1_gantry_pppr_regressor', 'gantry_pppr_regressor'],
     "gantry_pppr_identification": ['gantry_pppr_split_regressor'],
     "gantry_pppr_singular_perturbation_step": ['gantry_pppr_identification', 'gantry_pppr_motor_reference', 'gantry_pppr_regressor', 'gantry_pppr_torque'],
     "gantry_pppr_backstepping_step": ['gantry_pppr_identification', 'gantry_pppr_regressor', 'gantry_pppr_torque'],
-    "fwd4_gantry_pppr_torque": ["gantry_pppr_torque"],
+    "fwd4_gantry_pppr_bias": ["gantry_pppr_bias"],
     "fwd1_gantry_pppr_torque": ["gantry_pppr_torque"],
     "fwd1_fwd1_gantry_pppr_torque": ["fwd1_gantry_pppr_torque"],
     "fwd1_gantry_pppr_regressor": ["gantry_pppr_regressor"],
 }
-_PUBLIC = ['gantry_pppr_inertia', 'gantry_pppr_coriolis', 'gantry_pppr_gravity', 'gantry_pppr_regressor', 'gantry_pppr_plant', 'gantry_pppr_motor_reference', 'gantry_pppr_stage1_control', 'gantry_pppr_stage1_adaptation', 'gantry_pppr_stage2_control', 'gantry_pppr_stage2_adaptation', 'gantry_pppr_known_control', 'gantry_pppr_adaptive_step', 'gantry_pppr_known_step', 'gantry_pppr_pd_gravity_step', 'gantry_pppr_singular_perturbation_step', 'gantry_pppr_backstepping_step']
+_PUBLIC = ['gantry_pppr_inertia', 'gantry_pppr_coriolis', 'gantry_pppr_gravity', 'gantry_pppr_bias', 'gantry_pppr_regressor', 'gantry_pppr_plant', 'gantry_pppr_motor_reference', 'gantry_pppr_stage1_control', 'gantry_pppr_stage1_adaptation', 'gantry_pppr_stage2_control', 'gantry_pppr_stage2_adaptation', 'gantry_pppr_known_control', 'gantry_pppr_adaptive_step', 'gantry_pppr_known_step', 'gantry_pppr_pd_gravity_step', 'gantry_pppr_singular_perturbation_step', 'gantry_pppr_backstepping_step']
 _CACHE = {False: {}, True: {}}
 
 

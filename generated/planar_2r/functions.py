@@ -52,6 +52,179 @@ ceil = partial(ca.SX.unary, ca.OP_CEIL)
 tanh = partial(ca.SX.unary, ca.OP_TANH)
 
 
+def _build_planar_2r_inertia(fns, q, P):
+    """planar_2r_inertia: 23 SX instructions (generated)."""
+    out0 = [0.0] * 4
+    w0 = P[0]
+    w1 = ca.SX(-0.375)
+    w2 = add(w0, w1)
+    w3 = P[4]
+    w4 = ca.SX(0.375)
+    w5 = add(w3, w4)
+    w6 = q[1]
+    w7 = cos(w6)
+    w8 = P[5]
+    w9 = mul(w7, w8)
+    w10 = sin(w6)
+    w11 = P[6]
+    w12 = mul(w10, w11)
+    w13 = sub(w9, w12)
+    w14 = add(w5, w13)
+    w15 = add(w2, w14)
+    out0[0] = w15
+    w16 = ca.SX(0.5)
+    w17 = mul(w16, w13)
+    w18 = add(w3, w17)
+    out0[1] = w18
+    out0[2] = w18
+    out0[3] = w3
+    return [ca.SX(ca.Sparsity(2, 2, [0, 2, 4], [0, 1, 0, 1]), ca.vertcat(*out0))]
+
+
+def _build_planar_2r_bias(fns, q, dq, P):
+    """planar_2r_bias: 64 SX instructions (generated)."""
+    out0 = [0.0] * 2
+    w0 = P[1]
+    w1 = ca.SX(-0.75)
+    w2 = add(w0, w1)
+    w3 = ca.SX(9.81)
+    w4 = q[0]
+    w5 = cos(w4)
+    w6 = mul(w3, w5)
+    w7 = mul(w2, w6)
+    w8 = P[2]
+    w9 = sin(w4)
+    w10 = mul(w3, w9)
+    w11 = mul(w8, w10)
+    w12 = sub(w7, w11)
+    w13 = P[5]
+    w14 = q[1]
+    w15 = cos(w14)
+    w16 = mul(w15, w6)
+    w17 = sin(w14)
+    w18 = mul(w17, w10)
+    w19 = sub(w16, w18)
+    w20 = ca.SX(-0.5)
+    w21 = dq[0]
+    w22 = mul(w20, w21)
+    w23 = mul(w17, w22)
+    w24 = dq[1]
+    w25 = mul(w23, w24)
+    w26 = add(w19, w25)
+    w27 = mul(w13, w26)
+    w28 = P[6]
+    w29 = mul(w15, w10)
+    w30 = mul(w17, w6)
+    w31 = add(w29, w30)
+    w32 = mul(w15, w22)
+    w33 = mul(w32, w24)
+    w34 = sub(w31, w33)
+    w35 = mul(w28, w34)
+    w36 = sub(w27, w35)
+    w37 = ca.SX(1.5)
+    w38 = mul(w37, w23)
+    w39 = add(w21, w24)
+    w40 = mul(w28, w39)
+    w41 = add(w38, w40)
+    w42 = mul(w32, w41)
+    w43 = mul(w13, w39)
+    w44 = mul(w37, w32)
+    w45 = sub(w43, w44)
+    w46 = mul(w23, w45)
+    w47 = add(w42, w46)
+    w48 = sub(w36, w47)
+    w49 = ca.SX(0.5)
+    w50 = mul(w37, w34)
+    w51 = mul(w39, w45)
+    w52 = sub(w50, w51)
+    w53 = mul(w17, w52)
+    w54 = mul(w37, w26)
+    w55 = mul(w39, w41)
+    w56 = sub(w54, w55)
+    w57 = mul(w15, w56)
+    w58 = add(w53, w57)
+    w59 = mul(w49, w58)
+    w60 = add(w48, w59)
+    w61 = add(w12, w60)
+    out0[0] = w61
+    out0[1] = w48
+    return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
+
+
+def _build_planar_2r_coriolis(fns, q, dq, P):
+    """planar_2r_coriolis: 19 SX instructions (generated)."""
+    out0 = [0.0] * 4
+    w0 = q[0]
+    w1 = q[1]
+    w2 = dq[0]
+    w3 = dq[1]
+    w4 = P[0]
+    w5 = P[1]
+    w6 = P[2]
+    w7 = P[3]
+    w8 = P[4]
+    w9 = P[5]
+    w10 = P[6]
+    w11 = P[7]
+    w12 = ca.SX(0.0)
+    w13 = ca.SX(0.5)
+    call14 = [y.nonzeros() for y in fns["fwd2_planar_2r_bias"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3), ca.vertcat(w4, w5, w6, w7, w8, w9, w10, w11), ca.SX(2, 1), ca.reshape(ca.vertcat(w12, w12, w12, w12), 2, 2), ca.reshape(ca.vertcat(w13, w12, w12, w13), 2, 2), ca.reshape(ca.vertcat(w12, w12, w12, w12, w12, w12, w12, w12, w12, w12, w12, w12, w12, w12, w12, w12), 8, 2)])]
+    w14 = call14[0][0]
+    w15 = call14[0][1]
+    w16 = call14[0][2]
+    w17 = call14[0][3]
+    out0[0] = w14
+    out0[1] = w15
+    out0[2] = w16
+    out0[3] = w17
+    return [ca.SX(ca.Sparsity(2, 2, [0, 2, 4], [0, 1, 0, 1]), ca.vertcat(*out0))]
+
+
+def _build_planar_2r_gravity(fns, q, P):
+    """planar_2r_gravity: 39 SX instructions (generated)."""
+    out0 = [0.0] * 2
+    w0 = P[1]
+    w1 = ca.SX(-0.75)
+    w2 = add(w0, w1)
+    w3 = q[1]
+    w4 = cos(w3)
+    w5 = P[5]
+    w6 = mul(w4, w5)
+    w7 = sin(w3)
+    w8 = P[6]
+    w9 = mul(w7, w8)
+    w10 = sub(w6, w9)
+    w11 = ca.SX(0.75)
+    w12 = add(w10, w11)
+    w13 = add(w2, w12)
+    w14 = ca.SX(9.81)
+    w15 = q[0]
+    w16 = cos(w15)
+    w17 = mul(w14, w16)
+    w18 = mul(w13, w17)
+    w19 = P[2]
+    w20 = mul(w7, w5)
+    w21 = mul(w4, w8)
+    w22 = add(w20, w21)
+    w23 = add(w19, w22)
+    w24 = sin(w15)
+    w25 = mul(w14, w24)
+    w26 = mul(w23, w25)
+    w27 = sub(w18, w26)
+    out0[0] = w27
+    w28 = mul(w4, w17)
+    w29 = mul(w7, w25)
+    w30 = sub(w28, w29)
+    w31 = mul(w5, w30)
+    w32 = mul(w4, w25)
+    w33 = mul(w7, w17)
+    w34 = add(w32, w33)
+    w35 = mul(w8, w34)
+    w36 = sub(w31, w35)
+    out0[1] = w36
+    return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
+
+
 def _build_planar_2r_regressor(fns, q, dq, dq_ref, ddq_ref):
     """planar_2r_regressor: 87 SX instructions (generated)."""
     out0 = [0.0] * 16
@@ -143,164 +316,6 @@ def _build_planar_2r_regressor(fns, q, dq, dq_ref, ddq_ref):
     out0[14] = w1
     out0[15] = w35
     return [ca.SX(ca.Sparsity(2, 8, [0, 2, 4, 6, 8, 10, 12, 14, 16], [0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1]), ca.vertcat(*out0))]
-
-
-def _build_planar_2r_torque(fns, q, dq, dq_ref, ddq_ref, P):
-    """planar_2r_torque: 49 SX instructions (generated)."""
-    out0 = [0.0] * 2
-    w0 = q[0]
-    w1 = q[1]
-    w2 = dq[0]
-    w3 = dq[1]
-    w4 = dq_ref[0]
-    w5 = dq_ref[1]
-    w6 = ddq_ref[0]
-    w7 = ddq_ref[1]
-    call8 = [y.nonzeros() for y in fns["planar_2r_regressor"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3), ca.vertcat(w4, w5), ca.vertcat(w6, w7)])]
-    w8 = call8[0][0]
-    w9 = call8[0][1]
-    w10 = call8[0][2]
-    w11 = call8[0][3]
-    w12 = call8[0][4]
-    w13 = call8[0][5]
-    w14 = call8[0][6]
-    w15 = call8[0][7]
-    w16 = call8[0][8]
-    w17 = call8[0][9]
-    w18 = call8[0][10]
-    w19 = call8[0][11]
-    w20 = call8[0][12]
-    w21 = call8[0][13]
-    w22 = call8[0][14]
-    w23 = call8[0][15]
-    w24 = P[0]
-    w25 = mul(w8, w24)
-    w26 = P[1]
-    w27 = mul(w10, w26)
-    w28 = add(w25, w27)
-    w29 = P[2]
-    w30 = mul(w12, w29)
-    w31 = add(w28, w30)
-    w32 = P[3]
-    w33 = mul(w14, w32)
-    w34 = add(w31, w33)
-    w35 = P[4]
-    w36 = mul(w16, w35)
-    w37 = add(w34, w36)
-    w38 = P[5]
-    w39 = mul(w18, w38)
-    w40 = add(w37, w39)
-    w41 = P[6]
-    w42 = mul(w20, w41)
-    w43 = add(w40, w42)
-    w44 = P[7]
-    w45 = mul(w22, w44)
-    w46 = add(w43, w45)
-    out0[0] = w46
-    w47 = mul(w9, w24)
-    w48 = mul(w11, w26)
-    w49 = add(w47, w48)
-    w50 = mul(w13, w29)
-    w51 = add(w49, w50)
-    w52 = mul(w15, w32)
-    w53 = add(w51, w52)
-    w54 = mul(w17, w35)
-    w55 = add(w53, w54)
-    w56 = mul(w19, w38)
-    w57 = add(w55, w56)
-    w58 = mul(w21, w41)
-    w59 = add(w57, w58)
-    w60 = mul(w23, w44)
-    w61 = add(w59, w60)
-    out0[1] = w61
-    return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
-
-
-def _build_planar_2r_inertia(fns, q, P):
-    """planar_2r_inertia: 17 SX instructions (generated)."""
-    out0 = [0.0] * 4
-    w0 = q[0]
-    w1 = q[1]
-    w2 = ca.SX(0.0)
-    w3 = P[0]
-    w4 = P[1]
-    w5 = P[2]
-    w6 = P[3]
-    w7 = P[4]
-    w8 = P[5]
-    w9 = P[6]
-    w10 = P[7]
-    w11 = ca.SX(1.0)
-    call12 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w5, w6, w7, w8, w9, w10), ca.SX(2, 1), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2), 2, 2), ca.reshape(ca.vertcat(w11, w2, w2, w11), 2, 2), ca.reshape(ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2, w2), 8, 2)])]
-    w12 = call12[0][0]
-    w13 = call12[0][1]
-    w14 = call12[0][2]
-    w15 = call12[0][3]
-    out0[0] = w12
-    out0[1] = w13
-    out0[2] = w14
-    out0[3] = w15
-    return [ca.SX(ca.Sparsity(2, 2, [0, 2, 4], [0, 1, 0, 1]), ca.vertcat(*out0))]
-
-
-def _build_planar_2r_coriolis(fns, q, dq, P):
-    """planar_2r_coriolis: 24 SX instructions (generated)."""
-    out0 = [0.0] * 4
-    w0 = q[0]
-    w1 = q[1]
-    w2 = dq[0]
-    w3 = dq[1]
-    w4 = ca.SX(0.0)
-    w5 = P[0]
-    w6 = P[1]
-    w7 = P[2]
-    w8 = P[3]
-    w9 = P[4]
-    w10 = P[5]
-    w11 = P[6]
-    w12 = P[7]
-    w13 = ca.SX(1.0)
-    call14 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12), ca.SX(2, 1), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w13, w4, w4, w13), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 8, 2)])]
-    w14 = call14[0][0]
-    w15 = call14[0][1]
-    w16 = call14[0][2]
-    w17 = call14[0][3]
-    call15 = [y.nonzeros() for y in fns["fwd2_planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w4, w4), ca.vertcat(w5, w6, w7, w8, w9, w10, w11, w12), ca.SX(2, 1), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w13, w4, w4, w13), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4), 2, 2), ca.reshape(ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4, w4), 8, 2)])]
-    w18 = call15[0][0]
-    w19 = call15[0][1]
-    w20 = call15[0][2]
-    w21 = call15[0][3]
-    w22 = sub(w14, w18)
-    out0[0] = w22
-    w23 = sub(w15, w19)
-    out0[1] = w23
-    w24 = sub(w16, w20)
-    out0[2] = w24
-    w25 = sub(w17, w21)
-    out0[3] = w25
-    return [ca.SX(ca.Sparsity(2, 2, [0, 2, 4], [0, 1, 0, 1]), ca.vertcat(*out0))]
-
-
-def _build_planar_2r_gravity(fns, q, P):
-    """planar_2r_gravity: 14 SX instructions (generated)."""
-    out0 = [0.0] * 2
-    w0 = q[0]
-    w1 = q[1]
-    w2 = ca.SX(0.0)
-    w3 = P[0]
-    w4 = P[1]
-    w5 = P[2]
-    w6 = P[3]
-    w7 = P[4]
-    w8 = P[5]
-    w9 = P[6]
-    w10 = P[7]
-    call11 = [y.nonzeros() for y in fns["planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w5, w6, w7, w8, w9, w10)])]
-    w11 = call11[0][0]
-    w12 = call11[0][1]
-    out0[0] = w11
-    out0[1] = w12
-    return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
 
 
 def _build_planar_2r_plant(fns, x, tau, P, K, Dm, Bm):
@@ -461,6 +476,77 @@ def _build_planar_2r_plant(fns, x, tau, P, K, Dm, Bm):
     w145 = div(w143, w144)
     out0[7] = w145
     return [ca.SX(ca.Sparsity(8, 1, [0, 8], [0, 1, 2, 3, 4, 5, 6, 7]), ca.vertcat(*out0))]
+
+
+def _build_planar_2r_torque(fns, q, dq, dq_ref, ddq_ref, P):
+    """planar_2r_torque: 49 SX instructions (generated)."""
+    out0 = [0.0] * 2
+    w0 = q[0]
+    w1 = q[1]
+    w2 = dq[0]
+    w3 = dq[1]
+    w4 = dq_ref[0]
+    w5 = dq_ref[1]
+    w6 = ddq_ref[0]
+    w7 = ddq_ref[1]
+    call8 = [y.nonzeros() for y in fns["planar_2r_regressor"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3), ca.vertcat(w4, w5), ca.vertcat(w6, w7)])]
+    w8 = call8[0][0]
+    w9 = call8[0][1]
+    w10 = call8[0][2]
+    w11 = call8[0][3]
+    w12 = call8[0][4]
+    w13 = call8[0][5]
+    w14 = call8[0][6]
+    w15 = call8[0][7]
+    w16 = call8[0][8]
+    w17 = call8[0][9]
+    w18 = call8[0][10]
+    w19 = call8[0][11]
+    w20 = call8[0][12]
+    w21 = call8[0][13]
+    w22 = call8[0][14]
+    w23 = call8[0][15]
+    w24 = P[0]
+    w25 = mul(w8, w24)
+    w26 = P[1]
+    w27 = mul(w10, w26)
+    w28 = add(w25, w27)
+    w29 = P[2]
+    w30 = mul(w12, w29)
+    w31 = add(w28, w30)
+    w32 = P[3]
+    w33 = mul(w14, w32)
+    w34 = add(w31, w33)
+    w35 = P[4]
+    w36 = mul(w16, w35)
+    w37 = add(w34, w36)
+    w38 = P[5]
+    w39 = mul(w18, w38)
+    w40 = add(w37, w39)
+    w41 = P[6]
+    w42 = mul(w20, w41)
+    w43 = add(w40, w42)
+    w44 = P[7]
+    w45 = mul(w22, w44)
+    w46 = add(w43, w45)
+    out0[0] = w46
+    w47 = mul(w9, w24)
+    w48 = mul(w11, w26)
+    w49 = add(w47, w48)
+    w50 = mul(w13, w29)
+    w51 = add(w49, w50)
+    w52 = mul(w15, w32)
+    w53 = add(w51, w52)
+    w54 = mul(w17, w35)
+    w55 = add(w53, w54)
+    w56 = mul(w19, w38)
+    w57 = add(w55, w56)
+    w58 = mul(w21, w41)
+    w59 = add(w57, w58)
+    w60 = mul(w23, w44)
+    w61 = add(w59, w60)
+    out0[1] = w61
+    return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0))]
 
 
 def _build_planar_2r_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat):
@@ -2154,109 +2240,109 @@ def _build_planar_2r_pd_gravity_step(fns, y, ref, z, theta):
     out5 = [0.0] * 2
     w0 = ref[0]
     w1 = ref[1]
-    w2 = ca.SX(0.0)
-    w3 = z[2]
-    w4 = z[3]
-    w5 = z[4]
-    w6 = z[5]
-    w7 = z[6]
-    w8 = z[7]
-    w9 = z[8]
-    w10 = z[9]
-    call11 = [y.nonzeros() for y in fns["planar_2r_torque"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w2, w2), ca.vertcat(w3, w4, w5, w6, w7, w8, w9, w10)])]
-    w11 = call11[0][0]
-    w12 = call11[0][1]
-    w13 = theta[38]
-    w14 = z[10]
-    w15 = div(w11, w14)
-    w16 = add(w0, w15)
-    w17 = y[4]
-    w18 = sub(w16, w17)
-    w19 = mul(w13, w18)
-    w20 = add(w11, w19)
-    w21 = theta[40]
-    w22 = ref[2]
-    w23 = y[6]
-    w24 = sub(w22, w23)
-    w25 = mul(w21, w24)
-    w26 = add(w20, w25)
-    w27 = theta[47]
-    w28 = neg(w27)
-    w29 = fmax(w26, w28)
-    w30 = fmin(w29, w27)
-    out0[0] = w30
-    w31 = theta[39]
-    w32 = z[11]
-    w33 = div(w12, w32)
-    w34 = add(w1, w33)
-    w35 = y[5]
-    w36 = sub(w34, w35)
-    w37 = mul(w31, w36)
-    w38 = add(w12, w37)
-    w39 = theta[41]
-    w40 = ref[3]
-    w41 = y[7]
-    w42 = sub(w40, w41)
-    w43 = mul(w39, w42)
-    w44 = add(w38, w43)
-    w45 = theta[48]
-    w46 = neg(w45)
-    w47 = fmax(w44, w46)
-    w48 = fmin(w47, w45)
-    out0[1] = w48
-    w49 = z[0]
-    w50 = theta[44]
-    w51 = y[2]
-    w52 = sub(w22, w51)
-    w53 = theta[4]
-    w54 = y[0]
-    w55 = sub(w0, w54)
-    w56 = mul(w53, w55)
-    w57 = add(w52, w56)
-    w58 = theta[6]
-    w59 = mul(w58, w18)
-    w60 = add(w24, w59)
-    w61 = sub(w57, w60)
-    w62 = mul(w50, w61)
-    w63 = add(w49, w62)
-    out1[0] = w63
-    w64 = z[1]
-    w65 = y[3]
-    w66 = sub(w40, w65)
-    w67 = theta[5]
-    w68 = y[1]
-    w69 = sub(w1, w68)
-    w70 = mul(w67, w69)
-    w71 = add(w66, w70)
-    w72 = theta[7]
-    w73 = mul(w72, w36)
-    w74 = add(w42, w73)
-    w75 = sub(w71, w74)
-    w76 = mul(w50, w75)
-    w77 = add(w64, w76)
-    out1[1] = w77
-    out1[2] = w3
-    out1[3] = w4
-    out1[4] = w5
-    out1[5] = w6
-    out1[6] = w7
-    out1[7] = w8
-    out1[8] = w9
-    out1[9] = w10
-    out1[10] = w14
-    out1[11] = w32
-    w78 = z[12]
-    out1[12] = w78
-    w79 = z[13]
-    out1[13] = w79
-    out1[14] = w2
-    out2[0] = w2
-    out3[0] = w16
-    out3[1] = w34
-    out4[0] = w57
-    out4[1] = w71
-    out5[0] = w60
-    out5[1] = w74
+    w2 = z[2]
+    w3 = z[3]
+    w4 = z[4]
+    w5 = z[5]
+    w6 = z[6]
+    w7 = z[7]
+    w8 = z[8]
+    w9 = z[9]
+    call10 = [y.nonzeros() for y in fns["planar_2r_gravity"].call([ca.vertcat(w0, w1), ca.vertcat(w2, w3, w4, w5, w6, w7, w8, w9)])]
+    w10 = call10[0][0]
+    w11 = call10[0][1]
+    w12 = theta[38]
+    w13 = z[10]
+    w14 = div(w10, w13)
+    w15 = add(w0, w14)
+    w16 = y[4]
+    w17 = sub(w15, w16)
+    w18 = mul(w12, w17)
+    w19 = add(w10, w18)
+    w20 = theta[40]
+    w21 = ref[2]
+    w22 = y[6]
+    w23 = sub(w21, w22)
+    w24 = mul(w20, w23)
+    w25 = add(w19, w24)
+    w26 = theta[47]
+    w27 = neg(w26)
+    w28 = fmax(w25, w27)
+    w29 = fmin(w28, w26)
+    out0[0] = w29
+    w30 = theta[39]
+    w31 = z[11]
+    w32 = div(w11, w31)
+    w33 = add(w1, w32)
+    w34 = y[5]
+    w35 = sub(w33, w34)
+    w36 = mul(w30, w35)
+    w37 = add(w11, w36)
+    w38 = theta[41]
+    w39 = ref[3]
+    w40 = y[7]
+    w41 = sub(w39, w40)
+    w42 = mul(w38, w41)
+    w43 = add(w37, w42)
+    w44 = theta[48]
+    w45 = neg(w44)
+    w46 = fmax(w43, w45)
+    w47 = fmin(w46, w44)
+    out0[1] = w47
+    w48 = z[0]
+    w49 = theta[44]
+    w50 = y[2]
+    w51 = sub(w21, w50)
+    w52 = theta[4]
+    w53 = y[0]
+    w54 = sub(w0, w53)
+    w55 = mul(w52, w54)
+    w56 = add(w51, w55)
+    w57 = theta[6]
+    w58 = mul(w57, w17)
+    w59 = add(w23, w58)
+    w60 = sub(w56, w59)
+    w61 = mul(w49, w60)
+    w62 = add(w48, w61)
+    out1[0] = w62
+    w63 = z[1]
+    w64 = y[3]
+    w65 = sub(w39, w64)
+    w66 = theta[5]
+    w67 = y[1]
+    w68 = sub(w1, w67)
+    w69 = mul(w66, w68)
+    w70 = add(w65, w69)
+    w71 = theta[7]
+    w72 = mul(w71, w35)
+    w73 = add(w41, w72)
+    w74 = sub(w70, w73)
+    w75 = mul(w49, w74)
+    w76 = add(w63, w75)
+    out1[1] = w76
+    out1[2] = w2
+    out1[3] = w3
+    out1[4] = w4
+    out1[5] = w5
+    out1[6] = w6
+    out1[7] = w7
+    out1[8] = w8
+    out1[9] = w9
+    out1[10] = w13
+    out1[11] = w31
+    w77 = z[12]
+    out1[12] = w77
+    w78 = z[13]
+    out1[13] = w78
+    w79 = ca.SX(0.0)
+    out1[14] = w79
+    out2[0] = w79
+    out3[0] = w15
+    out3[1] = w33
+    out4[0] = w56
+    out4[1] = w70
+    out5[0] = w59
+    out5[1] = w73
     return [ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(15, 1, [0, 15], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(2, 1, [0, 2], [0, 1]), ca.vertcat(*out5))]
 
 
@@ -4518,12 +4604,13 @@ def _build_planar_2r_backstepping_step(fns, y, ref, z, theta):
 
 # name: (builder, input names, input sizes, output names)
 _BUILT = {
-    "planar_2r_regressor": (_build_planar_2r_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [2, 2, 2, 2], ['Y']),
-    "planar_2r_torque": (_build_planar_2r_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [2, 2, 2, 2, 8], ['tau']),
     "planar_2r_inertia": (_build_planar_2r_inertia, ['q', 'P'], [2, 8], ['D']),
+    "planar_2r_bias": (_build_planar_2r_bias, ['q', 'dq', 'P'], [2, 2, 8], ['h']),
     "planar_2r_coriolis": (_build_planar_2r_coriolis, ['q', 'dq', 'P'], [2, 2, 8], ['C']),
     "planar_2r_gravity": (_build_planar_2r_gravity, ['q', 'P'], [2, 8], ['G']),
+    "planar_2r_regressor": (_build_planar_2r_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [2, 2, 2, 2], ['Y']),
     "planar_2r_plant": (_build_planar_2r_plant, ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [8, 2, 8, 2, 2, 2], ['dx']),
+    "planar_2r_torque": (_build_planar_2r_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [2, 2, 2, 2, 8], ['tau']),
     "planar_2r_motor_reference": (_build_planar_2r_motor_reference, ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [2, 2, 2, 2, 2, 8, 2], ['qmd', 'dqmd', 'ddqmd']),
     "planar_2r_stage1_control": (_build_planar_2r_stage1_control, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [8, 2, 2, 2, 2, 2, 2, 8, 2, 2, 2, 2, 2, 2, 2, 2], ['tau', 's', 'sm']),
     "planar_2r_stage1_adaptation": (_build_planar_2r_stage1_adaptation, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'Gamma'], [8, 2, 2, 2, 2, 2, 2, 8, 2, 2, 2, 2, 2, 2, 2, 2, 12], ['dPE_hat']),
@@ -4540,20 +4627,21 @@ _BUILT = {
 }
 # name: (sub-Function, method, directions): sub-Functions CasADi's AD made for the calls
 _DERIVED = {
-    "fwd2_planar_2r_torque": ("planar_2r_torque", "forward", 2),
+    "fwd2_planar_2r_bias": ("planar_2r_bias", "forward", 2),
     "fwd1_planar_2r_torque": ("planar_2r_torque", "forward", 1),
     "fwd1_fwd1_planar_2r_torque": ("fwd1_planar_2r_torque", "forward", 1),
     "fwd1_planar_2r_regressor": ("planar_2r_regressor", "forward", 1),
 }
-_SHARED = ['planar_2r_regressor', 'planar_2r_torque', 'planar_2r_motor_reference', 'planar_2r_split_regressor', 'planar_2r_identification']
+_SHARED = ['planar_2r_bias', 'planar_2r_gravity', 'planar_2r_regressor', 'planar_2r_torque', 'planar_2r_motor_reference', 'planar_2r_split_regressor', 'planar_2r_identification']
 # name: the sub-Functions it calls (built before it)
 _CALLEES = {
+    "planar_2r_inertia": [],
+    "planar_2r_bias": [],
+    "planar_2r_coriolis": ['fwd2_planar_2r_bias'],
+    "planar_2r_gravity": [],
     "planar_2r_regressor": [],
-    "planar_2r_torque": ['planar_2r_regressor'],
-    "planar_2r_inertia": ['fwd2_planar_2r_torque'],
-    "planar_2r_coriolis": ['fwd2_planar_2r_torque'],
-    "planar_2r_gravity": ['planar_2r_torque'],
     "planar_2r_plant": [],
+    "planar_2r_torque": ['planar_2r_regressor'],
     "planar_2r_motor_reference": ['fwd1_fwd1_planar_2r_torque', 'fwd1_planar_2r_torque', 'planar_2r_torque'],
     "planar_2r_stage1_control": ['planar_2r_motor_reference', 'planar_2r_torque'],
     "planar_2r_stage1_adaptation": ['planar_2r_motor_reference', 'planar_2r_regressor'],
@@ -4562,17 +4650,17 @@ _CALLEES = {
     "planar_2r_known_control": ['planar_2r_motor_reference', 'planar_2r_torque'],
     "planar_2r_adaptive_step": ['planar_2r_motor_reference', 'planar_2r_regressor', 'planar_2r_torque'],
     "planar_2r_known_step": ['planar_2r_motor_reference', 'planar_2r_torque'],
-    "planar_2r_pd_gravity_step": ['planar_2r_torque'],
+    "planar_2r_pd_gravity_step": ['planar_2r_gravity'],
     "planar_2r_split_regressor": ['fwd1_planar_2r_regressor', 'planar_2r_regressor'],
     "planar_2r_identification": ['planar_2r_split_regressor'],
     "planar_2r_singular_perturbation_step": ['planar_2r_identification', 'planar_2r_motor_reference', 'planar_2r_regressor', 'planar_2r_torque'],
     "planar_2r_backstepping_step": ['planar_2r_identification', 'planar_2r_regressor', 'planar_2r_torque'],
-    "fwd2_planar_2r_torque": ["planar_2r_torque"],
+    "fwd2_planar_2r_bias": ["planar_2r_bias"],
     "fwd1_planar_2r_torque": ["planar_2r_torque"],
     "fwd1_fwd1_planar_2r_torque": ["fwd1_planar_2r_torque"],
     "fwd1_planar_2r_regressor": ["planar_2r_regressor"],
 }
-_PUBLIC = ['planar_2r_inertia', 'planar_2r_coriolis', 'planar_2r_gravity', 'planar_2r_regressor', 'planar_2r_plant', 'planar_2r_motor_reference', 'planar_2r_stage1_control', 'planar_2r_stage1_adaptation', 'planar_2r_stage2_control', 'planar_2r_stage2_adaptation', 'planar_2r_known_control', 'planar_2r_adaptive_step', 'planar_2r_known_step', 'planar_2r_pd_gravity_step', 'planar_2r_singular_perturbation_step', 'planar_2r_backstepping_step']
+_PUBLIC = ['planar_2r_inertia', 'planar_2r_coriolis', 'planar_2r_gravity', 'planar_2r_bias', 'planar_2r_regressor', 'planar_2r_plant', 'planar_2r_motor_reference', 'planar_2r_stage1_control', 'planar_2r_stage1_adaptation', 'planar_2r_stage2_control', 'planar_2r_stage2_adaptation', 'planar_2r_known_control', 'planar_2r_adaptive_step', 'planar_2r_known_step', 'planar_2r_pd_gravity_step', 'planar_2r_singular_perturbation_step', 'planar_2r_backstepping_step']
 _CACHE = {False: {}, True: {}}
 
 

@@ -44,6 +44,8 @@ SPECS = {
         ['C'], [[6, 6]]),
     "gravity": ("puma560_gravity", ['q', 'P'], [6, 42],
         ['G'], [[6, 1]]),
+    "bias": ("puma560_bias", ['q', 'dq', 'P'], [6, 6, 42],
+        ['h'], [[6, 1]]),
     "regressor": ("puma560_regressor", ['q', 'dq', 'dq_ref', 'ddq_ref'], [6, 6, 6, 6],
         ['Y'], [[6, 42]]),
     "plant": ("puma560_plant", ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [24, 6, 42, 6, 6, 6],
@@ -367,6 +369,31 @@ def _bind_gravity(k):
         return general((q, P), out)
 
     return gravity
+
+
+def _bind_bias(k):
+    m0, m1, m2 = k.inputs
+    y0, = k.outputs
+    call, ctx, general, fail, array = k.call, k.ctx, k.general, k.fail, np.array
+
+    def bias(q, dq, P, *, out=None):
+        """puma560_bias(q[6], dq[6], P[42]) -> h (6,).
+
+        1-D inputs: one sample; (N, size) inputs (1-D ones shared by every sample): a batch."""
+        if out is None:
+            try:
+                m0[:] = q
+                m1[:] = dq
+                m2[:] = P
+            except (TypeError, ValueError):
+                pass
+            else:
+                if call(ctx):
+                    fail()
+                return array(y0)
+        return general((q, dq, P), out)
+
+    return bias
 
 
 def _bind_regressor(k):
@@ -788,6 +815,7 @@ _BINDERS = {
     "inertia": _bind_inertia,
     "coriolis": _bind_coriolis,
     "gravity": _bind_gravity,
+    "bias": _bind_bias,
     "regressor": _bind_regressor,
     "plant": _bind_plant,
     "motor_reference": _bind_motor_reference,

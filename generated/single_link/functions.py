@@ -52,6 +52,58 @@ ceil = partial(ca.SX.unary, ca.OP_CEIL)
 tanh = partial(ca.SX.unary, ca.OP_TANH)
 
 
+def _build_single_link_inertia(fns, q, P):
+    """single_link_inertia: 2 SX instructions (generated)."""
+    out0 = [0.0] * 1
+    w0 = P[0]
+    out0[0] = w0
+    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+
+
+def _build_single_link_bias(fns, q, dq, P):
+    """single_link_bias: 8 SX instructions (generated)."""
+    out0 = [0.0] * 1
+    w0 = P[1]
+    w1 = ca.SX(-9.8)
+    w2 = q[0]
+    w3 = sin(w2)
+    w4 = mul(w1, w3)
+    w5 = mul(w0, w4)
+    w6 = neg(w5)
+    out0[0] = w6
+    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+
+
+def _build_single_link_coriolis(fns, q, dq, P):
+    """single_link_coriolis: 9 SX instructions (generated)."""
+    out0 = [0.0] * 1
+    w0 = q[0]
+    w1 = dq[0]
+    w2 = P[0]
+    w3 = P[1]
+    w4 = P[2]
+    w5 = ca.SX(0.0)
+    w6 = ca.SX(0.5)
+    call7 = [y.nonzeros() for y in fns["fwd1_single_link_bias"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2, w3, w4), ca.SX(1, 1), ca.vertcat(w5), ca.vertcat(w6), ca.vertcat(w5, w5, w5)])]
+    w7 = call7[0][0]
+    out0[0] = w7
+    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+
+
+def _build_single_link_gravity(fns, q, P):
+    """single_link_gravity: 8 SX instructions (generated)."""
+    out0 = [0.0] * 1
+    w0 = P[1]
+    w1 = ca.SX(-9.8)
+    w2 = q[0]
+    w3 = sin(w2)
+    w4 = mul(w1, w3)
+    w5 = mul(w0, w4)
+    w6 = neg(w5)
+    out0[0] = w6
+    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+
+
 def _build_single_link_regressor(fns, q, dq, dq_ref, ddq_ref):
     """single_link_regressor: 9 SX instructions (generated)."""
     out0 = [0.0] * 3
@@ -65,77 +117,6 @@ def _build_single_link_regressor(fns, q, dq, dq_ref, ddq_ref):
     w5 = dq_ref[0]
     out0[2] = w5
     return [ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(*out0))]
-
-
-def _build_single_link_torque(fns, q, dq, dq_ref, ddq_ref, P):
-    """single_link_torque: 14 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = q[0]
-    w1 = dq[0]
-    w2 = dq_ref[0]
-    w3 = ddq_ref[0]
-    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3)])]
-    w4 = call4[0][0]
-    w5 = call4[0][1]
-    w6 = call4[0][2]
-    w7 = P[0]
-    w8 = mul(w4, w7)
-    w9 = P[1]
-    w10 = mul(w5, w9)
-    w11 = add(w8, w10)
-    w12 = P[2]
-    w13 = mul(w6, w12)
-    w14 = add(w11, w13)
-    out0[0] = w14
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
-
-
-def _build_single_link_inertia(fns, q, P):
-    """single_link_inertia: 8 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = q[0]
-    w1 = ca.SX(0.0)
-    w2 = P[0]
-    w3 = P[1]
-    w4 = P[2]
-    w5 = ca.SX(1.0)
-    call6 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2, w3, w4), ca.SX(1, 1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w5), ca.vertcat(w1, w1, w1)])]
-    w6 = call6[0][0]
-    out0[0] = w6
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
-
-
-def _build_single_link_coriolis(fns, q, dq, P):
-    """single_link_coriolis: 11 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = q[0]
-    w1 = dq[0]
-    w2 = ca.SX(0.0)
-    w3 = P[0]
-    w4 = P[1]
-    w5 = P[2]
-    w6 = ca.SX(1.0)
-    call7 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w6), ca.vertcat(w2), ca.vertcat(w2, w2, w2)])]
-    w7 = call7[0][0]
-    call8 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w6), ca.vertcat(w2), ca.vertcat(w2, w2, w2)])]
-    w8 = call8[0][0]
-    w9 = sub(w7, w8)
-    out0[0] = w9
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
-
-
-def _build_single_link_gravity(fns, q, P):
-    """single_link_gravity: 7 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = q[0]
-    w1 = ca.SX(0.0)
-    w2 = P[0]
-    w3 = P[1]
-    w4 = P[2]
-    call5 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2, w3, w4)])]
-    w5 = call5[0][0]
-    out0[0] = w5
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
 
 
 def _build_single_link_plant(fns, x, tau, P, K, Dm, Bm):
@@ -171,6 +152,29 @@ def _build_single_link_plant(fns, x, tau, P, K, Dm, Bm):
     w24 = div(w22, w23)
     out0[3] = w24
     return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
+
+
+def _build_single_link_torque(fns, q, dq, dq_ref, ddq_ref, P):
+    """single_link_torque: 14 SX instructions (generated)."""
+    out0 = [0.0] * 1
+    w0 = q[0]
+    w1 = dq[0]
+    w2 = dq_ref[0]
+    w3 = ddq_ref[0]
+    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3)])]
+    w4 = call4[0][0]
+    w5 = call4[0][1]
+    w6 = call4[0][2]
+    w7 = P[0]
+    w8 = mul(w4, w7)
+    w9 = P[1]
+    w10 = mul(w5, w9)
+    w11 = add(w8, w10)
+    w12 = P[2]
+    w13 = mul(w6, w12)
+    w14 = add(w11, w13)
+    out0[0] = w14
+    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
 
 
 def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat):
@@ -1031,58 +1035,58 @@ def _build_single_link_pd_gravity_step(fns, y, ref, z, theta):
     out4 = [0.0] * 1
     out5 = [0.0] * 1
     w0 = ref[0]
-    w1 = ca.SX(0.0)
-    w2 = z[1]
-    w3 = z[2]
-    w4 = z[3]
-    call5 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2, w3, w4)])]
-    w5 = call5[0][0]
-    w6 = theta[17]
-    w7 = z[4]
-    w8 = div(w5, w7)
-    w9 = add(w0, w8)
-    w10 = y[2]
-    w11 = sub(w9, w10)
-    w12 = mul(w6, w11)
-    w13 = add(w5, w12)
-    w14 = theta[18]
-    w15 = ref[1]
-    w16 = y[3]
-    w17 = sub(w15, w16)
-    w18 = mul(w14, w17)
-    w19 = add(w13, w18)
-    w20 = theta[23]
-    w21 = neg(w20)
-    w22 = fmax(w19, w21)
-    w23 = fmin(w22, w20)
-    out0[0] = w23
-    w24 = z[0]
-    w25 = theta[21]
-    w26 = y[1]
-    w27 = sub(w15, w26)
-    w28 = theta[2]
-    w29 = y[0]
-    w30 = sub(w0, w29)
-    w31 = mul(w28, w30)
-    w32 = add(w27, w31)
-    w33 = theta[3]
-    w34 = mul(w33, w11)
-    w35 = add(w17, w34)
-    w36 = sub(w32, w35)
-    w37 = mul(w25, w36)
-    w38 = add(w24, w37)
-    out1[0] = w38
-    out1[1] = w2
-    out1[2] = w3
-    out1[3] = w4
-    out1[4] = w7
-    w39 = z[5]
-    out1[5] = w39
-    out1[6] = w1
-    out2[0] = w1
-    out3[0] = w9
-    out4[0] = w32
-    out5[0] = w35
+    w1 = z[1]
+    w2 = z[2]
+    w3 = z[3]
+    call4 = [y.nonzeros() for y in fns["single_link_gravity"].call([ca.vertcat(w0), ca.vertcat(w1, w2, w3)])]
+    w4 = call4[0][0]
+    w5 = theta[17]
+    w6 = z[4]
+    w7 = div(w4, w6)
+    w8 = add(w0, w7)
+    w9 = y[2]
+    w10 = sub(w8, w9)
+    w11 = mul(w5, w10)
+    w12 = add(w4, w11)
+    w13 = theta[18]
+    w14 = ref[1]
+    w15 = y[3]
+    w16 = sub(w14, w15)
+    w17 = mul(w13, w16)
+    w18 = add(w12, w17)
+    w19 = theta[23]
+    w20 = neg(w19)
+    w21 = fmax(w18, w20)
+    w22 = fmin(w21, w19)
+    out0[0] = w22
+    w23 = z[0]
+    w24 = theta[21]
+    w25 = y[1]
+    w26 = sub(w14, w25)
+    w27 = theta[2]
+    w28 = y[0]
+    w29 = sub(w0, w28)
+    w30 = mul(w27, w29)
+    w31 = add(w26, w30)
+    w32 = theta[3]
+    w33 = mul(w32, w10)
+    w34 = add(w16, w33)
+    w35 = sub(w31, w34)
+    w36 = mul(w24, w35)
+    w37 = add(w23, w36)
+    out1[0] = w37
+    out1[1] = w1
+    out1[2] = w2
+    out1[3] = w3
+    out1[4] = w6
+    w38 = z[5]
+    out1[5] = w38
+    w39 = ca.SX(0.0)
+    out1[6] = w39
+    out2[0] = w39
+    out3[0] = w8
+    out4[0] = w31
+    out5[0] = w34
     return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out5))]
 
 
@@ -1970,12 +1974,13 @@ def _build_single_link_backstepping_step(fns, y, ref, z, theta):
 
 # name: (builder, input names, input sizes, output names)
 _BUILT = {
-    "single_link_regressor": (_build_single_link_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [1, 1, 1, 1], ['Y']),
-    "single_link_torque": (_build_single_link_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [1, 1, 1, 1, 3], ['tau']),
     "single_link_inertia": (_build_single_link_inertia, ['q', 'P'], [1, 3], ['D']),
+    "single_link_bias": (_build_single_link_bias, ['q', 'dq', 'P'], [1, 1, 3], ['h']),
     "single_link_coriolis": (_build_single_link_coriolis, ['q', 'dq', 'P'], [1, 1, 3], ['C']),
     "single_link_gravity": (_build_single_link_gravity, ['q', 'P'], [1, 3], ['G']),
+    "single_link_regressor": (_build_single_link_regressor, ['q', 'dq', 'dq_ref', 'ddq_ref'], [1, 1, 1, 1], ['Y']),
     "single_link_plant": (_build_single_link_plant, ['x', 'tau', 'P', 'K', 'Dm', 'Bm'], [4, 1, 3, 1, 1, 1], ['dx']),
+    "single_link_torque": (_build_single_link_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [1, 1, 1, 1, 3], ['tau']),
     "single_link_motor_reference": (_build_single_link_motor_reference, ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [1, 1, 1, 1, 1, 3, 1], ['qmd', 'dqmd', 'ddqmd']),
     "single_link_stage1_control": (_build_single_link_stage1_control, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [4, 1, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1], ['tau', 's', 'sm']),
     "single_link_stage1_adaptation": (_build_single_link_stage1_adaptation, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'Gamma'], [4, 1, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1, 5], ['dPE_hat']),
@@ -1992,19 +1997,21 @@ _BUILT = {
 }
 # name: (sub-Function, method, directions): sub-Functions CasADi's AD made for the calls
 _DERIVED = {
+    "fwd1_single_link_bias": ("single_link_bias", "forward", 1),
     "fwd1_single_link_torque": ("single_link_torque", "forward", 1),
     "fwd1_fwd1_single_link_torque": ("fwd1_single_link_torque", "forward", 1),
     "fwd1_single_link_regressor": ("single_link_regressor", "forward", 1),
 }
-_SHARED = ['single_link_regressor', 'single_link_torque', 'single_link_motor_reference', 'single_link_split_regressor', 'single_link_identification']
+_SHARED = ['single_link_bias', 'single_link_gravity', 'single_link_regressor', 'single_link_torque', 'single_link_motor_reference', 'single_link_split_regressor', 'single_link_identification']
 # name: the sub-Functions it calls (built before it)
 _CALLEES = {
+    "single_link_inertia": [],
+    "single_link_bias": [],
+    "single_link_coriolis": ['fwd1_single_link_bias'],
+    "single_link_gravity": [],
     "single_link_regressor": [],
-    "single_link_torque": ['single_link_regressor'],
-    "single_link_inertia": ['fwd1_single_link_torque'],
-    "single_link_coriolis": ['fwd1_single_link_torque'],
-    "single_link_gravity": ['single_link_torque'],
     "single_link_plant": [],
+    "single_link_torque": ['single_link_regressor'],
     "single_link_motor_reference": ['fwd1_fwd1_single_link_torque', 'fwd1_single_link_torque', 'single_link_torque'],
     "single_link_stage1_control": ['single_link_motor_reference', 'single_link_torque'],
     "single_link_stage1_adaptation": ['single_link_motor_reference', 'single_link_regressor'],
@@ -2013,16 +2020,17 @@ _CALLEES = {
     "single_link_known_control": ['single_link_motor_reference', 'single_link_torque'],
     "single_link_adaptive_step": ['single_link_motor_reference', 'single_link_regressor', 'single_link_torque'],
     "single_link_known_step": ['single_link_motor_reference', 'single_link_torque'],
-    "single_link_pd_gravity_step": ['single_link_torque'],
+    "single_link_pd_gravity_step": ['single_link_gravity'],
     "single_link_split_regressor": ['fwd1_single_link_regressor', 'single_link_regressor'],
     "single_link_identification": ['single_link_split_regressor'],
     "single_link_singular_perturbation_step": ['single_link_identification', 'single_link_motor_reference', 'single_link_regressor', 'single_link_torque'],
     "single_link_backstepping_step": ['single_link_identification', 'single_link_regressor', 'single_link_torque'],
+    "fwd1_single_link_bias": ["single_link_bias"],
     "fwd1_single_link_torque": ["single_link_torque"],
     "fwd1_fwd1_single_link_torque": ["fwd1_single_link_torque"],
     "fwd1_single_link_regressor": ["single_link_regressor"],
 }
-_PUBLIC = ['single_link_inertia', 'single_link_coriolis', 'single_link_gravity', 'single_link_regressor', 'single_link_plant', 'single_link_motor_reference', 'single_link_stage1_control', 'single_link_stage1_adaptation', 'single_link_stage2_control', 'single_link_stage2_adaptation', 'single_link_known_control', 'single_link_adaptive_step', 'single_link_known_step', 'single_link_pd_gravity_step', 'single_link_singular_perturbation_step', 'single_link_backstepping_step']
+_PUBLIC = ['single_link_inertia', 'single_link_coriolis', 'single_link_gravity', 'single_link_bias', 'single_link_regressor', 'single_link_plant', 'single_link_motor_reference', 'single_link_stage1_control', 'single_link_stage1_adaptation', 'single_link_stage2_control', 'single_link_stage2_adaptation', 'single_link_known_control', 'single_link_adaptive_step', 'single_link_known_step', 'single_link_pd_gravity_step', 'single_link_singular_perturbation_step', 'single_link_backstepping_step']
 _CACHE = {False: {}, True: {}}
 
 
