@@ -7,6 +7,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
+BENCH_VENV := .venv-bench
+BENCH_STAMP := $(BENCH_VENV)/.installed
 ROBOTS := $(wildcard robots/*.toml)
 
 .PHONY: demo test test-fast check lint generate bench clean
@@ -21,6 +23,14 @@ $(STAMP): pyproject.toml
 $(TEST_STAMP): $(STAMP) pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(TEST_STAMP)
+
+# the bench extra's peers (bench/bench_dynamics_peers.py) pin a Pinocchio that clashes with the test extra's
+$(BENCH_STAMP): pyproject.toml
+	@test -n "$(PYTHON)" || { echo "no Python >= 3.11 found: install one or run make PYTHON=/path/to/python3.11"; exit 2; }
+	test -x $(BENCH_VENV)/bin/python || $(PYTHON) -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(BENCH_VENV)/bin/python -m pip install --quiet -e '.[bench]'
+	touch $(BENCH_STAMP)
 
 demo: $(STAMP)
 	$(PY) -m flexjoint_gen.cli.demo --out out
@@ -40,7 +50,7 @@ check: $(STAMP)
 generate: $(STAMP)
 	$(VENV)/bin/flexjoint-gen generate $(ROBOTS) -o generated
 
-bench: $(TEST_STAMP)
+bench: $(TEST_STAMP) $(BENCH_STAMP)
 	$(PY) bench/bench_derivation.py
 	$(PY) bench/bench_functions.py
 	$(PY) bench/bench_package_load.py
@@ -49,6 +59,7 @@ bench: $(TEST_STAMP)
 	$(PY) bench/bench_c_export.py
 	$(PY) bench/bench_compiled.py
 	$(PY) bench/bench_mujoco.py
+	$(BENCH_VENV)/bin/python bench/bench_dynamics_peers.py
 
 clean:
 	rm -rf out build dist *.egg-info
