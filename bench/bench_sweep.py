@@ -9,6 +9,9 @@ call (package generation, sample table, results.parquet; no figures, no cluster 
 Diverged samples stop early and would flatter the rate, so the table counts them.
 The machine's own ceiling is printed first: a pure-Python busy loop in 1 and in 2
 processes at once (on a shared or throttled host two processes may not get two cores).
+Last, what a user waits for: `flexjoint-gen sweep robots/single_link.toml` in a fresh process
+(20 s runs, 2 workers, the package cached), 10 and 300 samples, with and without figures; a
+sweep too small to pay for a LocalCluster runs in the CLI's own process (study/cluster.py).
 
     python bench/bench_sweep.py [--samples 2000] [--panda-samples 8] [--panda-t-end 2] [--repeats 3] [--skip-panda]
     python bench/bench_sweep.py --samples 200 --panda-samples 200 --panda-t-end 10 --panda-batch 25 --repeats 1
@@ -79,6 +82,37 @@ def measure(robot: Path, table: dict, workers: int, repeats: int) -> dict:
             "substeps": sorted(set(runs[0][2].table.column("substeps").to_pylist()))}
 
 
+FRESH_SPEC = """samples = {samples}
+seed = 1
+t_end = 20.0
+batch = 100
+[axes]
+controller = "adaptive"
+reference = ["regulation", "tracking"]
+estimate_error = {{ uniform = [-0.3, 0.3] }}
+"""
+
+
+def fresh_sweeps() -> list[tuple[int, bool, float]]:
+    """(samples, figures, wall seconds) of `flexjoint-gen sweep` in a fresh process, end to end."""
+    import subprocess
+
+    cli = Path(sys.executable).parent / "flexjoint-gen"
+    cached_package_dir(ROOT / "robots" / "single_link.toml")
+    rows = []
+    for samples in (10, 300):
+        for figures in (False, True):
+            with tempfile.TemporaryDirectory() as tmp:
+                spec = Path(tmp) / "spec.toml"
+                spec.write_text(FRESH_SPEC.format(samples=samples), encoding="utf-8")
+                start = time.perf_counter()
+                subprocess.run([str(cli), "sweep", str(ROOT / "robots" / "single_link.toml"), "--spec", str(spec),
+                                "-o", str(Path(tmp) / "out"), "--quiet", *([] if figures else ["--no-figures"])],
+                               check=True)
+                rows.append((samples, figures, time.perf_counter() - start))
+    return rows
+
+
 def _busy(_: int) -> float:
     start = time.perf_counter()
     total = 0
@@ -120,6 +154,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {name} | {table['axes']['controller']} | {row['workers']} | {row['samples']} x "
                   f"{row['t_end']:g} s | {row['batch']} | {row['substeps']} | {row['diverged']} | {row['phase']:.2f} "
                   f"| {row['rate']:.1f} | {row['total']:.2f} | {row['client_cpu']:.2f} | {scaling} |", flush=True)
+    print("\n| fresh `flexjoint-gen sweep` (single link, 20 s runs) | figures | wall [s] | sims/s end to end |")
+    print("|---|---|---|---|")
+    for samples, figures, wall in fresh_sweeps():
+        print(f"| {samples} samples | {'yes' if figures else 'no'} | {wall:.2f} | {samples / wall:.0f} |", flush=True)
     print(f"\nload average after {os.getloadavg()[0]:.2f}")
     return 0
 

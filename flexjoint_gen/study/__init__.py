@@ -12,8 +12,9 @@ number of workers or on how a resumed run regroups the samples.  Rerunning
 with the same spec and output skips the samples already on disk.
 
 Each task advances a batch of samples that share controller and RK4 substeps
-through the runtime's chunk engine (batches.py); dask runs the tasks (cluster.py)
-and the table is stored part by part (store.py).
+through the runtime's chunk engine (batches.py); dask runs the tasks (cluster.py; a
+sweep too small to pay for starting a LocalCluster runs in this process) and the table
+is stored part by part (store.py).
 """
 
 from __future__ import annotations
@@ -28,13 +29,10 @@ import pyarrow as pa
 
 from ..description.controller_table import ADAPTIVE
 from ..errors import OutputError, SpecError
-from ..pipeline import cached_package_dir
-from ..plotting.figures import caption
-from ..plotting.sweep_figures import summary_figure
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
 from .batches import batch_jobs, case_reference, run_batch, sample_noise_seed, table_schema
-from .cluster import Progress, connect, run_jobs
+from .cluster import Progress, connect, run_here, run_jobs
 from .samples import SampleInputs, sample_config, sample_inputs, sample_profile, substeps_for
 from .spec import SweepSpec, load_spec, parse_spec
 from .store import claim_output, combine_parts, finished_samples
@@ -75,6 +73,10 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     """
     if not isinstance(workers, int) or workers < 1:
         raise SpecError([f"workers: must be an integer >= 1, got {workers!r}"])
+    # the generator (sympy) and matplotlib are imported here, not at module level: the workers import this
+    # package to run batches (batches.py) and need neither
+    from ..pipeline import cached_package_dir
+
     spec = spec if isinstance(spec, SweepSpec) else parse_spec(spec) if isinstance(spec, dict) else load_spec(spec)
     pkg = load_package(cached_package_dir(robot))
     spec = spec.for_robot(pkg)
@@ -89,9 +91,14 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     jobs = batch_jobs(spec, str(Path(pkg.__file__).parent), todo)
     seconds = 0.0
     if jobs:
-        with connect(scheduler, workers) as client:
-            progress = Progress(len(samples), len(samples) - len(todo), enabled=not quiet and sys.stderr.isatty())
-            seconds = run_jobs(client, jobs, out, schema, progress, on_part)
+        progress = Progress(len(samples), len(samples) - len(todo), enabled=not quiet and sys.stderr.isatty())
+        if scheduler is None:  # a LocalCluster only when the work outweighs its start (cluster.py)
+            jobs, seconds = run_here(jobs, out, schema, progress, workers, on_part)
+        if jobs:
+            with connect(scheduler, workers) as client:
+                seconds += run_jobs(client, jobs, out, schema, progress, on_part)
+        else:
+            progress.close()
     table = combine_parts(out, schema)
     paths = write_figures(out / "figures", table, pkg, spec, samples) if figures else ()
     return SweepResult(table, out, len(todo), len(samples) - len(todo), seconds, paths)
@@ -127,6 +134,9 @@ def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
 
 def write_figures(folder: Path, table: pa.Table, pkg, spec: SweepSpec, samples: list[SampleInputs]) -> tuple[Path, ...]:
     """summary.png (sweep_plots) and the worst cases replayed as paper-style figures."""
+    from ..plotting.figures import caption
+    from ..plotting.sweep_figures import summary_figure
+
     folder.mkdir(parents=True, exist_ok=True)
     paths = [summary_figure(table, folder / "summary.png", spec.converged_below, pkg.NAME)]
     for rank, index in enumerate(worst_samples(table), start=1):

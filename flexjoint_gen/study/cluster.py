@@ -2,6 +2,11 @@
 
 Each batch is retried if it fails or its worker dies; each finished batch is
 written as a part file at once, so an interrupted sweep resumes where it stopped.
+
+Without a scheduler, `run_here` first runs batches in this process and starts the LocalCluster
+only once the batches left would take longer here than the cluster's fixed cost
+(`CLUSTER_START_S`: starting the workers, their imports, closing them) plus their share on
+the workers: a sweep of a few seconds' work pays no cluster at all.
 """
 
 from __future__ import annotations
@@ -38,6 +43,27 @@ def connect(scheduler, workers: int) -> Iterator:
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
+
+
+CLUSTER_START_S = 3.0  # LocalCluster start + workers' first imports + close, 2 workers on 2 cores (bench_sweep.py)
+
+
+def run_here(jobs: list[BatchJob], out: Path, schema: pa.Schema, progress: Progress, workers: int,
+             on_part: Callable[[int, int], None] | None) -> tuple[list[BatchJob], float]:
+    """Run batches in this process while the rest would take less than `CLUSTER_START_S` plus its time on
+    `workers` workers (at the rate measured so far); (the batches left for a cluster, seconds spent)."""
+    start, done = time.perf_counter(), 0
+    for k, job in enumerate(jobs):
+        rows = run_batch(job)
+        write_part(out, rows, schema)
+        progress.advance(len(rows))
+        if on_part is not None:
+            on_part(progress.done, progress.total)
+        done += len(job.samples)
+        left = sum(len(j.samples) for j in jobs[k + 1:]) * (time.perf_counter() - start) / done
+        if left * (1 - 1 / workers) > CLUSTER_START_S:
+            return jobs[k + 1:], time.perf_counter() - start
+    return [], time.perf_counter() - start
 
 
 def run_jobs(client, jobs: list[BatchJob], out: Path, schema: pa.Schema, progress: Progress,
