@@ -18,26 +18,22 @@ from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from . import __version__
-from .codegen.c_export import c_export_files, c_functions
-from .codegen.package_files import controller_description, render_package
 from .codegen.writer import write_package
 from .description import Robot, description_digest, load_robot
 from .description.controller_table import ArmData, ControllerConfig, controller_config
 from .description.switching_free_table import gravity_scale
-from .laws import LawContext, build_functions
 from .resources import templates_dir
-from .symbolic.articulated import forward_dynamics_function
-from .symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
-from .symbolic.newton_euler import joint_torque_columns
-from .symbolic.recursive import rigid_body_functions
-from .symbolic.regressor import RegressorModel, regressor_model
-from .symbolic.to_casadi import regressor_function
 from .toolchain import cache_dir
+
+if TYPE_CHECKING:
+    from .laws import LawContext
+    from .symbolic.regressor import RegressorModel
 
 Report = Callable[[str, float], None]
 GENERATOR_FOLDERS = ("description", "symbolic", "laws", "codegen")  # their sources key the package cache
@@ -65,6 +61,15 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
     `c_export` adds the package's `c/` directory (CasADi C of every Function and a build recipe);
     `strict` makes the description's warnings (`Robot.warnings`) errors.
     """
+    # the stages (SymPy, the laws, the templates) load here, not at import: a cached package
+    # (`cached_package_dir`, what simulate and sweep use) needs none of them
+    from .codegen.c_export import c_export_files, c_functions
+    from .codegen.package_files import controller_description, render_package
+    from .laws import build_functions
+    from .symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
+    from .symbolic.newton_euler import joint_torque_columns
+    from .symbolic.regressor import regressor_model
+
     timings: dict[str, float] = {}
 
     @contextmanager
@@ -100,6 +105,11 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
 def law_context(model: RegressorModel) -> LawContext:
     """What the laws need from the symbolic stage: the SX regressor, the forward dynamics, D, C, G and the bias,
     and the dimensions."""
+    from .laws import LawContext
+    from .symbolic.articulated import forward_dynamics_function
+    from .symbolic.recursive import rigid_body_functions
+    from .symbolic.to_casadi import regressor_function
+
     robot = model.robot
     forward_dynamics = forward_dynamics_function(robot, model.raw_names, model.base)
     rigid_body = rigid_body_functions(robot, model.raw_names, model.base)
