@@ -22,7 +22,10 @@ from flexjoint_gen.toolchain import write_atomically
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = ("bench_derivation.py", "bench_functions.py", "bench_package_load.py", "bench_runtime.py",
-           "bench_sweep.py", "bench_c_export.py", "bench_compiled.py", "bench_mujoco.py", "identification.py")
+           "bench_sweep.py", "bench_c_export.py", "bench_compiled.py", "bench_mujoco.py", "identification.py",
+           "bench_dynamics_peers.py")
+# the peers' Pinocchio clashes with the test extra's: that script runs in the bench venv `make bench` makes
+INTERPRETER = {"bench_dynamics_peers.py": ROOT / ".venv-bench" / "bin" / "python"}
 INTRO = """# Benchmarks
 
 Written by `make bench` (`bench/write_benchmarks.py`): every script under `bench/` that measures speed
@@ -42,7 +45,10 @@ def run(script: str) -> tuple[str, bool]:
     """The page section of one script, and whether it succeeded."""
     machine = machine_line()
     start = time.perf_counter()
-    proc = subprocess.run([sys.executable, str(ROOT / "bench" / script)], cwd=ROOT, capture_output=True, text=True)
+    python = INTERPRETER.get(script, Path(sys.executable))
+    if not python.exists():
+        return f"## `python bench/{script}`\n\nnot run: {python} is missing (`make bench` makes it).\n", False
+    proc = subprocess.run([str(python), str(ROOT / "bench" / script)], cwd=ROOT, capture_output=True, text=True)
     seconds = time.perf_counter() - start
     ok = proc.returncode == 0
     body = proc.stdout.strip() if ok else f"FAILED (exit {proc.returncode}):\n\n```text\n{proc.stderr[-3000:]}\n```"
