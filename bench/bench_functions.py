@@ -44,6 +44,24 @@ POSITIVE = {"P", "K", "Dm", "Bm", "Kl_hat", "Km_hat", "kv1", "kv2", "kd1", "kd2"
             "eps", "Gamma", "Lambda"}
 
 
+
+def compile_at(c_dir: Path, level: str) -> Path:
+    """The package's C library built at optimisation `level` (the build policy's flags, level replaced)."""
+    import os
+
+    from flexjoint_gen.codegen.c_export import compile_shared_library
+    from flexjoint_gen.toolchain import CFLAGS_ENV
+
+    previous = os.environ.get(CFLAGS_ENV)
+    os.environ[CFLAGS_ENV] = level
+    try:
+        return compile_shared_library(c_dir)
+    finally:
+        if previous is None:
+            os.environ.pop(CFLAGS_ENV)
+        else:
+            os.environ[CFLAGS_ENV] = previous
+
 def write_files(files: dict[str, str], target: Path) -> Path:
     for rel, text in files.items():
         path = target / rel
@@ -58,7 +76,6 @@ def write_files(files: dict[str, str], target: Path) -> Path:
 def child_generate(target: str, with_c: bool) -> dict:
     """In a fresh process: `flexjoint-gen generate [--c] -o target` and, with C, compile lib<robot>.so -O1."""
     t = {"start": time.perf_counter()}
-    from flexjoint_gen.codegen.c_export import compile_shared_library
     from flexjoint_gen.codegen.writer import write_package
     from flexjoint_gen.pipeline import generate
 
@@ -67,7 +84,7 @@ def child_generate(target: str, with_c: bool) -> dict:
     t["generate"] = time.perf_counter()
     package_dir = write_package(package.files, Path(target) / package.name, package.robot.source, force=True)
     t["write"] = time.perf_counter()
-    so_path = compile_shared_library(package_dir / "c", "-O1") if with_c else None
+    so_path = compile_at(package_dir / "c", "-O1") if with_c else None
     t["compile"] = time.perf_counter()
     steps = list(t)
     seconds = {b: t[b] - t[a] for a, b in zip(steps, steps[1:])}
@@ -192,7 +209,7 @@ def compiled_rows(f, so_path: Path, pure_us: float, opt: str, target: float, rng
 
 def build_libraries(functions: dict, names: list[str], gen: dict, tmp: Path, o2: bool) -> tuple[dict, float | None]:
     """-O1: the fresh process's whole library; -O2: the benchmarked Functions only (faster to build)."""
-    from flexjoint_gen.codegen.c_export import c_export_files, compile_shared_library
+    from flexjoint_gen.codegen.c_export import c_export_files
 
     exported = c_export_files(functions, ROBOT)
     assert exported == {k: (Path(gen["package_dir"]) / k).read_text() for k in exported}, \
@@ -201,7 +218,7 @@ def build_libraries(functions: dict, names: list[str], gen: dict, tmp: Path, o2:
     if o2:
         c_dir = write_files(c_export_files({n: functions[n] for n in names}, ROBOT), tmp / "O2")
         start = time.perf_counter()
-        builds["-O2"] = compile_shared_library(c_dir, "-O2")
+        builds["-O2"] = compile_at(c_dir, "-O2")
         o2_seconds = time.perf_counter() - start
     return builds, o2_seconds
 

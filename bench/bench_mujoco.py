@@ -20,7 +20,7 @@ import numpy as np
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import load_package, simulate
-from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.cases import case_reference
 
 ENGINES = ("compiled", "python", "mujoco")
 
@@ -37,7 +37,7 @@ def main() -> None:
     print("|---|---|" + "---|" * (len(ENGINES) + 1))
     for name in args.robots.split(","):
         pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
-        ref = reference("point_to_point", pkg.N_JOINTS, args.t_end)
+        ref = case_reference(pkg, "point_to_point", args.t_end)
         cost, results = {}, {}
         for engine in ENGINES:
             results[engine] = simulate(pkg, ref, "pd_gravity", t_end=args.t_end, engine=engine, progress=False)

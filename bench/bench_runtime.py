@@ -28,7 +28,7 @@ from scipy.integrate import solve_ivp
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
-from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.cases import case_reference
 from flexjoint_gen.runtime.config import controller_config
 from flexjoint_gen.runtime.engine import chunk_function
 from flexjoint_gen.runtime.substeps import default_substeps
@@ -91,7 +91,7 @@ def main() -> None:
         m = default_substeps(pkg, ts)
         choice = time.perf_counter() - start
         flat = pkg.functions(inline=True)
-        ref = reference("sines", n, args.t_end)
+        ref = case_reference(pkg, "sines", args.t_end)
         for controller in ("adaptive", "pd_gravity"):
             chunk_function(pkg, controller, m, compiled=True)  # compile outside the timing
             plant_cost = 4 * m * flat[f"{name}_plant"].n_instructions()

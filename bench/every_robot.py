@@ -22,7 +22,7 @@ from flexjoint_gen.controllers import default_controller, names
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
-from flexjoint_gen.runtime.cases import CASES, reference
+from flexjoint_gen.runtime.cases import CASES, case_reference
 from flexjoint_gen.runtime.config import controller_config
 from flexjoint_gen.runtime.verdict import verdict
 
@@ -31,7 +31,7 @@ ROBOTS = ("single_link", "planar_2r", "scara_rrpr", "gantry_pppr", "puma560", "p
 
 def run(pkg, case: str, controller: str, t_end: float, conditions: str) -> tuple[str, str]:
     """The table cells of one run, and its verdict."""
-    ref = reference(case, pkg.N_JOINTS, t_end, home=pkg.HOME, limits=pkg.POSITION_LIMITS)
+    ref = case_reference(pkg, case, t_end)
     try:
         res = simulate(pkg, ref, controller=controller, t_end=t_end, progress=False, conditions=conditions)
     except SimulationDiverged as exc:

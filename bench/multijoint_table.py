@@ -15,7 +15,7 @@ import argparse
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
-from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.cases import case_reference
 from flexjoint_gen.runtime.config import controller_config
 
 RUNS = {"planar_2r": (("point_to_point", 10.0), ("sines", 20.0)), "panda": (("point_to_point", 8.0), ("sines", 10.0))}
@@ -42,7 +42,7 @@ def main() -> None:
         for case, t_end in runs:
             for controller in args.controllers:
                 try:
-                    m = simulate(pkg, reference(case, pkg.N_JOINTS, t_end, target=0.5), controller=controller,
+                    m = simulate(pkg, case_reference(pkg, case, t_end, target=0.5), controller=controller,
                                  t_end=t_end, config=cfg, progress=False).metrics
                 except SimulationDiverged as exc:
                     m = exc.result.metrics

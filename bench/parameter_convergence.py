@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from flexjoint_gen.runtime import load_package, simulate  # noqa: E402
-from flexjoint_gen.runtime.cases import reference  # noqa: E402
+from flexjoint_gen.runtime.cases import case_reference  # noqa: E402
 from flexjoint_gen.runtime.config import controller_config  # noqa: E402
 from flexjoint_gen.runtime.result import compute_metrics  # noqa: E402
 
@@ -40,7 +40,7 @@ def run(pkg, controller: str, scale: float, seed: int, t_end: float, composite: 
     table["initial_estimates"] = {"P": ((1 + error[:r]) * p).tolist(), "K": ((1 + error[r:]) * k).tolist()}
     if composite is not None:  # the prediction-error gain of P^ (0: the tracking terms alone)
         table[controller] = dict(table.get(controller, {})) | {"composite": composite}
-    return simulate(pkg, reference("sines", n, t_end), controller, t_end=t_end, plant={"K": k},
+    return simulate(pkg, case_reference(pkg, "sines", t_end), controller, t_end=t_end, plant={"K": k},
                     config=controller_config(pkg, table), progress=False), k
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import load_package, simulate
-from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.cases import case_reference
 from flexjoint_gen.runtime.config import controller_config
 from flexjoint_gen.runtime.references import as_reference
 
@@ -26,7 +26,7 @@ T_END = 20.0
 
 def eq23_replay(pkg) -> None:
     f, name = pkg.functions(), pkg.NAME
-    ref = reference("tracking", pkg.N_JOINTS, T_END)
+    ref = case_reference(pkg, "tracking", T_END)
     res = simulate(pkg, ref, t_end=T_END, progress=False)
     cfg = controller_config(pkg)
     g = cfg.gains
@@ -59,7 +59,7 @@ def eq23_replay(pkg) -> None:
 def switch_rates(pkg) -> None:
     for case in ("regulation", "tracking"):
         for rule in ("literal", "hysteresis", "blend"):
-            m = simulate(pkg, reference(case, pkg.N_JOINTS, T_END), t_end=T_END, switching=rule,
+            m = simulate(pkg, case_reference(pkg, case, T_END), t_end=T_END, switching=rule,
                          progress=False).metrics
             print(f"  {case:<10} {rule:<10} {m['stage_switches']:>5} switches in {m['t_end']:g} s = "
                   f"{m['stage_switches'] / m['t_end']:.1f} per second")

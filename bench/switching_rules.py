@@ -13,7 +13,7 @@ from __future__ import annotations
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
-from flexjoint_gen.runtime.cases import reference
+from flexjoint_gen.runtime.cases import case_reference
 
 RUNS = {"single_link": (("regulation", 20.0), ("tracking", 20.0), ("tracking", 60.0)),
         "planar_2r": (("point_to_point", 10.0), ("sines", 20.0)),
@@ -31,7 +31,7 @@ def main() -> None:
             for rule in RULES:
                 target = 1.0 if name == "single_link" else 0.5
                 try:
-                    m = simulate(pkg, reference(case, pkg.N_JOINTS, t_end, target=target), switching=rule,
+                    m = simulate(pkg, case_reference(pkg, case, t_end, target=target), switching=rule,
                                  t_end=t_end, progress=False).metrics
                 except SimulationDiverged as exc:
                     m = exc.result.metrics

@@ -26,6 +26,7 @@ SCRIPTS = ("bench_derivation.py", "bench_functions.py", "bench_package_load.py",
            "bench_dynamics_peers.py")
 # the peers' Pinocchio clashes with the test extra's: that script runs in the bench venv `make bench` makes
 INTERPRETER = {"bench_dynamics_peers.py": ROOT / ".venv-bench" / "bin" / "python"}
+ARGUMENTS = {"identification.py": ["--iterations", "10"]}  # the excitation search: 10 iterations, not 40
 INTRO = """# Benchmarks
 
 Written by `make bench` (`bench/write_benchmarks.py`): every script under `bench/` that measures speed
@@ -48,11 +49,13 @@ def run(script: str) -> tuple[str, bool]:
     python = INTERPRETER.get(script, Path(sys.executable))
     if not python.exists():
         return f"## `python bench/{script}`\n\nnot run: {python} is missing (`make bench` makes it).\n", False
-    proc = subprocess.run([str(python), str(ROOT / "bench" / script)], cwd=ROOT, capture_output=True, text=True)
+    command = [str(ROOT / "bench" / script), *ARGUMENTS.get(script, [])]
+    proc = subprocess.run([str(python), *command], cwd=ROOT, capture_output=True, text=True)
     seconds = time.perf_counter() - start
     ok = proc.returncode == 0
     body = proc.stdout.strip() if ok else f"FAILED (exit {proc.returncode}):\n\n```text\n{proc.stderr[-3000:]}\n```"
-    return (f"## `python bench/{script}`\n\n{machine}; {seconds:.0f} s.\n\n{body}\n", ok)
+    shown = " ".join([f"bench/{script}", *ARGUMENTS.get(script, [])])
+    return (f"## `python {shown}`\n\n{machine}; {seconds:.0f} s.\n\n{body}\n", ok)
 
 
 def main() -> int:

@@ -14,7 +14,7 @@ from ..controllers import default_controller
 from ..errors import ConfigError, OutputError
 from ..estimates import load_estimates
 from ..pipeline import cached_package_dir
-from ..runtime.cases import FIGURES, reference
+from ..runtime.cases import FIGURES, case_reference
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
 from ..runtime.trajectory_file import read_reference
@@ -105,5 +105,4 @@ def _reference(args, pkg):
             print(f"warning: {line}", file=sys.stderr)
         return "reference", ref, args.t_end if args.t_end is not None else float(ref.t[-1])
     t_end = 20.0 if args.t_end is None else args.t_end
-    return args.case, reference(args.case, pkg.N_JOINTS, t_end, args.target, args.amplitude,
-                                home=pkg.MODEL.get("home"), limits=pkg.MODEL.get("position_limits")), t_end
+    return args.case, case_reference(pkg, args.case, t_end, args.target, args.amplitude), t_end

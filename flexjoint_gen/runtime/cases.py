@@ -45,6 +45,13 @@ def reference(case: str, n: int, t_end: float, target: float = 1.0, amplitude: f
     raise ValueError(f"unknown case {case!r}; choose from {', '.join(CASES)}")
 
 
+def case_reference(pkg, case: str, t_end: float, target: float = 1.0, amplitude: float = 1.0):
+    """A built-in case for a generated package: about its home pose, inside its joint ranges (as `simulate`
+    and the CLI run it)."""
+    return reference(case, pkg.N_JOINTS, t_end, target, amplitude, home=pkg.MODEL.get("home"),
+                     limits=pkg.MODEL.get("position_limits"))
+
+
 def _within(value: float, room: np.ndarray) -> np.ndarray:
     return np.sign(value) * np.minimum(abs(value), room)
 

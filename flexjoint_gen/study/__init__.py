@@ -29,9 +29,10 @@ import pyarrow as pa
 
 from ..controllers import spec as controller_spec  # (study.spec is the sweep-spec module)
 from ..errors import OutputError, SpecError
+from ..runtime.cases import case_reference
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
-from .batches import batch_jobs, case_reference, run_batch, sample_noise_seed, table_schema
+from .batches import batch_jobs, run_batch, sample_noise_seed, table_schema
 from .cluster import Progress, connect, run_here, run_jobs
 from .samples import SampleInputs, sample_config, sample_inputs, sample_profile, substeps_for
 from .spec import SweepSpec, load_spec, parse_spec

@@ -14,7 +14,7 @@ import numpy as np
 import pyarrow as pa
 
 from ..controllers import ControllerConfig
-from ..runtime.cases import reference
+from ..runtime.cases import case_reference
 from ..runtime.engine import chunk_function, run_chunks, sample_count
 from ..runtime.package import load_package
 from ..runtime.references import as_reference, sample_rows
@@ -127,11 +127,6 @@ def batch_jobs(spec: SweepSpec, package: str, samples: list[SampleInputs]) -> li
                      tuple(group[k:k + spec.batch]))
             for (controller, substeps, conditions), group in groups.items()
             for k in range(0, len(group), spec.batch)]
-
-
-def case_reference(pkg, case: str, t_end: float):
-    """A built-in case about the package's home pose, inside its joint ranges (as `simulate` runs it)."""
-    return reference(case, pkg.N_JOINTS, t_end, home=pkg.MODEL.get("home"), limits=pkg.MODEL.get("position_limits"))
 
 
 def sample_noise_seed(seed: int, sample: SampleInputs) -> list[int]:
