@@ -25,6 +25,8 @@ from flexjoint_gen.runtime.cases import case_reference
 ENGINES = ("compiled", "python", "mujoco")
 
 
+FRICTIONLESS = {"friction_scale": 0.0}  # the exported MJCF has no Coulomb friction (the Panda has some)
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default="planar_2r,panda")
@@ -40,11 +42,13 @@ def main() -> None:
         ref = case_reference(pkg, "point_to_point", args.t_end)
         cost, results = {}, {}
         for engine in ENGINES:
-            results[engine] = simulate(pkg, ref, "pd_gravity", t_end=args.t_end, engine=engine, progress=False)
+            results[engine] = simulate(pkg, ref, "pd_gravity", t_end=args.t_end, engine=engine, progress=False,
+                                       conditions=FRICTIONLESS)
             best = np.inf
             for _ in range(args.repeats):
                 start = time.perf_counter()
-                simulate(pkg, ref, "pd_gravity", t_end=args.t_end, engine=engine, progress=False)
+                simulate(pkg, ref, "pd_gravity", t_end=args.t_end, engine=engine, progress=False,
+                         conditions=FRICTIONLESS)
                 best = min(best, time.perf_counter() - start)
             cost[engine] = best / args.t_end
         gap = float(np.max(np.abs(results["mujoco"].q - results["compiled"].q)))
