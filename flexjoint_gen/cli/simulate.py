@@ -17,7 +17,7 @@ from ..pipeline import cached_package_dir
 from ..runtime.cases import FIGURES, case_reference
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
-from ..runtime.trajectory_file import read_reference
+from ..runtime.trajectory_file import reference_from_file
 from ..runtime.verdict import EXIT_CODES, verdict, verdict_line
 from ..toolchain import write_atomically
 from .generate import sampling_note, stage_printer
@@ -100,9 +100,7 @@ def cmd_simulate(args) -> int:
 def _reference(args, pkg):
     """(case name for the figures, reference, t_end): a built-in case about the home pose, or a file."""
     if args.reference is not None:
-        ref, warnings = read_reference(args.reference, pkg.JOINT_NAMES, pkg.JOINT_TYPES)
-        for line in warnings:
-            print(f"warning: {line}", file=sys.stderr)
+        ref = reference_from_file(args.reference, pkg)
         return "reference", ref, args.t_end if args.t_end is not None else float(ref.t[-1])
     t_end = 20.0 if args.t_end is None else args.t_end
     return args.case, case_reference(pkg, args.case, t_end, args.target, args.amplitude), t_end

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..description.friction import COULOMB_PARAMETER
 from ..errors import ConfigError
 from ..toolchain import mujoco_module
 from .engine import CHUNK, leaves_bounds
+from .package import coulomb_entries
 from .references import sample_rows
 from .step import LOG_FIELDS, Layout
 
@@ -76,7 +76,7 @@ class MujocoArm:
 def exported_parameters(pkg) -> np.ndarray:
     """The base parameters of the package's MJCF: the description's, without Coulomb friction (not exported)."""
     p = np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float).copy()
-    p[[name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES]] = 0.0
+    p[coulomb_entries(pkg)] = 0.0
     return p
 
 

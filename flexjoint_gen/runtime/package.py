@@ -7,6 +7,10 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import numpy as np
+
+from ..description.friction import COULOMB_PARAMETER
+
 
 def load_package(package: str | Path | ModuleType) -> ModuleType:
     """`generated/<name>` (a directory) or an already imported generated module."""
@@ -30,3 +34,8 @@ def load_package(package: str | Path | ModuleType) -> ModuleType:
     spec.loader.exec_module(module)
     module._flexjoint_stamp = stamp
     return module
+
+
+def coulomb_entries(pkg) -> np.ndarray:
+    """Which base parameters are Coulomb friction levels (FC1..FCn; none when the description has none)."""
+    return np.array([name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES], dtype=bool)

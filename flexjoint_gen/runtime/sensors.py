@@ -93,6 +93,15 @@ def initial_sensor_state(model: SensorModel, x0: np.ndarray, n: int) -> np.ndarr
     return np.concatenate([quantize(positions, model.resolution, np.floor), velocities, np.zeros(model.delay * n)])
 
 
+def with_sensors(model: SensorModel, c0: np.ndarray, rows: np.ndarray, x0: np.ndarray, n: int, seed):
+    """A run's loop inputs with the sensors: c0 + the initial sensor state, the reference rows (steps, 5n) +
+    the sample's position noise (2n); unchanged for an ideal model."""
+    if model.ideal:
+        return c0, rows
+    return (np.concatenate([c0, initial_sensor_state(model, x0, n)]),
+            np.concatenate([rows, noise_rows(model, rows.shape[0], n, seed)], axis=1))
+
+
 def noise_rows(model: SensorModel, steps: int, n: int, seed) -> np.ndarray:
     """(steps, 2n) seeded white noise on the measured positions (`seed`: numpy.random.default_rng's)."""
     if model.noise_std == 0:

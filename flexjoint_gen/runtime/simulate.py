@@ -24,7 +24,6 @@ import numpy as np
 
 from ..controllers import ControllerConfig, default_controller, fastest_mode, spec, torque_limits
 from ..description.conditions import IDEAL, resolve_conditions
-from ..description.friction import COULOMB_PARAMETER
 from ..errors import ConfigError
 from .config import arm_data, controller_config
 from .engine import (
@@ -36,14 +35,14 @@ from .engine import (
     sample_count,
 )
 from .mujoco_engine import run_mujoco
-from .package import load_package
+from .package import coulomb_entries, load_package
 from .payload import payload_parameters
 from .references import as_reference, sample_rows
 from .result import SimulationResult
-from .sensors import SensorModel, delay_line, initial_sensor_state, measure, noise_rows
-from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rk4
+from .sensors import SensorModel, delay_line, measure, with_sensors
+from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rest_at_home, rk4
 from .substeps import RK4_STABLE, default_substeps
-from .trajectory_file import read_reference
+from .trajectory_file import reference_from_file
 
 ENGINES = ("compiled", "vm", "python", "mujoco")
 MAX_SUBSTEPS = 400  # beyond this Ts is far too coarse for the robot: refuse rather than build a huge loop
@@ -95,13 +94,10 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
     t = np.arange(steps) * Ts
     refs = _reference(pkg, reference, layout.n)(t)
     check_reference_in_range(pkg, t, refs[0])
-    home = np.asarray(pkg.MODEL.get("home", np.zeros(layout.n)), dtype=float)
-    x = np.concatenate([home, 0 * home, home, 0 * home]) if x0 is None else _finite_vector(x0, 4 * layout.n, "x0")
+    x = rest_at_home(pkg) if x0 is None else _finite_vector(x0, 4 * layout.n, "x0")
     par = pack_parameters(layout, pkg, cfg, Ts, plant)
     sensors = SensorModel.of(profile, pkg.JOINT_TYPES, Ts)
-    c = initial_controller_state(layout, cfg)
-    if not sensors.ideal:
-        c = np.concatenate([c, initial_sensor_state(sensors, x, layout.n)])
+    c, ref_rows = with_sensors(sensors, initial_controller_state(layout, cfg), sample_rows(refs), x, layout.n, seed)
     if substeps is not None and (isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer))
                                  or substeps < 1):
         raise ConfigError([f"substeps: must be an integer >= 1, got {substeps!r}"])
@@ -111,16 +107,13 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
         raise ConfigError([f"Ts: {Ts:g} s needs {substeps} RK4 substeps to resolve the fastest spring mode "
                            f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * RK4_STABLE / omega:.2g} s"])
     show = sys.stderr.isatty() if progress is None else progress
-    ref_rows = sample_rows(refs)
-    if not sensors.ideal:
-        ref_rows = np.concatenate([ref_rows, noise_rows(sensors, steps, layout.n, seed)], axis=1)
     if engine == "python":
         xs, cs, logs = _run_python(pkg, controller, substeps, x, c, ref_rows, par, layout, show, sensors)
     elif engine == "mujoco":
         if not sensors.ideal:
             raise ConfigError(["engine: the mujoco engine runs ideal conditions only (exact sensors, no delay); "
                                "use the compiled engine for other conditions"])
-        if np.any(Layout.split(par, layout.parameter_fields)["P"][_coulomb_entries(pkg)] != 0):
+        if np.any(Layout.split(par, layout.parameter_fields)["P"][coulomb_entries(pkg)] != 0):
             print("warning: engine mujoco: the exported model has no Coulomb friction (MuJoCo's frictionloss is "
                   "another model): the description's FC parameters act in the built-in engine only", file=sys.stderr)
         xs, cs, logs = run_mujoco(pkg, controller, substeps, x, c, refs, par, layout, plant,
@@ -133,12 +126,7 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
 
 
 def _reference(pkg, reference, n: int):
-    if isinstance(reference, (str, Path)):
-        ref, warnings = read_reference(reference, pkg.JOINT_NAMES, pkg.JOINT_TYPES)
-        for line in warnings:
-            print(f"warning: {line}", file=sys.stderr)
-        return ref
-    return as_reference(reference, n)
+    return reference_from_file(reference, pkg) if isinstance(reference, (str, Path)) else as_reference(reference, n)
 
 
 def check_reference_in_range(pkg, t: np.ndarray, qd: np.ndarray) -> None:
@@ -166,10 +154,6 @@ def condition_profile(pkg, conditions) -> dict:
     return profiles[conditions]
 
 
-def _coulomb_entries(pkg) -> np.ndarray:
-    return np.array([name.startswith(COULOMB_PARAMETER) for name in pkg.BASE_PARAMETER_NAMES], dtype=bool)
-
-
 def true_plant(pkg, plant: dict | None, profile: dict, payload) -> dict | None:
     """The true plant's P and K: the description's (or `plant`'s overrides), the Coulomb levels scaled by the
     profile's friction_scale, and an unknown payload added; None where nothing changes."""
@@ -178,7 +162,7 @@ def true_plant(pkg, plant: dict | None, profile: dict, payload) -> dict | None:
         return None
     plant = dict(plant or {})
     p = np.array(plant.get("P", pkg.BASE_PARAMETER_VALUES), dtype=float)
-    p[_coulomb_entries(pkg)] *= scale
+    p[coulomb_entries(pkg)] *= scale
     if has_payload:
         mass, offset = (payload.get("mass"), payload.get("offset", (0.0, 0.0, 0.0))) if isinstance(payload, dict) \
             else (payload, (0.0, 0.0, 0.0))

@@ -85,6 +85,12 @@ def for_controller(cfg: ControllerConfig, controller: str, pkg, plant: dict | No
     return cfg.for_controller(controller, truth.get("P", pkg.BASE_PARAMETER_VALUES), truth.get("K", pkg.STIFFNESS))
 
 
+def rest_at_home(pkg) -> np.ndarray:
+    """x at t = 0 of every run: at rest at the description's home pose, motors where the links are."""
+    home = np.asarray(pkg.MODEL.get("home", np.zeros(pkg.N_JOINTS)), dtype=float)
+    return np.concatenate([home, 0 * home, home, 0 * home])
+
+
 def initial_controller_state(layout: Layout, cfg: ControllerConfig) -> np.ndarray:
     return Layout.pack(cfg.initial_state(), layout.controller_fields)
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -94,6 +95,14 @@ def read_reference(path: str | Path, joint_names, joint_types=None) -> tuple[Sam
         raise ConfigError([f"{label}: needs at least {SPLINE_DEGREE + 1} samples for the quintic spline, "
                            f"got {t.shape[0]}"])
     return SampledReference(t, q, label), warnings
+
+
+def reference_from_file(path: str | Path, pkg) -> SampledReference:
+    """`read_reference` for a generated package, its warnings printed (one `warning:` line each)."""
+    ref, warnings = read_reference(path, pkg.JOINT_NAMES, pkg.JOINT_TYPES)
+    for line in warnings:
+        print(f"warning: {line}", file=sys.stderr)
+    return ref
 
 
 def _joint_columns(header, joint_names, label, problems, warnings) -> list[int]:

@@ -18,9 +18,9 @@ from ..runtime.cases import case_reference
 from ..runtime.engine import chunk_function, run_chunks, sample_count
 from ..runtime.package import load_package
 from ..runtime.references import as_reference, sample_rows
-from ..runtime.sensors import SensorModel, initial_sensor_state, noise_rows
+from ..runtime.sensors import SensorModel, with_sensors
 from ..runtime.simulate import SimulationDiverged, result_from_logs, true_plant
-from ..runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
+from ..runtime.step import Layout, for_controller, initial_controller_state, pack_parameters, rest_at_home
 from ..runtime.verdict import verdict
 from .samples import SampleInputs, sample_config, sample_profile
 from .spec import SweepSpec
@@ -58,14 +58,10 @@ def run_batch(job: BatchJob) -> list[dict]:
     par = np.array([pack_parameters(layout, pkg, cfg, job.Ts, plant)
                     for cfg, plant in zip(configs, plants, strict=True)])
     sensors = SensorModel.of(sample_profile(pkg, job.samples[0]), pkg.JOINT_TYPES, job.Ts)
-    home = np.asarray(pkg.MODEL.get("home", np.zeros(n)), dtype=float)
-    x0 = np.concatenate([home, 0 * home, home, 0 * home])
-    c0 = np.array([initial_controller_state(layout, cfg) for cfg in configs])
-    rows = np.array([sample_rows(refs[s.reference]) for s in job.samples])  # (B, steps, 5n)
-    if not sensors.ideal:
-        c0 = np.concatenate([c0, np.repeat(initial_sensor_state(sensors, x0, n)[None], len(configs), 0)], axis=1)
-        rows = np.concatenate([rows, np.array([noise_rows(sensors, steps, n, sample_noise_seed(job.seed, s))
-                                               for s in job.samples])], axis=2)
+    x0 = rest_at_home(pkg)
+    inputs = [with_sensors(sensors, initial_controller_state(layout, cfg), sample_rows(refs[s.reference]), x0, n,
+                           sample_noise_seed(job.seed, s)) for s, cfg in zip(job.samples, configs, strict=True)]
+    c0, rows = (np.array(part) for part in zip(*inputs))  # (B, nc), (B, steps, 5n [+ 2n noise])
     fn = chunk_function(pkg, job.controller, job.substeps, compiled=True, sensors=sensors)
     runs = run_chunks(fn, np.repeat(x0[None], len(job.samples), 0), c0, rows, par, steps)
     return [_row(pkg, layout, job, s, cfg, t, refs[s.reference], run)
