@@ -7,17 +7,20 @@ The subcommands are registered on a parser of the test's own through each module
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROBOTS
+from conftest import ROBOTS, ROOT
 
 from flexjoint_gen.cli import inspect as urdf_inspect
 from flexjoint_gen.cli import new as scaffold
-from flexjoint_gen.description import LINK_FIELDS, load_robot
+from flexjoint_gen.description import FLEX_FIELDS, LINK_FIELDS, load_robot
 from flexjoint_gen.description import urdf as urdf_reader
+from flexjoint_gen.description.scaffold import PLACEHOLDERS
 from flexjoint_gen.errors import DescriptionError, FlexjointError
 from flexjoint_gen.pipeline import generate
 
@@ -324,3 +327,54 @@ def test_new_needs_a_convention(capsys):
     with pytest.raises(SystemExit) as exc:
         run(["new", "arm", "--joints", "2"])
     assert exc.value.code == 2
+
+
+# ---------------------------------------------------------------- the one writer of both
+
+
+SCAFFOLDS = {  # (argv without -o/--write, the robot file inspect reads, or None for `new`)
+    "new-dh-1": (["new", "arm", "--dh", "--joints", "1"], None),
+    "new-mdh-3": (["new", "arm", "--mdh", "--joints", "3"], None),
+    "inspect-panda": (["inspect", "{file}", "--tip", "panda_hand"], ROBOTS / "panda.urdf"),
+    "inspect-prismatic": (["inspect", "{file}", "--tip", "pole"], ROOT / "tests/data/urdf/pybullet/cartpole.urdf"),
+    "inspect-mjcf": (["inspect", "{file}", "--tip", "fingertip"], ROOT / "tests/data/mjcf/gymnasium/reacher.xml"),
+}
+SUGGESTION = re.compile(r"^# (?=\w+ = |\[joints\.)")  # a commented-out entry or per-joint table
+
+
+def _write_scaffold(case: str, tmp_path) -> Path:
+    argv, robot_file = SCAFFOLDS[case]
+    target = tmp_path / "out" / "robot.toml"
+    target.parent.mkdir()
+    if robot_file is None:
+        argv = [*argv, "-o", str(target)]
+    else:
+        if robot_file.suffix == ".xml":
+            pytest.importorskip("mujoco")
+        argv = [a.format(file=robot_file) for a in argv] + ["--write", str(target)]
+    assert run(argv) == 0, argv
+    return target
+
+
+@pytest.mark.parametrize("case", SCAFFOLDS)
+def test_both_writers_load_back_with_the_same_placeholders(case, tmp_path, capsys):
+    """`new` and `inspect --write` write through one writer: the file loads, every joint carries the same
+    flexibility placeholders, and uncommenting every suggestion (torque limit, friction, range, the
+    per-joint blocks) still gives a description the reader accepts."""
+    target = _write_scaffold(case, tmp_path)
+    robot = load_robot(target)
+    # a URDF's damping and an MJCF's armature replace their placeholders; nothing else does
+    own = ("link_damping", "motor_inertia") if SCAFFOLDS[case][1] is not None else ()
+    for key in FLEX_FIELDS:
+        if key not in own:
+            assert np.all(robot.flexibility(key) == PLACEHOLDERS[key]), (case, key, robot.flexibility(key))
+    text = target.read_text()
+    body, controller = text.split("\n[controller]\n")
+    uncommented = "\n".join(SUGGESTION.sub("", line) for line in body.splitlines())
+    assert uncommented != body, f"{case}: no suggestion to uncomment"
+    target.write_text(uncommented + "\n[controller]\n" + controller)
+    tomllib.loads(target.read_text())
+    again = load_robot(target)
+    assert again.n_joints == robot.n_joints
+    limits = [j.torque_limit for j in again.joints]
+    assert all(limit is not None and limit > 0 for limit in limits), (case, limits)

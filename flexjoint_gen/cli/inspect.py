@@ -17,24 +17,24 @@ import os
 import re
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 
 from ..description.chain import DEFAULT_URDF_GRAVITY, build_urdf_chain, chain_report, read_robot_file
 from ..description.model import Body
 from ..description.problems import Problems
 from ..description.scaffold import (
-    CONTROLLER_EXAMPLE,
-    FLEX_COMMENTS,
-    FLEX_PLACEHOLDERS,
-    PRISMATIC_UNITS,
-    TORQUE_LIMIT_COMMENT,
-    comment_line,
+    JOINT_COMMENTS,
+    UNITS,
+    Entry,
+    Table,
+    description_toml,
+    joint_entries,
     write_description,
 )
 from ..description.tree import KinematicTree, TreeJoint
 from ..errors import DescriptionError
 
-# Placeholders for the [flexibility] table: valid (load_robot accepts them) but not identified for any robot.
 LIMIT_UNITS = {"revolute": "rad", "prismatic": "m"}
 
 
@@ -179,7 +179,7 @@ def _comment(text: str) -> str:
     return "".join(c if c.isprintable() else "?" for c in text)
 
 
-def description_toml(tree: KinematicTree, base: str, tip: str, toml_dir: Path) -> str:
+def urdf_description(tree: KinematicTree, base: str, tip: str, toml_dir: Path) -> str:
     """A robot description for the base-to-tip chain of `tree`, with `urdf` relative to `toml_dir`."""
     problems = Problems(tree.label or tree.path.name)
     chain = build_urdf_chain(tree, base, tip, problems)
@@ -190,7 +190,7 @@ def description_toml(tree: KinematicTree, base: str, tip: str, toml_dir: Path) -
         robot_file = tree.path.resolve().as_posix()
     command = f"flexjoint-gen inspect {tree.path.name} --tip {tip}" + (f" --base {base}" if base != tree.root_link
                                                                        else "")
-    lines = [
+    head = [
         f"# Flexible-joint robot description for flexjoint_gen, from the {tree.fmt} robot {_comment(repr(tree.name))}",
         f"# (written by `{_comment(command)}`; edit it freely).",
         "#",
@@ -199,50 +199,41 @@ def description_toml(tree: KinematicTree, base: str, tip: str, toml_dir: Path) -
         "# flexibility below is PLACEHOLDER data, not identified for this robot: replace it.",
     ]
     for note in tree.notes + chain.notes:
-        lines += textwrap.wrap(f"Note: {_comment(note)}.", 96, initial_indent="# ", subsequent_indent="#   ")
+        head += textwrap.wrap(f"Note: {_comment(note)}.", 96, initial_indent="# ", subsequent_indent="#   ")
     file_gravity = tree.base_gravity(base)
     gravity = ", ".join(repr(float(g)) for g in (DEFAULT_URDF_GRAVITY if file_gravity is None else file_gravity))
     where = f"m/s^2, in the {_comment(base)} frame"
-    gravity_line = comment_line(f"gravity = [{gravity}]", f"{where} (the default: -z is down)")
-    if file_gravity is not None:
-        gravity_line = comment_line(f"# gravity = [{gravity}]", f"{where}; the default: the MJCF's <option gravity>")
-    lines += [
-        "",
-        comment_line(f"name = {_toml_string(python_name(tree.name))}", "a Python identifier: the package's name"),
-        comment_line(f"{tree.fmt.lower()} = {_toml_string(robot_file)}", "relative to this file's directory"),
-        comment_line(f"base_link = {_toml_string(base)}", "the fixed base; gravity is given in its frame"),
-        comment_line(f"tip_link = {_toml_string(tip)}", "links off the base-to-tip path are locked at 0 and merged"),
-        gravity_line,
-        "",
-        comment_line("[flexibility]", "defaults for every movable joint on the chain"),
+    top = [
+        Entry("name", _toml_string(python_name(tree.name)), "a Python identifier: the package's name"),
+        Entry(tree.fmt.lower(), _toml_string(robot_file), "relative to this file's directory"),
+        Entry("base_link", _toml_string(base), "the fixed base; gravity is given in its frame"),
+        Entry("tip_link", _toml_string(tip), "links off the base-to-tip path are locked at 0 and merged"),
+        Entry("gravity", f"[{gravity}]", f"{where} (the default: -z is down)") if file_gravity is None else
+        Entry("gravity", f"[{gravity}]", f"{where}; the default: the MJCF's <option gravity>", off=True),
     ]
-    lines += [comment_line(f"{key} = {value!r}", FLEX_COMMENTS[key]) for key, value in FLEX_PLACEHOLDERS.items()]
-    lines.append(comment_line("# torque_limit = 100.0", TORQUE_LIMIT_COMMENT))
+    defaults = joint_entries(JOINT_COMMENTS)
     if any(j.kind == "prismatic" for j in chain.movable):
-        lines += ["# For a prismatic joint the same fields are in N/m, kg, N s/m and N (q is in m)."]
-    lines += ["", "# Per-joint overrides: uncomment a block and the values that differ from [flexibility]."]
-    lines += ["# A joint's <dynamics damping> and <limit effort> in the URDF (MJCF: damping, forcerange or",
-              "# actuatorfrcrange, armature) are its link_damping and torque_limit (and motor_inertia), shown",
-              "# below where there are; [joints.NAME] overrides them."]
+        defaults[-1] = replace(defaults[-1], notes=(
+            "# For a prismatic joint the same fields are in N/m, kg, N s/m and N (q is in m).",))
+    tables = [Table("[flexibility]", "defaults for every movable joint on the chain", tuple(defaults))]
+    intro = ("# Per-joint overrides: uncomment a block and the values that differ from [flexibility].",
+             "# A joint's <dynamics damping> and <limit effort> in the URDF (MJCF: damping, forcerange or",
+             "# actuatorfrcrange, armature) are its link_damping and torque_limit (and motor_inertia), shown",
+             "# below where there are; [joints.NAME] overrides them.")
     for number, joint in enumerate(chain.movable, 1):
-        prismatic = joint.kind == "prismatic"
-        lines += ["", comment_line(f"# [joints.{_toml_key(joint.name)}]",
-                                   f"joint {number}: {_comment(joint_summary(tree, joint))}")]
-        for key, value in FLEX_PLACEHOLDERS.items():
-            unit = PRISMATIC_UNITS[key] if prismatic else FLEX_COMMENTS[key].split(",")[0]
-            if key == "link_damping" and joint.damping is not None:
-                lines.append(comment_line(f"# {key} = {joint.damping!r}", f"{unit} (from the {tree.fmt} damping)"))
-            elif key == "motor_inertia" and joint.motor_inertia is not None:
-                lines.append(comment_line(f"# {key} = {joint.motor_inertia!r}", f"{unit} (from the MJCF armature)"))
-            else:
-                lines.append(comment_line(f"# {key} = {value!r}", unit))
-        unit = "N" if prismatic else "N m"
-        if joint.effort is not None:
-            lines.append(comment_line(f"# torque_limit = {joint.effort!r}", f"{unit} (from the {tree.fmt})"))
-        else:
-            lines.append(comment_line("# torque_limit = 100.0", f"{unit} (none in the {tree.fmt}; optional)"))
-    lines += CONTROLLER_EXAMPLE
-    return "\n".join(lines) + "\n"
+        units = UNITS["prismatic" if joint.kind == "prismatic" else "revolute"]
+        found = {"link_damping": (joint.damping, f"from the {tree.fmt} damping"),
+                 "motor_inertia": (joint.motor_inertia, "from the MJCF armature"),
+                 "torque_limit": (joint.effort, f"from the {tree.fmt}")}
+        values = {key: value for key, (value, _) in found.items() if value is not None}
+        comments = units | {key: f"{units[key]} ({source})" for key, (value, source) in found.items()
+                            if value is not None}
+        if joint.effort is None:
+            comments["torque_limit"] = f"{units['torque_limit']} (none in the {tree.fmt}; optional)"
+        summary = f"joint {number}: {_comment(joint_summary(tree, joint))}"
+        tables.append(Table(f"[joints.{_toml_key(joint.name)}]", summary, tuple(joint_entries(comments, values)),
+                            off=True, intro=intro if number == 1 else ()))
+    return description_toml(head, top, tables)
 
 
 # ---------------------------------------------------------------- CLI
@@ -267,11 +258,11 @@ def cmd_inspect(args) -> int:
                                       f"links below {base}: {', '.join(below) or 'none'}")])
     if args.write:
         target = Path(args.write)
-        write_description(description_toml(tree, base, args.tip, target.parent), target, args.force)
+        write_description(urdf_description(tree, base, args.tip, target.parent), target, args.force)
         print(f"wrote {target} ({base} -> {args.tip}); edit its [flexibility] table, then "
               f"`flexjoint-gen generate {target}`", file=sys.stderr)
     else:
-        sys.stdout.write("\n" + description_toml(tree, base, args.tip, Path.cwd()))
+        sys.stdout.write("\n" + urdf_description(tree, base, args.tip, Path.cwd()))
     return 0
 
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..description.scaffold import description_toml, write_description
+from ..description.scaffold import dh_description, write_description
 
 
 def cmd_new(args) -> int:
-    text = description_toml(args.name, args.convention, args.joints)
+    text = dh_description(args.name, args.convention, args.joints)
     target = Path(args.output or f"{args.name}.toml")
     write_description(text, target, args.force)
     print(f"wrote {target} ({args.joints} joints, {args.convention}); edit it, then "
