@@ -8,8 +8,9 @@ generated package as `{relative path: text}`:
 * `c/<sub>.c`: each sub-Function the Functions call (never_inline call nodes, and CasADi's
   derivative Functions of them), compiled once and called by the `<fn>.c` that need it
   (c_units.py); every file is one translation unit, so that `make -j2` compiles them in parallel;
-* `c/Makefile`: builds `lib<robot>.so` (`cc -Og -fPIC -c` per file, largest first, then `-shared`);
-* `c/README.md`: how to build it and call a Function from C.
+* `c/Makefile`: builds `lib<robot>.so` (`cc -Og -fPIC -c` per file, largest first, then `-shared`),
+  rendered from templates/c_Makefile.j2;
+* `c/README.md`: how to build it and call a Function from C (templates/c_README.md.j2).
 
 `c_functions(context, functions)` is what the pipeline exports: the package's Functions built
 again with each shared sub-Function that no law differentiates (eq 34's motor reference) kept as
@@ -113,23 +114,7 @@ def _normalise(text: str) -> str:
 
 def makefile(robot_name: str, sources: list[str]) -> str:
     """`sources`: the .c files, largest first, so that `make -j2` starts the longest compiles first."""
-    lib = f"lib{robot_name}.so"
-    listed = " \\\n  ".join(sources)
-    return (f"# Builds {lib} from the CasADi-generated C (written by flexjoint_gen; do not edit).\n"
-            f"# make -j2        -> {OPT} (the default), one object per file, in parallel\n"
-            "# make OPT=-O2    -> slower to compile, usually a little faster to run\n"
-            "CC ?= cc\n"
-            f"OPT ?= {OPT}\n"
-            f"SOURCES := {listed}\n"
-            "OBJECTS := $(SOURCES:.c=.o)\n\n"
-            ".PHONY: all clean\n\n"
-            f"all: {lib}\n\n"
-            f"{lib}: $(OBJECTS)\n"
-            f"\t$(CC) -shared $(OBJECTS) -o $@ {' '.join(LIBS)}\n\n"
-            "%.o: %.c\n"
-            "\t$(CC) $(OPT) -fPIC -c $< -o $@\n\n"
-            "clean:\n"
-            f"\trm -f {lib} $(OBJECTS)\n")
+    return render("c_Makefile.j2", {"lib": f"lib{robot_name}.so", "opt": OPT, "libs": LIBS, "sources": sources})
 
 
 def _shape(name: str, sparsity: ca.Sparsity) -> str:
@@ -137,68 +122,19 @@ def _shape(name: str, sparsity: ca.Sparsity) -> str:
     return text if sparsity.is_dense() else f"{text} (sparse, {sparsity.nnz()} nonzeros)"
 
 
-def _signature(f: ca.Function) -> str:
-    inputs = ", ".join(_shape(f.name_in(k), f.sparsity_in(k)) for k in range(f.n_in()))
-    outputs = ", ".join(_shape(f.name_out(k), f.sparsity_out(k)) for k in range(f.n_out()))
-    return f"| `{f.name()}` | {inputs} | {outputs} |"
+def _signature(f: ca.Function) -> dict[str, str]:
+    """A row of the README's table: the Function's name, its inputs and outputs with their shapes."""
+    return {"name": f.name(),
+            "inputs": ", ".join(_shape(f.name_in(k), f.sparsity_in(k)) for k in range(f.n_in())),
+            "outputs": ", ".join(_shape(f.name_out(k), f.sparsity_out(k)) for k in range(f.n_out()))}
 
 
 def readme(functions: dict[str, ca.Function], robot_name: str) -> str:
     """How to compile `lib<robot>.so` and call one Function through the CasADi C API."""
     example = functions.get(f"{robot_name}_regressor", next(iter(functions.values())))
-    fn = example.name()
-    args = ", ".join(example.name_in())
-    rows = "\n".join(_signature(f) for f in functions.values())
-    return f"""# C export of `{robot_name}`
-
-CasADi-generated C of every Function of this package (`<fn>.c` and `<fn>.h` per
-Function, `{robot_name}.h` includes them all), written by `flexjoint-gen generate --c`.
-A sub-Function that several Functions call (CasADi call nodes) is compiled once, in the
-`<fn>.c` of its own Function or in a `<sub>.c` of its own, and only called elsewhere.
-Do not edit: regenerate.
-
-## Build
-
-    make -j2             # cc {OPT} -fPIC -c per file (largest first), then cc -shared *.o -o lib{robot_name}.so -lm
-    make OPT=-O2         # optional: slower to compile, usually a little faster to run
-
-From Python, `flexjoint_gen.codegen.c_export.compile_shared_library(Path("c"))` does the
-same, and `casadi.external("{fn}", "c/lib{robot_name}.so")` loads one Function
-back as a `casadi.Function` with the same inputs and outputs.
-
-## Call from C
-
-Every Function `<fn>` has the CasADi C API (declared in `{robot_name}.h`):
-
-    int <fn>(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-    int <fn>_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w);
-
-`casadi_real` is `double`. `arg[i]` points to input i, `res[i]` to output i
-(NULL skips that output; arrays of n_in and n_out pointers suffice); `iw` and `w` are work arrays of at least the sizes
-`<fn>_work` reports (also the macros `<fn>_SZ_IW`, `<fn>_SZ_W`); `mem` is 0.
-Vectors are plain arrays; a matrix output is stored column by column as the
-nonzeros of its pattern (`<fn>_sparsity_out(i)`, CasADi's compressed column
-format; dense unless the table below says otherwise). The call returns 0 on success.
-
-```c
-#include "{robot_name}.h"
-
-/* {fn}({args}) */
-int call_{fn}(const casadi_real** arg, casadi_real** res) {{
-  casadi_int iw[{fn}_SZ_IW + 1];
-  casadi_real w[{fn}_SZ_W + 1];
-  return {fn}(arg, res, iw, w, 0);
-}}
-```
-
-    cc {OPT} my_program.c -L. -l{robot_name} -Wl,-rpath,. -lm
-
-## Functions
-
-| function | inputs | outputs |
-|---|---|---|
-{rows}
-"""
+    return render("c_README.md.j2", {"robot": robot_name, "fn": example.name(), "args": example.name_in(),
+                                     "opt": OPT, "libs": LIBS,
+                                     "functions": [_signature(f) for f in functions.values()]})
 
 
 # ------------------------------------------------------------- compiling
