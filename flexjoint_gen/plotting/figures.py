@@ -131,11 +131,11 @@ def _draw(kind: str, ax, res) -> None:
     if kind in ("fig1_1", "fig2_1"):
         series = [("q_d", res.qd, "--"), ("q", res.q, "-")]
         if kind == "fig1_1":
-            series.append(("q_md^", res.qmd_hat, ":"))
+            series.append(("q_md^", res.qmd, ":"))
         _lines(ax, t, series)
         ax.set_ylabel("angle [rad]")
     elif kind == "fig2_2":
-        _lines(ax, t, [("q_md^", res.qmd_hat, "--"), ("q_m", res.qm, "-")])
+        _lines(ax, t, [("q_md^", res.qmd, "--"), ("q_m", res.qm, "-")])
         ax.set_ylabel("motor angle [rad]")
     elif kind in ("fig1_2", "fig2_3"):
         _lines(ax, t, [("e", res.e, "-"), ("e_m", res.em, "--")])

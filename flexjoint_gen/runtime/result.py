@@ -15,7 +15,7 @@ import numpy as np
 from ..controllers import DEFAULT
 
 FINAL_WINDOW = 2.0  # seconds averaged by final_error
-ARRAYS = ("t", "q", "dq", "qm", "dqm", "qd", "qmd_hat", "tau", "stage", "P_hat", "Kl_hat", "Km_hat", "xi", "s", "sm")
+ARRAYS = ("t", "q", "dq", "qm", "dqm", "qd", "qmd", "tau", "stage", "P_hat", "Kl_hat", "Km_hat", "xi", "s", "sm")
 
 
 @dataclass
@@ -26,7 +26,7 @@ class SimulationResult:
     qm: np.ndarray
     dqm: np.ndarray
     qd: np.ndarray
-    qmd_hat: np.ndarray
+    qmd: np.ndarray  # the desired motor position q_md^ of eq 34, the step output and log field `qmd`
     tau: np.ndarray
     stage: np.ndarray  # 1 or 2 (adaptive/known), 2 - sigma in [1, 2] for the blend rule, 0 for the PD baseline
     P_hat: np.ndarray
@@ -72,7 +72,7 @@ class SimulationResult:
     @property
     def em(self) -> np.ndarray:
         """Motor error against the estimated desired motor position, e_m^ = q_md^ - q_m (eq 35)."""
-        return self.qmd_hat - self.qm
+        return self.qmd - self.qm
 
     def plot(self, kind: str, path: str | Path | None = None, title: str | None = None, case: str | None = None):
         """Paper-style figure (see flexjoint_gen.plotting.figures.FIGURES) titled for `case` (runtime/cases.py)

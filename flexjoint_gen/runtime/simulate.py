@@ -242,7 +242,7 @@ def result_from_logs(pkg, layout: Layout, controller, cfg, t, refs, xs, cs, logs
     lfields = Layout.split(logs[:keep].T, layout.log_fields)
     res = SimulationResult(
         t=t[:keep], q=xs[:keep, :n], dq=xs[:keep, n:2 * n], qm=xs[:keep, 2 * n:3 * n], dqm=xs[:keep, 3 * n:],
-        qd=refs[0, :keep], qmd_hat=lfields["qmd"].T, tau=lfields["tau"].T, stage=lfields["stage"][0],
+        qd=refs[0, :keep], qmd=lfields["qmd"].T, tau=lfields["tau"].T, stage=lfields["stage"][0],
         P_hat=est["P_hat"].T, Kl_hat=est["Kl_hat"].T, Km_hat=est["Km_hat"].T, xi=est["xi"].T,
         s=lfields["s"].T, sm=lfields["sm"].T, controller=controller,
         switching=cfg.switching if spec(controller).switching == "table" else spec(controller).switching,
