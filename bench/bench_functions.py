@@ -32,6 +32,8 @@ import time
 import timeit
 from pathlib import Path
 
+from bench_c_export import write as write_c_files  # the same files to the same place
+
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = Path(__file__).resolve().parent / "c_harness" / "harness.c.in"
 ROBOT = "panda"
@@ -61,14 +63,6 @@ def compile_at(c_dir: Path, level: str) -> Path:
             os.environ.pop(CFLAGS_ENV)
         else:
             os.environ[CFLAGS_ENV] = previous
-
-def write_files(files: dict[str, str], target: Path) -> Path:
-    for rel, text in files.items():
-        path = target / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding="utf-8", newline="\n")
-    return target / "c"
-
 
 # ------------------------------------------------------------- fresh process: generate --c
 
@@ -207,16 +201,23 @@ def compiled_rows(f, so_path: Path, pure_us: float, opt: str, target: float, rng
             row(f.name(), f"(c) pure C loop (CasADi C API, clock_gettime), {opt}", pure_us, target)]
 
 
-def build_libraries(functions: dict, names: list[str], gen: dict, tmp: Path, o2: bool) -> tuple[dict, float | None]:
-    """-O1: the fresh process's whole library; -O2: the benchmarked Functions only (faster to build)."""
+def build_libraries(functions: dict, exported: dict[str, str], names: list[str], gen: dict, tmp: Path,
+                    o2: bool) -> tuple[dict, float | None]:
+    """-O1: the fresh process's whole library; -O2: the benchmarked Functions only (faster to build).
+
+    `exported`: this process's `generate --c` files of c/, which must be the fresh process's to the byte
+    (the same description and options: generated files are deterministic).
+    """
     from flexjoint_gen.codegen.c_export import c_export_files
 
-    exported = c_export_files(functions, ROBOT)
-    assert exported == {k: (Path(gen["package_dir"]) / k).read_text() for k in exported}, \
-        "the C export of this process differs from the fresh process's"
+    c_dir = Path(gen["package_dir"]) / "c"
+    written = {f"c/{path.name}": path.read_text() for path in sorted(c_dir.iterdir())
+               if path.suffix in (".c", ".h", ".md") or path.name == "Makefile"}
+    assert exported == written, "the C export of this process differs from the fresh process's: " + ", ".join(
+        sorted(k for k in exported.keys() | written.keys() if exported.get(k) != written.get(k)))
     builds, o2_seconds = {"-O1": Path(gen["so"])}, None
     if o2:
-        c_dir = write_files(c_export_files({n: functions[n] for n in names}, ROBOT), tmp / "O2")
+        c_dir = write_c_files(c_export_files({n: functions[n] for n in names}, ROBOT), tmp / "O2")
         start = time.perf_counter()
         builds["-O2"] = compile_at(c_dir, "-O2")
         o2_seconds = time.perf_counter() - start
@@ -252,7 +253,7 @@ def generate_table(plain: dict, gen: dict, o2_seconds: float | None) -> list[str
              f"| `generate --c -o DIR`: generate incl. C text (codegen stage {gen['stages']['codegen']:.2f} s) "
              f"| {s['generate']:.2f} | - |",
              f"| write package + c/ | {s['write']:.2f} | - |",
-             f"| compile lib{ROBOT}.so -O1 (`compile_shared_library`, all 11 Functions) | {s['compile']:.2f} | - |",
+             f"| compile lib{ROBOT}.so -O1 (`compile_shared_library`, the whole c/) | {s['compile']:.2f} | - |",
              f"| generate --c + compile -O1 (sum of the 3 lines above) | {with_c:.2f} "
              f"| {verdict(with_c, TARGET_GENERATE_C_S)} |"]
     if o2_seconds is not None:
@@ -288,10 +289,12 @@ def main(argv: list[str] | None = None) -> None:
         tmp = Path(tmp_name)
         plain = run_child(tmp / "plain", with_c=False)
         gen = run_child(tmp / "O1", with_c=True)  # generate --c in a fresh process; its library is the -O1 build
-        # the flat form (sub-Function calls expanded), as the C export and the runtime use
-        functions = build_functions(law_context(generate(TOML).model).with_inline(True))
+        package = generate(TOML, c_export=True)  # what the fresh process wrote, here: c/ must be the same
+        exported = {path: text for path, text in package.files.items() if path.startswith("c/")}
+        # the flat form (sub-Function calls expanded), as the runtime uses (the C export keeps eq 34 a call)
+        functions = build_functions(law_context(package.model).with_inline(True))
         names = [f"{ROBOT}_{q}" for q in QUANTITIES]
-        builds, o2_seconds = build_libraries(functions, names, gen, tmp, not args.skip_O2)
+        builds, o2_seconds = build_libraries(functions, exported, names, gen, tmp, not args.skip_O2)
         table = function_table(functions, builds, tmp)
     print("\n".join(table))
     print(f"\n{NOTES} C equals the SX VM to 1e-12 at a random input (checked). Load average at the end: "

@@ -10,11 +10,11 @@ model covers what the vendor files do not: two joints in one body, joint anchors
 
 from __future__ import annotations
 
-import builtins
 import math
 
 import numpy as np
 import pytest
+from support.imports import without_module
 from support.mjcf_corpus import DATA, MODELS, REFUSED, Model, compare_model, write_toml
 
 from flexjoint_gen.cli import main
@@ -159,14 +159,7 @@ def test_inspect_reads_mjcf(capsys, tmp_path):
 
 
 def test_without_mujoco_the_mjcf_features_say_how_to_install(tmp_path, monkeypatch):
-    real_import = builtins.__import__
-
-    def no_mujoco(name, *args, **kwargs):
-        if name == "mujoco":
-            raise ImportError("No module named 'mujoco'")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_mujoco)
+    without_module(monkeypatch, "mujoco")
     with pytest.raises(ConfigError, match=r"pip install 'flexjoint_gen\[mujoco\]'"):
         load_robot(write_toml(MODELS[-1], tmp_path))
     assert isinstance(load_robot(DATA.parent.parent.parent / "robots" / "planar_2r.toml").n_joints, int)

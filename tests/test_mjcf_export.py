@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 from conftest import GENERATED, generated
+from support.imports import without_module
 
 from flexjoint_gen.cli import main
 from flexjoint_gen.errors import ConfigError
@@ -155,16 +156,7 @@ def test_a_robot_described_by_mjcf_exports_with_its_own_geometry(tmp_path):
 
 
 def test_without_mujoco_the_engine_says_how_to_install(monkeypatch):
-    import builtins
-
-    real_import = builtins.__import__
-
-    def no_mujoco(name, *args, **kwargs):
-        if name == "mujoco":
-            raise ImportError("No module named 'mujoco'")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_mujoco)
+    without_module(monkeypatch, "mujoco")
     pkg = generated("planar_2r")
     with pytest.raises(ConfigError, match=r"engine mujoco needs MuJoCo: pip install 'flexjoint_gen\[mujoco\]'"):
         simulate(pkg, np.zeros(2), "pd_gravity", t_end=0.1, engine="mujoco", progress=False)

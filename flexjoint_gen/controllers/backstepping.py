@@ -8,6 +8,8 @@ needed), the motor loop on q_m - q - d_c; gains from the dimensionless rules bel
 
 from __future__ import annotations
 
+from functools import partial
+
 from . import switching_free
 from .registry import ControllerSpec, Fields, register
 
@@ -32,8 +34,7 @@ def state_fields(n: int, r: int) -> Fields:
         + switching_free.filter_fields(n, r)
 
 
-def setting_fields(n: int, r: int) -> Fields:
-    return switching_free.arm_settings(n, r) + tuple((f"{PREFIX}_{key}", 1) for key in RULES)
+setting_fields = partial(switching_free.rule_settings, PREFIX, RULES)
 
 
 SPEC = register(ControllerSpec(

@@ -21,6 +21,12 @@ def arm_settings(n: int, r: int) -> Fields:
             ("P_scale", r), ("K_initial", n), ("adapt_mask", r + n))
 
 
+def rule_settings(prefix: str, rules: dict, n: int, r: int) -> Fields:
+    """theta of a switching-free controller: the arm's numbers, then one `<prefix>_<rule>` per rule
+    (bound as `partial(rule_settings, PREFIX, RULES)`: its spec's `setting_fields`)."""
+    return arm_settings(n, r) + tuple((f"{prefix}_{key}", 1) for key in rules)
+
+
 def hint(name: str, other: str) -> str:
     return (f"a smaller Ts (now {{Ts:g}} s), the other switching-free controller ({other}), "
             f"lower adaptation ([controller.{name}] adaptation, composite)")
