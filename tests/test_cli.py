@@ -122,6 +122,17 @@ def test_missing_description_exits_2_without_traceback(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("argv", [["list"], ["list", "--controllers"]], ids=["robots", "controllers"])
+def test_a_reader_that_stops_early_gets_no_traceback(argv):
+    """`flexjoint-gen list | head -1`: the pipe closes before the output is written."""
+    proc = subprocess.Popen([sys.executable, "-m", "flexjoint_gen.cli", *argv], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()
+    stderr = proc.stderr.read()
+    assert proc.wait(timeout=120) == 1, stderr
+    assert stderr == "", stderr
+
+
 def test_check_extra_binary_file(planar, capsys):
     (planar / "blob.bin").write_bytes(b"\xff\xfe\x00")
     assert main(["check", PLANAR, "-o", str(planar.parent)]) == 1
