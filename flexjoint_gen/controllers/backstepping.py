@@ -22,8 +22,7 @@ RULES = {  # key: (default, may be zero, meaning)
     "filter_Ts": (0.5, False, "command filter w_c = (this) / Ts"),
     "adaptation": (0.1, True, "tracking adaptation gains Gamma_P, Gamma_Kinv, Gamma_K"),
     "composite": (10.0, True, "prediction-error adaptation gain (Ts composite well below 2)"),
-    "filter_bandwidth": (5.0, False, "identification filters lambda_f / (p + lambda_f) [rad/s]"),
-    "box": (2.0, False, "estimates kept within P^(0) +- box P_scale, K^(0) / (1 + box) .. K^(0) (1 + box)"),
+    **switching_free.SHARED_RULES,
 }
 PREFIX = "bs"
 

@@ -23,8 +23,7 @@ RULES = {  # key: (default, may be zero, meaning)
     "adaptation": (0.1, True, "tracking adaptation: Lambda = (this) P_scale^2 / tau_ref"),
     "composite": (30.0, True, "prediction-error adaptation gain of P^ (Ts composite well below 2)"),
     "stiffness_adaptation": (2.0, True, "prediction-error adaptation gain of K^"),
-    "filter_bandwidth": (5.0, False, "identification filters lambda_f / (p + lambda_f) [rad/s]"),
-    "box": (2.0, False, "estimates kept within P^(0) +- box P_scale, K^(0) / (1 + box) .. K^(0) (1 + box)"),
+    **switching_free.SHARED_RULES,
 }
 PREFIX = "sp"
 

@@ -10,6 +10,10 @@ from __future__ import annotations
 from .registry import Fields
 
 FILTERS = ("Yw_f", "dqm_f", "tau_f", "w_f")
+SHARED_RULES = {  # the last rules of both (key: default, may be zero, meaning): the filters and the box
+    "filter_bandwidth": (5.0, False, "identification filters lambda_f / (p + lambda_f) [rad/s]"),
+    "box": (2.0, False, "estimates kept within P^(0) +- box P_scale, K^(0) / (1 + box) .. K^(0) (1 + box)"),
+}
 
 
 def filter_fields(n: int, r: int) -> Fields:
