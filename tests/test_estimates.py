@@ -7,12 +7,16 @@ import json
 import numpy as np
 import pytest
 from conftest import ROBOTS
+from conftest import generated as generated_package
 
 from flexjoint_gen.cli import main
 from flexjoint_gen.description import description_digest, load_robot
 from flexjoint_gen.errors import ConfigError, DescriptionError
 from flexjoint_gen.estimates import load_estimates
 from flexjoint_gen.pipeline import generate
+from flexjoint_gen.runtime.config import controller_config
+from flexjoint_gen.runtime.package import load_package
+from flexjoint_gen.runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
 
 NAMES = ["ZZ1R", "MX1R", "MY1", "FV1", "ZZ2", "MX2", "MY2", "FV2"]
 P = [0.53, 1.26, 0.001, 0.11, 0.081, 0.302, 0.0, 0.095]
@@ -88,3 +92,72 @@ def test_simulate_with_estimates(tmp_path, capfd):
     assert main(["simulate", str(ROBOTS / "planar_2r.toml"), "--t-end", "1", "--estimates", str(bad),
                  "-o", str(tmp_path / "sim2"), "--quiet"]) == 2
     assert "identified.json: estimates.P_names: no FV2" in capfd.readouterr().err
+
+
+def runtime_start(pkg, controller, estimates):
+    """z and theta at t = 0 as `simulate --estimates` builds them (flexjoint_gen.estimates, controller_config)."""
+    table = dict(pkg.MODEL["controller"]["table"])
+    table["initial_estimates"] = load_estimates(estimates, pkg.BASE_PARAMETER_NAMES, pkg.N_JOINTS)
+    cfg = for_controller(controller_config(pkg, table), controller, pkg)
+    layout = Layout.of(pkg, controller)
+    theta = pack_parameters(layout, pkg, cfg, cfg.Ts)[layout.r + layout.n:]
+    return initial_controller_state(layout, cfg), theta
+
+
+def knowing_more(folder):
+    """planar_2r with one base parameter and the stiffness known: their starts are the description's."""
+    text = (ROBOTS / "planar_2r.toml").read_text()
+    old = 'known = ["motor_inertia", "motor_damping"]'
+    assert old in text
+    path = folder / "planar_2r.toml"
+    path.write_text(text.replace(old, 'known = ["motor_inertia", "motor_damping", "stiffness", "MX1R"]'))
+    assert main(["generate", str(path), "-o", str(folder / "generated"), "--quiet"]) == 0
+    return load_package(folder / "generated" / "planar_2r")
+
+
+@pytest.mark.parametrize("controller", ["adaptive", "backstepping", "singular_perturbation"])
+def test_package_controller_starts_from_identified_json(tmp_path, controller):
+    """Controller(estimates=identified.json) starts where simulate --estimates does: z and theta equal, from the
+    path or the parsed dict; known entries stay the description's in both."""
+    path = identified(tmp_path, list(reversed(NAMES)), list(reversed(P)), k=(101.0, 79.0))
+    for pkg in (generated_package("planar_2r"), knowing_more(tmp_path)):
+        z, theta = runtime_start(pkg, controller, path)
+        for source in (path, json.loads(path.read_text())):
+            ctl = pkg.Controller(controller, estimates=source)
+            np.testing.assert_array_equal(ctl.z, z, err_msg=f"{controller}: z from {type(source).__name__}")
+            np.testing.assert_array_equal(ctl.theta, theta, err_msg=f"{controller}: theta")
+    known = knowing_more(tmp_path).Controller(controller, estimates=path)
+    assert known.P_hat[NAMES.index("MX1R")] == pytest.approx(known_value(tmp_path, "MX1R"))
+    assert np.allclose(known.Km_hat, generated_package("planar_2r").STIFFNESS)
+
+
+def known_value(folder, name):
+    pkg = load_package(folder / "generated" / "planar_2r")
+    return pkg.BASE_PARAMETER_VALUES[pkg.BASE_PARAMETER_NAMES.index(name)]
+
+
+@pytest.mark.parametrize("names, p, k, message", [
+    (NAMES[:-1], P[:-1], (1.0, 1.0), "identified.json: estimates.P_names: no FV2"),
+    (NAMES, P[:-1] + [float("nan")], (1.0, 1.0), "identified.json: estimates.P: FV2 = nan is not a finite number"),
+    (NAMES, P, (1.0, 2.0, 3.0), "identified.json: estimates.K: must be 2 positive numbers"),
+])
+def test_package_controller_refuses_a_bad_identified_json(tmp_path, names, p, k, message):
+    pkg = generated_package("planar_2r")
+    path = identified(tmp_path, names, p, k)
+    for source in (path, json.loads(path.read_text())):
+        with pytest.raises(ValueError) as info:
+            pkg.Controller(estimates=source)
+        assert message in str(info.value), str(info.value)
+
+
+def test_package_controller_refuses_an_unreadable_file(tmp_path):
+    pkg = generated_package("planar_2r")
+    with pytest.raises(ValueError, match="nowhere.json: cannot read"):
+        pkg.Controller(estimates=tmp_path / "nowhere.json")
+    (tmp_path / "log.csv").write_text("t,q_1\n0,0\n")
+    with pytest.raises(ValueError, match="log.csv: not a JSON file"):
+        pkg.Controller(estimates=tmp_path / "log.csv")
+    with pytest.raises(ValueError, match="identified.json: estimates: missing or malformed"):
+        pkg.Controller(estimates={"format": "something else"})
+    with pytest.raises(ValueError, match="either estimates"):
+        pkg.Controller(estimates=identified(tmp_path), initial_estimates={"K": [1.0, 1.0]})

@@ -18,9 +18,12 @@ import numpy as np
 
 from .. import __version__
 from ..controllers import SWITCHING_RULES, ControllerConfig, specs, zero_allowed
-from ..controllers.config import K_FLOOR_FRACTION, k_estimate_fields, p_estimate_fields
+from ..controllers import config as settings_rules
+from ..controllers.config import K_FLOOR_FRACTION, k_estimate_fields, known_exact, p_estimate_fields
 from ..controllers.schema import freeze_known
 from ..description import FLEX_FIELDS, Robot
+from ..errors import FlexjointError
+from .. import estimates
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
 from ..toolchain import OPTIMISATION, PACKAGE_TOOLCHAIN
@@ -135,12 +138,19 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         "torque_limit": _tuple([j.torque_limit for j in robot.joints]),
         "position_limits": _tuple([tuple(j.limits) if j.limits is not None else None for j in robot.joints]),
         "home": _array(robot.home),
-        "zero_allowed_rules": _tuple(list(zero_allowed())),
+        "setting_rules": {"fixed": _tuple(list(settings_rules.FIXED_SETTINGS)),
+                          "table_names": repr(settings_rules.TABLE_NAMES),
+                          "nonnegative": _tuple([*settings_rules.NONNEGATIVE_SETTINGS, *zero_allowed()]),
+                          "any_sign": _tuple(list(settings_rules.ANY_SIGN_SETTINGS)),
+                          "unbounded": _tuple(list(settings_rules.UNBOUNDED_SETTINGS))},
         "default_controller": controller.default,
         "package_toolchain": PACKAGE_TOOLCHAIN, "c_optimisation": OPTIMISATION,
         "k_floor_fraction": repr(K_FLOOR_FRACTION),
         "shared_rules": "\n\n".join(inspect.getsource(f) for f in (freeze_known, p_estimate_fields,
-                                                                     k_estimate_fields)),
+                                                                     k_estimate_fields, known_exact)),
+        "estimates_rules": "\n\n".join(inspect.getsource(f) for f in (
+            FlexjointError, estimates.load_estimates, estimates.read_estimates, estimates.estimates_table,
+            estimates.estimates_for, estimates.finite_number)),
         "other_controllers": [s.name for s in specs() if s.name != controller.default],
         "ruled": [(s.name, next(iter(s.rules))) for s in specs() if s.rules],
     }

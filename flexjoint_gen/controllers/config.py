@@ -18,6 +18,17 @@ from .rules import resolve_rules, rules_table
 
 SWITCHING_RULES = ("literal", "hysteresis", "blend")  # theta["rule"]: the index
 K_FLOOR_FRACTION = 1e-3  # every K^ entry stays >= 1e-3 of its initial value (K^ > 0 keeps eq 34 defined)
+# How theta's fields (`ControllerConfig.settings`) may be set and what a value must be: the generated
+# Controller's keyword overrides and checks are rendered from these (codegen/package_files.py).  Every field
+# not named below is a number > 0 that a keyword of its own name sets.
+FIXED_SETTINGS = ("Dm", "Bm", "rule", "xi_freeze", "P_scale", "D0", "tau_ref", "P_initial", "K_initial",
+                  "adapt_mask")  # the description's, or set through initial_estimates: no keyword
+TABLE_NAMES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box", "switching": "rule",
+               "xi_in_stage2": "xi_freeze"}  # the [controller] table's name of a theta field named otherwise
+NONNEGATIVE_SETTINGS = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask")  # may be 0 (and the rules
+# whose zero is allowed: rules.zero_allowed)
+ANY_SIGN_SETTINGS = ("mu_min", "mu_max", "P_initial")
+UNBOUNDED_SETTINGS = ("torque_limit",)  # +inf allowed (null in model.json: no limit)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -132,6 +143,12 @@ def p_estimate_fields(p0):
 def k_estimate_fields(k0):
     """The z fields that start from K^(0): K_l^, K_m^, one K^ (singular_perturbation), K^-1 (backstepping)."""
     return {"Kl_hat": k0, "Km_hat": k0, "K_hat": k0, "Kinv_hat": 1.0 / k0}
+
+
+def known_exact(estimate, true, frozen):
+    """An initial estimate (P^(0) or K^(0)) with the entries the description lists as known (`frozen`: their
+    flags, the P or K part of `known_entries`) exact: the true values (the generated Controller's too)."""
+    return np.where(np.asarray(frozen, dtype=bool), true, estimate)
 
 
 def torque_limits(limits, n: int) -> np.ndarray:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..estimates import estimates_for
-from .config import SWITCHING_RULES, ControllerConfig, Gains, known_entries
+from .config import SWITCHING_RULES, ControllerConfig, Gains, known_entries, known_exact
 from .registry import DEFAULT, spec
 from .rules import resolve_rules, with_rules
 from .scaled import ArmData, default_gains, default_sampling_time, torque_scale
@@ -151,7 +151,7 @@ def _initial_estimates(arm: ArmData, table: dict, known, source: str) -> tuple[n
     k0 = (_vector(table["K"], n, f"{source}.K", positive=True) if "K" in table
           else k_true * _vector(table.get("K_scale", 1.5), n, f"{source}.K_scale", positive=True))
     frozen = known_entries(arm.base_names, n, known)
-    return np.where(frozen[:r], p_true, p0), np.where(frozen[r:], k_true, k0)
+    return known_exact(p0, p_true, frozen[:r]), known_exact(k0, k_true, frozen[r:])
 
 
 def _vector(value, size: int, where: str, *, positive: bool = False, nonneg: bool = False) -> np.ndarray:

@@ -15,7 +15,8 @@ of the integral xi, all inside the generated Function `gantry_pppr_<controller>_
 Keyword overrides use the names of the description's `[controller]` table: `switching`,
 `eps`, `eps_hi`, `mu_min`, `mu_max`, `Ts`, the gains (`kv1`, `kv2`, `kd1`, `kd2`, `kD`,
 `pd_kp`, `pd_kd`, `gamma`, `lambda`; also as `gains={...}`),
-`initial_estimates={"P": [...], "K": [...]}`, `torque_limit` (|tau| per joint, default
+`initial_estimates={"P": [...], "K": [...]}` or `estimates="identified.json"` (an identify run's
+file, or its parsed dict: P by name, K when identified), `torque_limit` (|tau| per joint, default
 the description's TORQUE_LIMIT, inf where none: the step clips tau to it) and the
 safeguards `estimate_box` and `xi_in_stage2` (`[controller.safeguards]`).
 The controllers with rules of their own take the keys of their subtable
@@ -27,6 +28,7 @@ controller's state z is readable by name (`ctl.K_hat`, `ctl.d_c`, ...; model.jso
 """
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -37,12 +39,15 @@ _MODEL = json.loads((Path(__file__).parent / "model.json").read_text(encoding="u
 _SETTINGS = _MODEL["controller"]
 _LAYOUT = _SETTINGS["step"]
 _N = _MODEL["n_joints"]
-_FIXED = ("Dm", "Bm", "rule", "xi_freeze", "P_scale", "D0", "tau_ref", "P_initial",
-          "K_initial", "adapt_mask")  # the description's, or set through initial_estimates
-_ALIASES = {"gamma": "Gamma", "lambda": "Lambda", "estimate_box": "box"}
-_NONNEGATIVE = ("Gamma", "Lambda", "box", "gain_cap", "sigma", "adapt_mask") + ('sp_adaptation', 'sp_composite', 'sp_stiffness_adaptation', 'bs_adaptation', 'bs_composite',)  # may be 0
-_ANY_SIGN = ("mu_min", "mu_max", "P_initial")
-_MAY_BE_INF = ("torque_limit",)  # null in model.json: no limit
+_BASE_NAMES = [p["name"] for p in _MODEL["base_parameters"]]
+_P_TRUE = np.array([p["value"] for p in _MODEL["base_parameters"]], dtype=float)  # the description's P, K
+_K_TRUE = np.array(_MODEL["flexibility"]["stiffness"], dtype=float)
+# how theta's fields may be set, rendered from flexjoint_gen/controllers/config.py (and the rules' zero_allowed)
+_FIXED = ('Dm', 'Bm', 'rule', 'xi_freeze', 'P_scale', 'D0', 'tau_ref', 'P_initial', 'K_initial', 'adapt_mask',)  # the description's, or set through initial_estimates
+_TABLE_NAMES = {'gamma': 'Gamma', 'lambda': 'Lambda', 'estimate_box': 'box', 'switching': 'rule', 'xi_in_stage2': 'xi_freeze'}
+_NONNEGATIVE = ('Gamma', 'Lambda', 'box', 'gain_cap', 'sigma', 'adapt_mask', 'sp_adaptation', 'sp_composite', 'sp_stiffness_adaptation', 'bs_adaptation', 'bs_composite',)  # may be 0
+_ANY_SIGN = ('mu_min', 'mu_max', 'P_initial',)
+_MAY_BE_INF = ('torque_limit',)  # null in model.json: no limit
 _FROZEN = np.array(_SETTINGS["settings"]["adapt_mask"]) == 0  # the description's known entries of [P; K]
 K_FLOOR_FRACTION = 0.001  # K^ >= this fraction of its initial value (eq 34 divides by K_l^)
 
@@ -69,11 +74,87 @@ def k_estimate_fields(k0):
     return {"Kl_hat": k0, "Km_hat": k0, "K_hat": k0, "Kinv_hat": 1.0 / k0}
 
 
+def known_exact(estimate, true, frozen):
+    """An initial estimate (P^(0) or K^(0)) with the entries the description lists as known (`frozen`: their
+    flags, the P or K part of `known_entries`) exact: the true values (the generated Controller's too)."""
+    return np.where(np.asarray(frozen, dtype=bool), true, estimate)
+
+
+# rendered from flexjoint_gen/errors.py and estimates.py (one source: the mapping of `simulate --estimates`)
+class FlexjointError(ValueError):
+    """A problem the user can fix; `problems` holds one `file: field: rule` line each."""
+
+    def __init__(self, problems: list[str] | str):
+        self.problems = [problems] if isinstance(problems, str) else list(problems)
+        super().__init__("\n".join(self.problems))
+
+
+def load_estimates(source: str | Path | dict, base_names, n: int) -> dict:
+    """{"P": P^(0) in `base_names` order, "K": K^(0) if identified} from an identified.json: its path, or
+    its parsed content (a dict; its lines then name "identified.json")."""
+    if isinstance(source, dict):
+        return estimates_for(estimates_table(source, "identified.json"), base_names, n, "identified.json")
+    return estimates_for(read_estimates(source), base_names, n, Path(source).name)
+
+
+def read_estimates(path: str | Path) -> dict:
+    """The `estimates` table of an identified.json file ({"P_names", "P"[, "K"]}), its shape checked."""
+    path = Path(path)
+    label = path.name
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{label}: cannot read ({exc.strerror})") from None
+    except (ValueError, UnicodeDecodeError):
+        raise ConfigError(f"{label}: not a JSON file (expected identified.json from flexjoint-gen identify)") from None
+    return estimates_table(data, label)
+
+
+def estimates_table(data, label: str) -> dict:
+    """The `estimates` table of an identified.json's content, its shape checked (`label` names the file)."""
+    table = data.get("estimates") if isinstance(data, dict) else None
+    if not isinstance(table, dict) or not isinstance(table.get("P_names"), list) or \
+            not isinstance(table.get("P"), list) or len(table["P_names"]) != len(table["P"]):
+        raise ConfigError(f"{label}: estimates: missing or malformed (needs P_names and P of equal length; "
+                          f"write it with flexjoint-gen identify)")
+    return {key: table[key] for key in ("P_names", "P", "K") if key in table}
+
+
+def estimates_for(table: dict, base_names, n: int, label: str) -> dict:
+    """A read_estimates table mapped by name onto these base parameters (module docstring)."""
+    by_name = dict(zip(table["P_names"], table["P"]))
+    problems = [f"{label}: estimates.P_names: no {name} (the package's base parameters: {', '.join(base_names)})"
+                for name in base_names if name not in by_name]
+    problems += [f"{label}: estimates.P: {name} = {by_name[name]!r} is not a finite number"
+                 for name in base_names if name in by_name and not finite_number(by_name[name])]
+    out = {"P": [float(by_name[name]) for name in base_names]} if not problems else {}
+    if "K" in table:
+        k = table["K"]
+        if not isinstance(k, list) or len(k) != n or not all(finite_number(v) and v > 0 for v in k):
+            problems.append(f"{label}: estimates.K: must be {n} positive numbers")
+        else:
+            out["K"] = [float(v) for v in k]
+    if problems:
+        raise ConfigError(problems)
+    return out
+
+
+def finite_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+ConfigError = FlexjointError  # an identified.json the Controller cannot use: a ValueError, one line per problem
+
+
 class Controller:
     """One `gantry_pppr_<controller>_step` per sample, with the state kept between samples."""
 
-    def __init__(self, controller=None, *, gains=None, initial_estimates=None, **overrides):
+    def __init__(self, controller=None, *, gains=None, initial_estimates=None, estimates=None, **overrides):
         controller = _LAYOUT["default"] if controller is None else controller
+        if estimates is not None:  # identify's identified.json (a path or its dict): P^(0) by name, K^(0)
+            if initial_estimates:
+                raise ValueError("Controller: pass either estimates (an identified.json) or initial_estimates")
+            initial_estimates = load_estimates(estimates, _BASE_NAMES, _N)
         if controller not in _LAYOUT["controllers"]:
             raise ValueError(f"Controller: controller must be one of {', '.join(_LAYOUT['controllers'])}, "
                              f"got {controller!r}")
@@ -164,11 +245,11 @@ def _override(settings, key, value, prefix=None):
             raise ValueError(f"Controller: switching must be one of {', '.join(rules)}, got {value!r}")
         settings["rule"] = np.array([float(rules.index(value))])
         return
-    name = f"{prefix}_{key}" if prefix and f"{prefix}_{key}" in settings else _ALIASES.get(key, key)
+    name = f"{prefix}_{key}" if prefix and f"{prefix}_{key}" in settings else _TABLE_NAMES.get(key, key)
     if name not in settings or name in _FIXED:
         named = {k[len(prefix) + 1:] if prefix and k.startswith(prefix + "_") else k for k in settings}
-        extra = {"switching", "gamma", "lambda", "estimate_box", "xi_in_stage2"} if "rule" in settings else set()
-        allowed = sorted(extra | (named - set(_FIXED) - {"Gamma", "Lambda", "box", "rule", "xi_freeze"}))
+        renamed = {table for table, field in _TABLE_NAMES.items() if field in settings}
+        allowed = sorted(renamed | (named - set(_FIXED) - set(_TABLE_NAMES.values())))
         raise ValueError(f"Controller: unknown setting {key!r} (allowed: {', '.join(allowed)})")
     size = settings[name].size
     arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
@@ -195,6 +276,8 @@ def _initial_estimates(state, settings, table, floor_given):
             raise ValueError(f"Controller: initial_estimates.{key} must be {size} finite numbers")
         if key == "K" and np.any(arr <= 0):
             raise ValueError("Controller: initial_estimates.K must be > 0")
+        r = _P_TRUE.size  # the entries the description lists as known start exact, as in the toolchain
+        arr = known_exact(arr, _P_TRUE, _FROZEN[:r]) if key == "P" else known_exact(arr, _K_TRUE, _FROZEN[r:])
         values = p_estimate_fields(arr) if key == "P" else k_estimate_fields(arr)
         for name, v in values.items():
             if name in state:
