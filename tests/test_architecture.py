@@ -29,12 +29,13 @@ ALLOWED = {
     "symbolic": {"description", "errors"},
     "laws": {"errors", "controllers"},
     "codegen": {"laws", "symbolic", "description", "controllers", "errors", "resources", "toolchain",
-                "flexjoint_gen"},
+                "flexjoint_gen", "estimates"},  # estimates: rendered into the package's controller.py
     "pipeline": GENERATOR | LEAVES,
     "identification": {"description", "symbolic", "errors", "toolchain", "plotting"},
     "plotting": {"errors", "controllers"},
     "runtime": {"errors", "toolchain", "plotting", "controllers", "description.conditions", "description.friction"},
-    "study": {"pipeline", "runtime", "plotting", "controllers", "description.conditions", "errors", "toolchain"},
+    "study": {"pipeline", "runtime", "plotting", "controllers", "description.conditions", "errors", "toolchain",
+              "estimates"},
     "cli": GENERATOR | LEAVES | {"runtime", "plotting", "study", "identification"},
     "flexjoint_gen": set(),  # the package __init__: lazy entry points only (importlib strings)
 }

@@ -16,14 +16,13 @@ import casadi as ca
 import jinja2
 import numpy as np
 
-from .. import __version__
+from .. import __version__, estimates
 from ..controllers import SWITCHING_RULES, ControllerConfig, specs, zero_allowed
 from ..controllers import config as settings_rules
 from ..controllers.config import K_FLOOR_FRACTION, k_estimate_fields, known_exact, p_estimate_fields
 from ..controllers.schema import freeze_known
 from ..description import FLEX_FIELDS, Robot
 from ..errors import FlexjointError
-from .. import estimates
 from ..resources import templates_dir
 from ..symbolic.regressor import RegressorModel
 from ..toolchain import OPTIMISATION, PACKAGE_TOOLCHAIN

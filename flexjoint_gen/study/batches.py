@@ -85,7 +85,8 @@ def _row(pkg, layout: Layout, job: BatchJob, sample: SampleInputs, cfg: Controll
     final = None if res.diverged else m["final_error"]
     outcome = verdict(m, job.converged_below)
     inputs = asdict(sample)
-    inputs.pop("gains")
+    for key in ("gains", "P_start", "K_start"):  # the start is the estimates column's file
+        inputs.pop(key)
     inputs["P_error"], inputs["K_error"] = list(sample.P_error), list(sample.K_error)
     return {"sample": inputs.pop("index"), "seed": job.seed, **inputs, "t_end": job.t_end, "Ts": job.Ts,
             **{f"gain_{g}": v for g, v in sample.gains},
@@ -103,7 +104,7 @@ def table_schema(spec: SweepSpec) -> pa.Schema:
     f64, i64, text, flag = pa.float64(), pa.int64(), pa.string(), pa.bool_()
     columns = [("sample", i64), ("seed", i64), ("controller", text), ("switching", text), ("safeguards", text),
                ("reference", text), ("stiffness_scale", f64), ("conditions", text), ("payload", f64),
-               ("friction_scale", f64), ("P_error", pa.list_(f64)), ("K_error", pa.list_(f64)),
+               ("friction_scale", f64), ("estimates", text), ("P_error", pa.list_(f64)), ("K_error", pa.list_(f64)),
                ("substeps", i64), ("under_resolved", flag), ("t_end", f64), ("Ts", f64),
                *((f"gain_{g}", f64) for g in spec.gain_names),
                ("final_error", f64), ("itae", f64), ("rms_error", f64), ("max_abs_torque", f64),

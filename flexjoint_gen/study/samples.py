@@ -3,6 +3,10 @@
 Sample i takes grid point i mod (grid size) and draws its random inputs from
 `numpy.random.default_rng([seed, i])`, so the table does not depend on the
 number of workers or on how a resumed run regroups the samples.
+
+The initial estimates start from the description's values (estimates axis "description") or
+from an identified.json (`flexjoint-gen identify`, mapped by flexjoint_gen/estimates.py like
+`simulate --estimates`); P_error, K_error are relative errors around that start.
 """
 
 from __future__ import annotations
@@ -15,15 +19,17 @@ import numpy as np
 
 from ..controllers import ControllerConfig, default_controller, fastest_mode, safeguard_set
 from ..description.conditions import IDEAL
-from ..errors import SpecError
+from ..errors import ConfigError, SpecError
+from ..estimates import load_estimates
 from ..runtime.config import arm_data, controller_config
 from ..runtime.substeps import default_substeps, stable_substeps
-from .spec import SweepSpec
+from .spec import DESCRIPTION_START, SweepSpec
 
 
 @dataclass(frozen=True)
 class SampleInputs:
-    """Everything one simulation of a sweep needs; P_error, K_error are relative to the true values."""
+    """Everything one simulation of a sweep needs; P_error, K_error are relative to the start: the true values
+    ("description"), or P_start, K_start of the identified.json named by `estimates` (empty: the truth's)."""
 
     index: int
     controller: str
@@ -39,6 +45,9 @@ class SampleInputs:
     K_error: tuple[float, ...]
     substeps: int
     under_resolved: bool
+    estimates: str = DESCRIPTION_START
+    P_start: tuple[float, ...] = ()
+    K_start: tuple[float, ...] = ()
 
 
 def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
@@ -46,7 +55,7 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     base = controller_config(pkg)
     defaults = {"controller": default_controller(pkg.MODEL["controller"]["table"]), "switching": base.switching,
                 "safeguards": "description", "reference": "regulation", "stiffness_scale": 1.0, "conditions": "ideal",
-                "payload": 0.0, "friction_scale": 1.0}
+                "payload": 0.0, "friction_scale": 1.0, "estimates": DESCRIPTION_START}
     profiles = pkg.MODEL.get("conditions") or {"ideal": None}
     for axis in (a for a in spec.axes if a.name == "conditions"):
         unknown = [v for v in (axis.bounds if axis.is_random else axis.values) if v not in profiles]
@@ -59,13 +68,15 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
     default_error = _default_estimate_error(pkg, base)
     frozen = base.adapted == 0  # the known entries of [P; K]: their initial estimate has no error
     omega, nominal = fastest_mode(arm_data(pkg)), default_substeps(pkg, spec.Ts)
+    starts = _identified_starts(spec, pkg)
     samples = []
     for i in range(spec.samples):
         rng = np.random.default_rng([spec.seed, i])
         values = defaults | dict(zip((a.name for a in grid_axes), cells[i % len(cells)], strict=True))
         for axis in (a for a in spec.axes if a.is_random):
             values[axis.name] = axis.draw(rng, r + n if axis.name == "estimate_error" else None)
-        error = np.broadcast_to(values.get("estimate_error", default_error), (r + n,)).copy()
+        start = starts.get(values["estimates"], {})
+        error = np.broadcast_to(values.get("estimate_error", 0.0 if start else default_error), (r + n,)).copy()
         error[frozen] = 0.0
         scale = float(values["stiffness_scale"])
         substeps, under = substeps_for(scale, omega, spec.Ts, nominal, spec.max_substeps)
@@ -74,8 +85,22 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
             i, controller, values["switching"], values["safeguards"], values["reference"], scale,
             values["conditions"], float(values["payload"]), float(values["friction_scale"]),
             tuple((g, float(values[f"gains.{g}"])) for g in spec.gain_names),
-            tuple(float(e) for e in error[:r]), tuple(float(e) for e in error[r:]), substeps, under))
+            tuple(float(e) for e in error[:r]), tuple(float(e) for e in error[r:]), substeps, under,
+            values["estimates"], tuple(start.get("P", ())), tuple(start.get("K", ()))))
     return samples
+
+
+def _identified_starts(spec: SweepSpec, pkg) -> dict[str, dict]:
+    """{axis value: {"P": P^(0)[, "K": K^(0)]}} of the estimates axis' identified.json files, on this package."""
+    starts, problems = {}, []
+    for value, path in spec.estimates_files:
+        try:
+            starts[value] = load_estimates(path, pkg.BASE_PARAMETER_NAMES, pkg.N_JOINTS)
+        except ConfigError as exc:
+            problems.extend(f"axes.estimates: {line}" for line in exc.problems)
+    if problems:
+        raise SpecError(problems)
+    return starts
 
 
 def _default_estimate_error(pkg, base: ControllerConfig) -> np.ndarray:
@@ -115,7 +140,9 @@ def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:
     table["gains"] = dict(table.get("gains", {})) | dict(sample.gains)
     table["switching"] = sample.switching
     k_true = sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)
-    p0 = (1.0 + np.asarray(sample.P_error)) * np.asarray(pkg.BASE_PARAMETER_VALUES, dtype=float)
-    table["initial_estimates"] = {"P": p0.tolist(), "K": ((1.0 + np.asarray(sample.K_error)) * k_true).tolist()}
+    p_start = np.asarray(sample.P_start or pkg.BASE_PARAMETER_VALUES, dtype=float)
+    k_start = np.asarray(sample.K_start, dtype=float) if sample.K_start else k_true
+    p0 = (1.0 + np.asarray(sample.P_error)) * p_start
+    table["initial_estimates"] = {"P": p0.tolist(), "K": ((1.0 + np.asarray(sample.K_error)) * k_start).tolist()}
     cfg = controller_config(pkg, table)
     return cfg.with_overrides(K_hat0=k_true) if "stiffness" in cfg.known else cfg

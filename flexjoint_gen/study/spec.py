@@ -4,13 +4,15 @@ The axes: stiffness scale (true K = scale * K of the description), relative
 error of the initial estimates, gains, reference, switching rule, safeguards of the
 two-stage law (the description's, the paper's law without any, or the schema's defaults),
 controller ("default": the description's `[controller] default`), run conditions (a profile
-name of the description: ideal, realistic, ...), an unknown payload (kg at the tip) and a
-scale on the true Coulomb friction, each a grid or a seeded random draw; and the run settings.
+name of the description: ideal, realistic, ...), an unknown payload (kg at the tip), a
+scale on the true Coulomb friction and where the initial estimates start ("description", or an
+identified.json of `flexjoint-gen identify`), each a grid or a seeded random draw; and the run settings.
 Every problem is one `file: field: rule` line of a `SpecError`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import tomllib
 from collections.abc import Callable
@@ -20,13 +22,15 @@ from pathlib import Path
 import numpy as np
 
 from ..controllers import GAIN_DEFAULTS, SAFEGUARD_SETS, SWITCHING_RULES, names
-from ..errors import SpecError
+from ..errors import ConfigError, SpecError
+from ..estimates import read_estimates
 from ..runtime.cases import CASES
 from ..runtime.config import controller_config
 
 SETTINGS = {"samples": None, "seed": 0, "t_end": 20.0, "Ts": None, "batch": 25, "converged_below": 1e-2,
             "max_substeps": 320}
-CHOICE_AXES = ("controller", "switching", "safeguards", "reference", "conditions")
+CHOICE_AXES = ("controller", "switching", "safeguards", "reference", "conditions", "estimates")
+DESCRIPTION_START = "description"  # the estimates axis' value for the description's initial estimates
 NUMBER_AXES = ("stiffness_scale", "estimate_error", "payload", "friction_scale")
 NUMBER_RULES = {"stiffness_scale": (lambda v: v > 0, "> 0"), "estimate_error": (lambda v: v > -1, "> -1"),
                 "payload": (lambda v: v >= 0, ">= 0"), "friction_scale": (lambda v: v >= 0, ">= 0")}
@@ -38,7 +42,8 @@ def choices(axis: str) -> tuple[str, ...]:
     """The values a choice axis may take (the controllers: every registered one at the time of the spec, and
     "default": the description's `[controller] default`; None: any name)."""
     return {"controller": (*names(), "default"), "switching": SWITCHING_RULES, "safeguards": SAFEGUARD_SETS,
-            "reference": CASES, "conditions": None}[axis]  # conditions: any name, checked against the description
+            "reference": CASES, "conditions": None,  # conditions: any name, checked against the description
+            "estimates": None}[axis]  # "description" or an identified.json's path (checked by parse_spec)
 
 
 @dataclass(frozen=True)
@@ -79,6 +84,7 @@ class SweepSpec:
     batch: int = 25
     converged_below: float = 1e-2
     max_substeps: int = 320
+    estimates_files: tuple[tuple[str, str], ...] = ()  # the estimates axis' files: (value, resolved path)
 
     def for_robot(self, pkg) -> "SweepSpec":
         """The spec with Ts resolved: the spec's, else the robot's controller.Ts."""
@@ -94,7 +100,9 @@ class SweepSpec:
     def to_dict(self) -> dict:
         """What determines the table (so not `batch`)."""
         settings = {k: getattr(self, k) for k in SETTINGS if k != "batch"}
-        return settings | {"axes": {a.name: a.to_dict() for a in self.axes}}
+        files = {"estimates_files": {value: _digest(path) for value, path in self.estimates_files}} \
+            if self.estimates_files else {}  # a new identification is another sweep
+        return settings | {"axes": {a.name: a.to_dict() for a in self.axes}} | files
 
 
 def grid_size(axes: tuple[Axis, ...]) -> int:
@@ -110,21 +118,43 @@ def load_spec(path: str | Path) -> SweepSpec:
         raise SpecError([f"{path}: cannot read the sweep spec ({exc.strerror})"]) from exc
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SpecError([f"{path}: not valid TOML ({exc})"]) from exc
-    return parse_spec(table, str(path))
+    return parse_spec(table, str(path), path.parent)
 
 
-def parse_spec(table: dict, source: str = "spec") -> SweepSpec:
-    """Validate a spec given as a dict (the TOML's content)."""
+def parse_spec(table: dict, source: str = "spec", folder: str | Path = ".") -> SweepSpec:
+    """Validate a spec given as a dict (the TOML's content); the estimates axis' files are relative to `folder`
+    (the spec file's)."""
     problems: list[str] = []
     for key in table:
         if key not in SETTINGS and key != "axes":
             problems.append(f"{source}: {key}: unknown field (allowed: axes, {', '.join(SETTINGS)})")
     axes = _parse_axes(table.get("axes", {}), source, problems)
     settings = _parse_settings(table, source, problems)
+    files = _estimates_files(next((a for a in axes if a.name == "estimates"), None), Path(folder), source, problems)
     if problems:
         raise SpecError(problems)
     settings["samples"] = settings["samples"] or grid_size(axes)
-    return SweepSpec(axes, **settings)
+    return SweepSpec(axes, **settings, estimates_files=files)
+
+
+def _estimates_files(axis: Axis | None, folder: Path, source: str, problems: list[str]) -> tuple:
+    """(value, path) of each identified.json the estimates axis names, each file's shape checked."""
+    out = []
+    for value in () if axis is None else (axis.bounds if axis.is_random else axis.values):
+        if value == DESCRIPTION_START:
+            continue
+        path = folder / value
+        try:
+            read_estimates(path)
+        except ConfigError as exc:
+            problems.extend(f"{source}: axes.estimates: {line}" for line in exc.problems)
+            continue
+        out.append((value, str(path.resolve())))
+    return tuple(out)
+
+
+def _digest(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
 def _parse_settings(table: dict, source: str, problems: list[str]) -> dict:
