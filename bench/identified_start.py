@@ -17,9 +17,10 @@ payload at the hand (fixed here: PAYLOAD kg per robot, inside the gauntlet's ran
 
 Convergence measure, fixed before measuring: e(t) = RMS over the joints of q_d - q; E(t) = RMS of e
 over the trailing 0.5 s window; T(theta) = the first time after which E stays below theta until the
-end of the run (t_end + 0.5 s, printed "never", when the last window is not below).  Per start the
-median of T over the runs (--seeds noise seeds x 2 references); speed-up = median T of a description
-start / median T of the identified start, at theta = 1e-2, 3e-3 and 1e-3 rad.  Beside it: median RMS
+end of the run ("never" when the last window is not below; "> run" in the speed-up column: the
+description start never gets there, the identified one does).  Per start the median of T over the
+runs (--seeds noise seeds x 2 references); speed-up = median T of a description start / median T
+of the identified start, at theta = 1e-2, 3e-3 and 1e-3 rad.  Beside it: median RMS
 error over the run and the relative error of P^ (||P^ - P_true|| / ||P_true||) at t = 0 and t_end.
 
     python bench/identified_start.py [--robots panda scara_rrpr] [--seeds 3] [--iterations 10] [--keep DIR]
@@ -160,9 +161,12 @@ def robot_rows(name: str, args, folder: Path) -> list[str]:
 
 
 def _ratio(slow: float, fast: float) -> str:
+    """T(description start) / T(identified); "-" when neither or both are below from the start."""
     if not np.isfinite(slow):
         return "> run" if np.isfinite(fast) else "-"
-    return f"{slow / fast:.2f}" if fast > 0 else "inf"
+    if fast == 0:
+        return "-" if slow == 0 else "> 1 sample"
+    return f"{slow / fast:.2f}"
 
 
 def main() -> None:

@@ -66,7 +66,8 @@ def test_well_excited_base_parameters_within_2_percent(logs, result):
     well = np.flatnonzero(ls.relative_std < 0.01)
     assert {"ZZ1R", "MX1R", "MX2"} <= {obs.names[k] for k in well}
     error = np.abs(ls.values - truth) / np.maximum(np.abs(truth), 1e-12)
-    bad = [f"{obs.names[k]}: {ls.values[k]:.5g} vs {truth[k]:.5g}" for k in well if error[k] > 0.02]
+    base = set(range(len(obs.names) - obs.n))  # the offsets are the sensors', not base parameters: 5 std below
+    bad = [f"{obs.names[k]}: {ls.values[k]:.5g} vs {truth[k]:.5g}" for k in well if k in base and error[k] > 0.02]
     assert not bad, bad
     # every parameter, well excited or not, within 5 of its standard deviations (noise 0.3 N m)
     z = np.abs(ls.values - truth) / ls.std

@@ -5,7 +5,12 @@ What a log from a non-real-time thread needs before a regression can use it, in 
 1. rows repeated with the same time stamp (exact duplicates) are dropped, and so are stale rows
    (every value equal to the previous row's under a new time stamp: the logger re-sent an old sample);
 2. a uniform grid is rebuilt from the remaining time stamps (step: their median spacing) and every
-   signal is interpolated onto it by a cubic spline (skipped ticks and jitter vanish here);
+   signal is interpolated onto it (skipped ticks and jitter vanish here): the link-side torques
+   linearly (a cubic spline through their noisy samples overshoots across a skipped stretch and
+   feeds low-frequency noise through the filter: on the Panda's messy logs it more than doubled
+   the scatter of K), every other signal by a cubic spline (positions are differentiated, where a
+   piecewise-linear interpolant's kinks bias the accelerations; the motor torque carries the
+   motor's fast dynamics, where a chord's error biased B_m by 5 standard deviations);
 3. every signal is low-pass filtered by the same zero-phase filter (Butterworth, run forward and
    backward: no delay, so torques and positions stay aligned);
 4. velocities and accelerations are central differences of the filtered positions (a logged
@@ -37,6 +42,7 @@ CUTOFF_PER_BANDWIDTH = 20.0
 POWER_FRACTION = 0.9999
 RATE_PER_CUTOFF = 4.0  # decimated sample rate / cut-off
 POSITIONS = ("q", "qm")
+LINEAR = ("tau",)  # the signals interpolated linearly (step 2)
 MISSING_SCIPY = "identification needs SciPy's signal module: pip install 'flexjoint_gen[identify]'"
 
 
@@ -98,7 +104,8 @@ def prepare(log: Log, cutoff: float | None = None, step: float | None = None, de
     if not step > 0:
         raise LogError(f"{log.source}: t: grid step must be positive, got {step:g}")
     grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step)) + 1)
-    regridded = {s: interpolate.CubicSpline(t, v, axis=0)(grid) for s, v in raw.items()}
+    regridded = {s: interpolate.make_interp_spline(t, v, k=1 if s in LINEAR else 3, axis=0)(grid)
+                 for s, v in raw.items()}
     nyquist = 0.5 / step
     if cutoff is None:
         cutoff = float(np.clip(CUTOFF_PER_BANDWIDTH * _bandwidth(regridded, step), MIN_CUTOFF, 0.4 * nyquist))
