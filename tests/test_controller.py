@@ -113,3 +113,18 @@ def test_nan_measurement_is_a_clear_error():
         ctl.step([0, 0], [0, 0], [np.nan, 0], [0, 0], np.zeros((5, 2)))
     with pytest.raises(ValueError, match=r"ref must be a finite \(5, 2\) array"):
         ctl.step([0, 0], [0, 0], [0, 0], [0, 0], np.zeros((4, 2)))
+
+
+def test_setting_rules_are_the_registrys():
+    """The Controller's override and sign sets are rendered from flexjoint_gen/controllers, not retyped."""
+    import importlib
+
+    from flexjoint_gen.controllers import config, zero_allowed
+
+    module = importlib.import_module(generated("planar_2r").__name__ + ".controller")
+    assert module._FIXED == config.FIXED_SETTINGS and module._TABLE_NAMES == config.TABLE_NAMES
+    assert module._NONNEGATIVE == config.NONNEGATIVE_SETTINGS + zero_allowed()
+    assert module._ANY_SIGN == config.ANY_SIGN_SETTINGS and module._MAY_BE_INF == config.UNBOUNDED_SETTINGS
+    with pytest.raises(ValueError) as info:  # the allowed list names a renamed field by its table name
+        generated("planar_2r").Controller("adaptive", bogus=1.0)
+    assert "estimate_box" in str(info.value) and "gamma" in str(info.value) and " box," not in str(info.value)
