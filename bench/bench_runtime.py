@@ -1,17 +1,18 @@
 """Closed loop at each robot's own Ts on the `sines` case: cost per sample, substeps, integration error, speed.
 
-Per robot and controller (adaptive, pd_gravity), compiled engine, substeps chosen from the error
-(runtime/substeps.py):
+Per robot and controller (adaptive, pd_gravity), compiled engine, the default integrator (Tsitouras'
+fifth-order pair, runtime/step.py) and its substeps chosen from the error (runtime/substeps.py); the
+bundled robots and a 10-joint spatial chain at 1 kHz (bench_dynamics_peers.chain_toml):
 
-* instructions per sample: the plant (4 evaluations per RK4 substep) and the controller step
-  (the flat form the compiled loop is built from, `functions(inline=True)`);
+* instructions per sample: the plant (6 evaluations per substep) and the controller step
+  (the flat form the compiled loop is built from, `functions(inline=True)`), CasADi instructions;
 * the integration error of q, in rad: the PD loop against 4x the substeps (closed loop), and for
   both laws the run's own zero-order-hold torques re-integrated open loop by
   `solve_ivp(DOP853, rtol=1e-11, atol=1e-12)`: per sample from the logged state (local) and from
   t = 0 over the first ERROR_HORIZON seconds (global, no feedback);
 * the real-time factor: simulated / wall seconds, best of --repeats, one process.
 
-    python bench/bench_runtime.py [--robots single_link,panda] [--t-end 10] [--repeats 5]
+    python bench/bench_runtime.py [--robots single_link,panda,chain10] [--t-end 10] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -19,7 +20,10 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -31,11 +35,27 @@ from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
 from flexjoint_gen.runtime.cases import case_reference
 from flexjoint_gen.runtime.config import controller_config
 from flexjoint_gen.runtime.engine import chunk_function
+from flexjoint_gen.runtime.step import DEFAULT_INTEGRATOR, TABLEAUS
 from flexjoint_gen.runtime.substeps import default_substeps
 
-ROBOTS = ("single_link", "planar_2r", "scara_rrpr", "gantry_pppr", "panda")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_dynamics_peers import chain_toml  # noqa: E402  (a sibling script)
+
+ROBOTS = ("single_link", "planar_2r", "scara_rrpr", "gantry_pppr", "panda", "chain10")
+CHAIN_JOINTS = 10
 ERROR_HORIZON = 1.0  # s re-integrated by DOP853 (Python-speed)
-TARGETS = {("panda", "adaptive"): 100.0, ("panda", "pd_gravity"): 200.0, ("single_link", "adaptive"): 1000.0}
+TARGETS = {("panda", "adaptive"): 100.0, ("panda", "pd_gravity"): 200.0, ("single_link", "adaptive"): 5000.0,
+           ("chain10", "adaptive"): 20.0, ("chain10", "pd_gravity"): 20.0}
+EVALUATIONS = len(TABLEAUS[DEFAULT_INTEGRATOR][1])  # plant evaluations per substep
+
+
+def description(name: str, folder: Path) -> Path:
+    """A bundled robot's TOML, or the 10-joint chain written to `folder` with Ts = 1 ms."""
+    if name != f"chain{CHAIN_JOINTS}":
+        return robots_dir() / f"{name}.toml"
+    path = folder / f"{name}.toml"
+    path.write_text(chain_toml(CHAIN_JOINTS) + "\n[controller]\nTs = 0.001\n", encoding="utf-8")
+    return path
 
 
 def dop853_errors(pkg, res, horizon: float) -> tuple[float, float]:
@@ -81,36 +101,40 @@ def main() -> None:
     args = parser.parse_args()
     print(f"# bench_runtime: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, casadi {ca.__version__}, load {os.getloadavg()[0]:.2f}\n")
-    print("| robot | n | Ts [s] | controller | substeps (choice s) | instr./sample plant + controller "
+    print(f"command: python bench/bench_runtime.py {' '.join(sys.argv[1:])}; integrator {DEFAULT_INTEGRATOR}, "
+          f"C flags {os.environ.get('FLEXJOINT_GEN_CFLAGS') or 'default'}\n")
+    print(f"| robot | n | Ts [s] | controller | {DEFAULT_INTEGRATOR} substeps (choice s) "
+          "| instr./sample plant + controller "
           "| q error vs 4x substeps | vs DOP853 local / over 1 s | real-time factor | target |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name in args.robots.split(","):
-        pkg = load_package(cached_package_dir(robots_dir() / f"{name}.toml"))
-        ts, n = controller_config(pkg).Ts, pkg.N_JOINTS
-        start = time.perf_counter()
-        m = default_substeps(pkg, ts)
-        choice = time.perf_counter() - start
-        flat = pkg.functions(inline=True)
-        ref = case_reference(pkg, "sines", args.t_end)
-        for controller in ("adaptive", "pd_gravity"):
-            chunk_function(pkg, controller, m, compiled=True)  # compile outside the timing
-            plant_cost = 4 * m * flat[f"{name}_plant"].n_instructions()
-            ctrl_cost = flat[f"{name}_{controller}_step"].n_instructions()
-            res = run(pkg, ref, controller, args.t_end, ts)
-            note = f" (diverged at {res.t[-1]:.1f} s)" if res.diverged else ""
-            local, drift = dop853_errors(pkg, res, ERROR_HORIZON)
-            vs4 = ""
-            if controller == "pd_gravity":
-                fine = run(pkg, ref, controller, args.t_end, ts, 4 * m)
-                k = min(fine.nsamples, res.nsamples)
-                vs4 = f"{np.max(np.abs(fine.q[:k] - res.q[:k])):.1e}"
-            rate = best_rate(pkg, ref, controller, args.t_end, ts, args.repeats)
-            target = TARGETS.get((name, controller))
-            print(f"| {name} | {n} | {ts:g} | {controller}{note} | {m} ({choice:.2f}) | "
-                  f"{plant_cost:,} + {ctrl_cost:,} | "
-                  f"{vs4} | {local:.1e} / {drift:.1e} | {rate:,.0f}x | "
-                  f"{f'>= {target:g}x' if target else ''} |", flush=True)
-            choice = 0.0
+    with tempfile.TemporaryDirectory(prefix="bench_runtime_") as tmp:
+        for name in args.robots.split(","):
+            pkg = load_package(cached_package_dir(description(name, Path(tmp))))
+            ts, n = controller_config(pkg).Ts, pkg.N_JOINTS
+            start = time.perf_counter()
+            m = default_substeps(pkg, ts)
+            choice = time.perf_counter() - start
+            flat = pkg.functions(inline=True)
+            ref = case_reference(pkg, "sines", args.t_end)
+            for controller in ("adaptive", "pd_gravity"):
+                chunk_function(pkg, controller, m, compiled=True)  # compile outside the timing
+                plant_cost = EVALUATIONS * m * flat[f"{name}_plant"].n_instructions()
+                ctrl_cost = flat[f"{name}_{controller}_step"].n_instructions()
+                res = run(pkg, ref, controller, args.t_end, ts)
+                note = f" (diverged at {res.t[-1]:.1f} s)" if res.diverged else ""
+                local, drift = dop853_errors(pkg, res, ERROR_HORIZON)
+                vs4 = ""
+                if controller == "pd_gravity":
+                    fine = run(pkg, ref, controller, args.t_end, ts, 4 * m)
+                    k = min(fine.nsamples, res.nsamples)
+                    vs4 = f"{np.max(np.abs(fine.q[:k] - res.q[:k])):.1e}"
+                rate = best_rate(pkg, ref, controller, args.t_end, ts, args.repeats)
+                target = TARGETS.get((name, controller))
+                print(f"| {name} | {n} | {ts:g} | {controller}{note} | {m} ({choice:.2f}) | "
+                      f"{plant_cost:,} + {ctrl_cost:,} | "
+                      f"{vs4} | {local:.1e} / {drift:.1e} | {rate:,.0f}x | "
+                      f"{f'>= {target:g}x' if target else ''} |", flush=True)
+                choice = 0.0
     print(f"\n# load at the end {os.getloadavg()[0]:.2f}")
 
 

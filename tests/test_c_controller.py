@@ -55,7 +55,7 @@ def closed_loop_in_c(description, name: str, target_angle: float, tmp_path,
                              cwd=c_dir, check=True, capture_output=True, text=True).stdout
         tau_c = np.array([[float(v) for v in line.split()[1:]] for line in out.splitlines()])
         res = simulate(pkg, np.full(pkg.N_JOINTS, target_angle), controller, t_end=SAMPLES * package.controller.Ts,
-                       substeps=SUBSTEPS, progress=False)
+                       substeps=SUBSTEPS, integrator="rk4", progress=False)
         assert tau_c.shape == res.tau.shape
         for k in range(SAMPLES):
             assert_close(tau_c[k], res.tau[k], 1e-9, f"{name} {controller}: C closed loop vs simulate, tau at {k}")

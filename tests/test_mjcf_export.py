@@ -20,7 +20,7 @@ from flexjoint_gen.errors import ConfigError
 from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.mujoco_engine import MujocoArm, exported_parameters
 from flexjoint_gen.runtime.simulate import simulate
-from flexjoint_gen.runtime.step import rk4
+from flexjoint_gen.runtime.step import runge_kutta
 
 RTOL = 1e-9
 SEED = 20240620
@@ -74,7 +74,7 @@ def test_open_loop_rk4_run_matches(name):
     worst = 0.0
     for _ in range(samples):
         tau = _torques(pkg, rng, 5.0)
-        x = np.array(rk4(plant, x, tau, truth, h, per_sample)).ravel()
+        x = np.array(runge_kutta(plant, x, tau, truth, h, per_sample, "rk4")).ravel()
         mine = arm.advance(tau, per_sample)
         angles = np.concatenate([x[:n] - mine[:n], x[2 * n:3 * n] - mine[2 * n:3 * n]])
         worst = max(worst, float(np.max(np.abs(angles))))
@@ -86,7 +86,8 @@ def test_controller_driving_mujoco_reproduces_the_built_in_engine(name):
     pkg = generated(name)
     ref = reference("point_to_point", pkg.N_JOINTS, 3.0, home=pkg.HOME, limits=pkg.POSITION_LIMITS)
     frictionless = {"friction_scale": 0.0}  # the exported model has no Coulomb friction (the Panda's)
-    built_in = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="compiled", progress=False, conditions=frictionless)
+    built_in = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="compiled", progress=False, conditions=frictionless,
+                        integrator="rk4")  # MuJoCo's own integrator, so the substeps agree too
     mj = simulate(pkg, ref, "pd_gravity", t_end=3.0, engine="mujoco", progress=False, conditions=frictionless)
     for field in ("q", "qm"):
         err = float(np.max(np.abs(getattr(mj, field) - getattr(built_in, field))))

@@ -26,7 +26,7 @@ from flexjoint_gen.runtime import SimulationDiverged, simulate
 from flexjoint_gen.runtime.cases import reference
 from flexjoint_gen.runtime.payload import payload_parameters
 from flexjoint_gen.runtime.sensors import SensorModel, delay_line, filtered_difference, noise_rows, quantize
-from flexjoint_gen.runtime.step import Layout, rk4
+from flexjoint_gen.runtime.step import Layout, runge_kutta
 from flexjoint_gen.runtime.trajectory_file import read_reference
 from flexjoint_gen.runtime.verdict import EXIT_CODES, verdict
 
@@ -82,13 +82,13 @@ def test_delayed_loop_equals_the_plant_driven_by_the_shifted_torques(engine):
     pkg = generated("planar_2r")
     profile = {"delay": 1}
     res = simulate(pkg, reference("point_to_point", 2, 1.0), "pd_gravity", t_end=0.3, engine=engine,
-                   conditions=profile, substeps=4, progress=False)
+                   conditions=profile, substeps=4, integrator="rk4", progress=False)
     fns = pkg.functions()
     truth = {"P": pkg.BASE_PARAMETER_VALUES, "K": pkg.STIFFNESS, "Dm": pkg.MOTOR_INERTIA, "Bm": pkg.MOTOR_DAMPING}
     x = np.concatenate([res.q[0], res.dq[0], res.qm[0], res.dqm[0]])
     previous = np.zeros(2)
     for k in range(res.nsamples - 1):
-        x = np.array(rk4(fns["planar_2r_plant"], x, previous, truth, res.Ts / 4, 4)).ravel()
+        x = np.array(runge_kutta(fns["planar_2r_plant"], x, previous, truth, res.Ts / 4, 4, "rk4")).ravel()
         previous = res.tau[k]
         assert_close(x[:2], res.q[k + 1], 1e-9, f"q at sample {k + 1}")
 
@@ -226,7 +226,7 @@ def test_verdict_order():
 def test_simulate_exit_codes(tmp_path, capsys):
     single = str(ROBOTS / "single_link.toml")
     assert main(["simulate", single, "--case", "tracking", "-o", str(tmp_path / "a"), "--quiet"]) == 0
-    assert "tracked: final error 9.70e-03" in capsys.readouterr().err
+    assert "tracked: final error 6.50e-03" in capsys.readouterr().err
     assert main(["simulate", single, "--case", "tracking", "--tolerance", "1e-3", "-o", str(tmp_path / "b"),
                  "--quiet"]) == 4
     assert "did not track" in capsys.readouterr().err

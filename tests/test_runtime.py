@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from flexjoint_gen.cli import main
 from flexjoint_gen.runtime import ConfigError, SimulationDiverged, simulate
 from flexjoint_gen.runtime.references import Septic, cosine
-from flexjoint_gen.runtime.step import rk4
+from flexjoint_gen.runtime.step import runge_kutta
 
 STABLE = {"gamma": 0.02, "lambda": 0.05, "kd2": 1.0, "kv2": 3.0, "kv1": 1.0, "kd1": 2.0}  # single link
 STABLE_2R = {"kv1": 5.61, "kv2": 8.2561, "kd1": 0.9522, "kd2": 5.662, "kD": 0.4141, "gamma": 0.0015,
@@ -55,8 +55,8 @@ def test_rk4_conserves_energy_without_torque_and_damping(planar):
     p[[k for k, name in enumerate(pkg.BASE_PARAMETER_NAMES) if name.startswith("FV")]] = 0.0
     x_sym = ca.MX.sym("x", 4 * n)
     par = {"P": ca.DM(p), "K": ca.DM(pkg.STIFFNESS), "Dm": ca.DM(pkg.MOTOR_INERTIA), "Bm": ca.DM.zeros(n)}
-    step = ca.Function("step", [x_sym], [rk4(pkg.functions()["planar_2r_plant"], x_sym, ca.DM.zeros(n), par,
-                                             5e-4, 20)])
+    step = ca.Function("step", [x_sym], [runge_kutta(pkg.functions()["planar_2r_plant"], x_sym, ca.DM.zeros(n),
+                                                     par, 5e-4, 20, "rk4")])
     inertia = pkg.functions()["planar_2r_inertia"]
 
     def energy(x):

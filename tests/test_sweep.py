@@ -146,20 +146,20 @@ def test_substeps_grow_with_stiffness():
     assert sw.substeps_for(0.1, 19.36, 0.01, 2, 320) == (2, False)
     assert sw.substeps_for(100.0, 19.36, 0.01, 2, 320) == (32, False)
     assert sw.substeps_for(1e6, 19.36, 0.01, 2, 320) == (320, True)
-    assert sw.substeps_for(1.0, 19.36, 1.0, 2, 320) == (8, False)  # RK4's stability: h omega <= 2.5
+    assert sw.substeps_for(1.0, 19.36, 1.0, 2, 320) == (64, False)  # tsit5's stability: h omega <= 0.47 (42)
 
 
 def test_batched_runner_matches_simulate(robot):
     """One mapped call per chunk for the whole batch gives simulate()'s metrics exactly, diverged ones included."""
     pkg = cached_package(robot)
-    spec = sw.parse_spec({"t_end": 3.0, "max_substeps": 20, "axes": {
+    spec = sw.parse_spec({"t_end": 3.0, "max_substeps": 16, "axes": {
         "stiffness_scale": [0.5, 1.0, 100.0, 1e6], "estimate_error": {"uniform": [-0.3, 0.3]}}}).for_robot(pkg)
     samples = sw.sample_inputs(spec, pkg)
     jobs = sw.batch_jobs(spec, str(Path(pkg.__file__).parent), samples)
-    # 100 x K needs 20 substeps (10 x the nominal 2): another Function, mapped with the same batch size
-    assert [(job.substeps, len(job.samples)) for job in jobs] == [(2, 2), (20, 2)]
+    # 100 x K needs 10 substeps (10 x the nominal 1), doubled to 16: another Function, mapped with the same batch size
+    assert [(job.substeps, len(job.samples)) for job in jobs] == [(1, 2), (16, 2)]
     rows = sorted((row for job in jobs for row in sw.run_batch(job)), key=lambda row: row["sample"])
-    assert [row["substeps"] for row in rows] == [2, 2, 20, 20]
+    assert [row["substeps"] for row in rows] == [1, 1, 16, 16]
     _assert_rows_match_simulate(pkg, spec, samples, rows)
     assert rows[3]["diverged"] and rows[3]["under_resolved"] and not rows[3]["converged"]
     assert not rows[2]["under_resolved"]

@@ -14,6 +14,7 @@ from ..controllers import controller_config as resolve_table
 from .engine import package_identity
 
 _ARMS: dict[tuple, ArmData] = {}  # package_identity -> its ArmData
+_DEFAULTS: dict[tuple, ControllerConfig] = {}  # package_identity -> the description's own settings
 
 
 def arm_data(pkg) -> ArmData:
@@ -37,5 +38,11 @@ def _read_arm_data(pkg) -> ArmData:
 
 
 def controller_config(pkg, table: dict | None = None, source: str = "controller") -> ControllerConfig:
-    """Validated settings for a package from a `[controller]`-style table (default: the description's)."""
-    return resolve_table(arm_data(pkg), pkg.MODEL["controller"]["table"] if table is None else table, source)
+    """Validated settings for a package from a `[controller]`-style table (default: the description's, resolved
+    once per package state: a short run would spend more time resolving them than simulating)."""
+    if table is not None:
+        return resolve_table(arm_data(pkg), table, source)
+    key = (package_identity(pkg), source)
+    if key not in _DEFAULTS:
+        _DEFAULTS[key] = resolve_table(arm_data(pkg), pkg.MODEL["controller"]["table"], source)
+    return _DEFAULTS[key]

@@ -1,7 +1,7 @@
 """The chunk engine: samples of the sampled loop (step.py) advanced CHUNK at a time, for one run or a batch.
 
 `chunk_function` puts CHUNK samples into one `mapaccum` Function, code-generated
-to C and compiled once per package, controller, rule and substeps (cached in
+to C and compiled once per package, controller, integrator and substeps (cached in
 `toolchain.cache_dir()`), or left on CasADi's virtual machine.  `run_chunks`
 advances B runs at once through `fn.map(B)`; `simulate` is the case B = 1 and
 a sweep's batch the general one, so the step count (`sample_count`) and the
@@ -26,7 +26,7 @@ from ..toolchain import CCompilerNotFound, c_compiler, c_flags, cache_dir, run_c
 from . import sensors as sensors_module
 from . import step as step_module
 from .sensors import SensorModel
-from .step import sample_step
+from .step import DEFAULT_INTEGRATOR, sample_step
 
 CHUNK = 100  # samples per call (1 s at Ts = 0.01): divergence check and progress granularity
 BOUNDS = {"angle": 1e3, "velocity": 1e5, "torque": 1e7}
@@ -41,7 +41,7 @@ def sample_count(t_end: float, Ts: float) -> int:
 
 def leaves_bounds(x: np.ndarray, axis=None) -> np.ndarray:
     """A state that is non-finite or beyond the velocity bound: the run stops being integrated."""
-    return ~(np.all(np.isfinite(x), axis=axis) & np.all(np.abs(x) < BOUNDS["velocity"], axis=axis))
+    return ~(np.max(np.abs(x), axis=axis) < BOUNDS["velocity"])  # NaN compares False: bad
 
 
 # ------------------------------------------------------------- the chunk Function
@@ -57,27 +57,28 @@ def package_identity(pkg) -> tuple:
 
 
 def chunk_function(pkg, controller: str, substeps: int, compiled: bool,
-                   sensors: SensorModel | None = None) -> ca.Function:
+                   sensors: SensorModel | None = None, integrator: str = DEFAULT_INTEGRATOR) -> ca.Function:
     """CHUNK samples in one Function (x0, c0, refs, par) -> (X, C, L); built once per process.
 
     The switching rule is a setting (theta), so one Function serves every rule and tuning; a
     non-ideal sensor model (sensors.py) is part of the loop's structure, so of the key.
     """
     sensors = None if sensors is None or sensors.ideal else sensors
-    key = (package_identity(pkg), controller, substeps, compiled, sensors)
+    key = (package_identity(pkg), controller, substeps, compiled, sensors, integrator)
     if key not in _CHUNKS:
-        _CHUNKS[key] = _build_chunk_function(pkg, controller, substeps, compiled, sensors)
+        _CHUNKS[key] = _build_chunk_function(pkg, controller, substeps, compiled, sensors, integrator)
     return _CHUNKS[key]
 
 
 def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool,
-                          sensors: SensorModel | None) -> ca.Function:
+                          sensors: SensorModel | None, integrator: str) -> ca.Function:
+    key = _cache_key(pkg, controller, substeps, sensors, integrator) if compiled else ""
     if compiled:  # a library compiled before (this process or another) needs no Function built
         name = f"{pkg.NAME}_{controller}_sample_{substeps}_chunk"  # the name the Function below gets
-        so = _library(name, _cache_key(pkg, controller, substeps, sensors))
+        so = _library(name, key)
         if so.exists():
             return ca.external(name, str(so))
-    step = sample_step(pkg, controller, substeps, sensors=sensors)
+    step = sample_step(pkg, controller, substeps, sensors=sensors, integrator=integrator)
     acc = step.mapaccum("acc", CHUNK, 2)
     x0, c0 = ca.MX.sym("x0", step.size1_in("x")), ca.MX.sym("c0", step.size1_in("c"))
     refs = ca.MX.sym("refs", step.size1_in("ref"), CHUNK)
@@ -92,14 +93,14 @@ def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool,
     except CCompilerNotFound:
         print("note: no C compiler found, simulating on CasADi's virtual machine", file=sys.stderr)
         return fn
-    return _compiled(fn, _cache_key(pkg, controller, substeps, sensors))
+    return _compiled(fn, key)
 
 
-def _cache_key(pkg, controller: str, substeps: int, sensors: SensorModel | None = None) -> str:
+def _cache_key(pkg, controller: str, substeps: int, sensors: SensorModel | None, integrator: str) -> str:
     h = hashlib.sha256()
     h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
     h.update(inspect.getsource(step_module).encode())
-    h.update(f"{controller}|{substeps}|{CHUNK}|{ca.__version__}|{' '.join(c_flags())}".encode())
+    h.update(f"{controller}|{integrator}|{substeps}|{CHUNK}|{ca.__version__}|{' '.join(c_flags())}".encode())
     if sensors is not None:
         h.update(inspect.getsource(sensors_module).encode() + repr(sensors).encode())
     return h.hexdigest()[:20]
@@ -132,14 +133,16 @@ _MAPPED: dict[tuple[int, int], tuple] = {}
 
 
 def _mapped(fn: ca.Function, batch: int) -> tuple:
-    """`fn.map(batch)` with a zero-copy buffer evaluator, built once per process, Function and batch size.
+    """`fn.map(batch)` with a zero-copy buffer evaluator and the slots of its inputs (x0, c0, refs, par) and
+    outputs (X, C, L), built once per process, Function and batch size.
 
     Keyed by the Function object (chunk_function keeps one per controller, rule and substeps);
     the entry holds `fn`, so its id is not reused.
     """
     key = (id(fn), batch)
     if key not in _MAPPED:
-        _MAPPED[key] = (fn, *fn.map(batch).buffer())
+        slots = ([fn.index_in(k) for k in ("x0", "c0", "refs", "par")], [fn.index_out(k) for k in ("X", "C", "L")])
+        _MAPPED[key] = (fn, *fn.map(batch).buffer(), *slots)
     return _MAPPED[key][1:]
 
 
@@ -153,7 +156,7 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
     which its state `leaves_bounds`; `simulate.result_from_logs` finds the first bad sample.
     """
     batch = x0.shape[0]
-    buffer, evaluate = _mapped(fn, batch)
+    buffer, evaluate, arg_slots, res_slots = _mapped(fn, batch)
     n_chunks = -(-steps // CHUNK)
     padded = np.concatenate([refs, np.repeat(refs[:, -1:], n_chunks * CHUNK - steps, axis=1)], axis=1)
     x, c, par = (np.ascontiguousarray(a, dtype=float) for a in (x0, c0, par))
@@ -163,10 +166,10 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
     recorded, alive = np.full(batch, n_chunks), np.ones(batch, dtype=bool)
     for k in range(n_chunks):
         block = np.ascontiguousarray(padded[:, k * CHUNK:(k + 1) * CHUNK])
-        for name, arg in zip(("x0", "c0", "refs", "par"), (x, c, block, par)):
-            buffer.set_arg(fn.index_in(name), memoryview(arg))
-        for name, res in zip(("X", "C", "L"), outs):
-            buffer.set_res(fn.index_out(name), memoryview(res))
+        for slot, arg in zip(arg_slots, (x, c, block, par)):
+            buffer.set_arg(slot, memoryview(arg))
+        for slot, res in zip(res_slots, outs):
+            buffer.set_res(slot, memoryview(res))
         evaluate()
         out_x, out_c, out_l = outs
         first, window = k * CHUNK, slice(k * CHUNK + 1, (k + 1) * CHUNK)

@@ -40,8 +40,18 @@ from .payload import payload_parameters
 from .references import as_reference, sample_rows
 from .result import SimulationResult
 from .sensors import SensorModel, delay_line, measure, with_sensors
-from .step import LOG_FIELDS, Layout, for_controller, initial_controller_state, pack_parameters, rest_at_home, rk4
-from .substeps import RK4_STABLE, default_substeps
+from .step import (
+    DEFAULT_INTEGRATOR,
+    INTEGRATORS,
+    LOG_FIELDS,
+    Layout,
+    for_controller,
+    initial_controller_state,
+    pack_parameters,
+    rest_at_home,
+    runge_kutta,
+)
+from .substeps import STABLE, default_substeps
 from .trajectory_file import reference_from_file
 
 ENGINES = ("compiled", "vm", "python", "mujoco")
@@ -61,7 +71,7 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
              switching: str | None = None, *, eps: float | None = None, substeps: int | None = None,
              engine: str = "compiled", plant: dict | None = None, x0=None, config: ControllerConfig | None = None,
              progress: bool | None = None, conditions: str | dict = "ideal", payload=None,
-             seed=0) -> SimulationResult:
+             seed=0, integrator: str | None = None) -> SimulationResult:
     """Simulate the flexible-joint arm of a generated package under one controller.
 
     `reference`: a reference object, a constant, a callable or the path of a CSV file
@@ -74,6 +84,9 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
     friction scale; description/conditions.py) or is a profile table itself; `seed` seeds its noise.
     `payload`: an unknown point mass at the tip, kg, or {"mass": kg, "offset": [x, y, z]} (payload.py),
     added to the true plant only.  A reference that leaves a joint's range is refused before the run.
+    `integrator`: the plant's Runge-Kutta method over a sample (step.INTEGRATORS), by default Tsitouras'
+    fifth-order pair ("tsit5"); the mujoco engine is MuJoCo's RK4 ("rk4").  `substeps` default to the
+    integrator's own count for the error target (substeps.py).
     """
     pkg = load_package(package)
     controller = default_controller(pkg.MODEL["controller"]["table"]) if controller is None else controller
@@ -98,17 +111,22 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
     par = pack_parameters(layout, pkg, cfg, Ts, plant)
     sensors = SensorModel.of(profile, pkg.JOINT_TYPES, Ts)
     c, ref_rows = with_sensors(sensors, initial_controller_state(layout, cfg), sample_rows(refs), x, layout.n, seed)
+    integrator = ("rk4" if engine == "mujoco" else DEFAULT_INTEGRATOR) if integrator is None else integrator
+    if integrator not in INTEGRATORS or (engine == "mujoco" and integrator != "rk4"):
+        allowed = "rk4 (MuJoCo's own)" if engine == "mujoco" else ", ".join(INTEGRATORS)
+        raise ConfigError([f"integrator: must be {allowed} for engine {engine}, got {integrator!r}"])
     if substeps is not None and (isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer))
                                  or substeps < 1):
         raise ConfigError([f"substeps: must be an integer >= 1, got {substeps!r}"])
-    substeps = substeps or default_substeps(pkg, Ts, (plant or {}).get("K"))
+    substeps = substeps or default_substeps(pkg, Ts, (plant or {}).get("K"), integrator)
     if substeps > MAX_SUBSTEPS:
         omega = fastest_mode(arm_data(pkg), (plant or {}).get("K"))
-        raise ConfigError([f"Ts: {Ts:g} s needs {substeps} RK4 substeps to resolve the fastest spring mode "
-                           f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * RK4_STABLE / omega:.2g} s"])
+        raise ConfigError([f"Ts: {Ts:g} s needs {substeps} {integrator} substeps to resolve the fastest spring mode "
+                           f"({omega:.0f} rad/s); use Ts <= {MAX_SUBSTEPS * STABLE[integrator] / omega:.2g} s"])
     show = sys.stderr.isatty() if progress is None else progress
     if engine == "python":
-        xs, cs, logs = _run_python(pkg, controller, substeps, x, c, ref_rows, par, layout, show, sensors)
+        xs, cs, logs = _run_python(pkg, controller, (integrator, substeps), x, c, ref_rows, par, layout, show,
+                                   sensors)
     elif engine == "mujoco":
         if not sensors.ideal:
             raise ConfigError(["engine: the mujoco engine runs ideal conditions only (exact sensors, no delay); "
@@ -119,7 +137,8 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
         xs, cs, logs = run_mujoco(pkg, controller, substeps, x, c, refs, par, layout, plant,
                                   _progress if show else None)
     else:
-        fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"), sensors=sensors)
+        fn = chunk_function(pkg, controller, substeps, compiled=(engine == "compiled"), sensors=sensors,
+                            integrator=integrator)
         [(xs, cs, logs)] = run_chunks(fn, x[None], c[None], ref_rows[None], par[None], steps,
                                       _progress if show else None)
     return result_from_logs(pkg, layout, controller, cfg, t, refs, xs, cs, logs)
@@ -172,6 +191,8 @@ def true_plant(pkg, plant: dict | None, profile: dict, payload) -> dict | None:
 
 
 def _config(pkg, gains, initial_estimates, switching, eps) -> ControllerConfig:
+    if not gains and not initial_estimates and switching is None and eps is None:
+        return controller_config(pkg)
     table = dict(pkg.MODEL["controller"]["table"])
     if gains:
         table["gains"] = dict(table.get("gains", {})) | dict(gains)
@@ -203,8 +224,11 @@ def _progress(done: int, total: int) -> None:
 # ------------------------------------------------------------- python reference engine
 
 
-def _run_python(pkg, controller, substeps, x, c, rows, par, layout: Layout, show: bool, sensors: SensorModel):
-    """Readable reference: one sample at a time, the package's step and plant Functions called by name."""
+def _run_python(pkg, controller, method: tuple[str, int], x, c, rows, par, layout: Layout, show: bool,
+                sensors: SensorModel):
+    """Readable reference: one sample at a time, the package's step and plant Functions called by name;
+    `method` = (integrator, substeps)."""
+    integrator, substeps = method
     fns = pkg.functions()
     step, plant = fns[f"{pkg.NAME}_{controller}_step"], fns[f"{pkg.NAME}_plant"]
     truth = Layout.split(par, layout.parameter_fields)
@@ -221,7 +245,7 @@ def _run_python(pkg, controller, substeps, x, c, rows, par, layout: Layout, show
         out = {key: np.array(v).ravel() for key, v in step(y=y, ref=rows[k, :5 * n], z=z, theta=theta).items()}
         logs.append(np.concatenate([out[key] for key in LOG_FIELDS]))
         applied, buffer = delay_line(sensors, w, out["tau"], n)
-        x = np.array(rk4(plant, x, applied, truth, ts / substeps, substeps)).ravel()
+        x = np.array(runge_kutta(plant, x, applied, truth, ts / substeps, substeps, integrator)).ravel()
         c = out["z_next"] if sensors.ideal else np.concatenate([out["z_next"], p, v, buffer])
         if show and (k + 1) % CHUNK == 0:
             _progress((k + 1) // CHUNK, -(-steps // CHUNK))

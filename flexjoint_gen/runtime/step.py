@@ -9,7 +9,9 @@ true plant parameters and the controller's settings theta, so that one
 compiled Function serves every tuning and every perturbed plant.  The
 controller (its stage choice, torque and Euler updates live in the generated
 step Function) is evaluated once per sample and its torque held (zero-order
-hold) while the plant eqs 1-2 are integrated with `substeps` classical RK4 steps.
+hold) while the plant eqs 1-2 are integrated with `substeps` explicit Runge-Kutta steps: by default
+Tsitouras' fifth-order pair (six plant evaluations a step; for the same error it needs fewer evaluations
+than classical RK4, runtime/substeps.py), or classical RK4 (the integrator of MuJoCo's engine).
 """
 
 from __future__ import annotations
@@ -95,22 +97,58 @@ def initial_controller_state(layout: Layout, cfg: ControllerConfig) -> np.ndarra
     return Layout.pack(cfg.initial_state(), layout.controller_fields)
 
 
-def rk4(plant: ca.Function, x, tau, truth: dict, h, substeps: int):
-    """Classical RK4 with tau held over the whole sample; `truth` holds P, K, Dm, Bm."""
+# Butcher tableaux (rows of a, weights b).  Tsit5: Ch. Tsitouras, "Runge-Kutta pairs of order 5(4) satisfying
+# only the first column simplifying assumption", Comput. Math. Appl. 62 (2011) 770-775, Table 1: the
+# fifth-order weights (its seventh stage only estimates the error, so six evaluations a step)
+TABLEAUS = {
+    "tsit5": (((), (0.161,), (-0.008480655492356989, 0.335480655492357),
+               (2.8971530571054935, -6.359448489975075, 4.3622954328695815),
+               (5.325864828439257, -11.748883564062828, 7.4955393428898365, -0.09249506636175525),
+               (5.86145544294642, -12.92096931784711, 8.159367898576159, -0.071584973281401,
+                -0.028269050394068383)),
+              (0.09646076681806523, 0.01, 0.4798896504144996, 1.379008574103742, -3.290069515436081,
+               2.324710524099774)),
+    "rk4": (((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6)),
+}
+ORDER = {"tsit5": 5, "rk4": 4}
+INTEGRATORS = tuple(TABLEAUS)
+DEFAULT_INTEGRATOR = "tsit5"
+
+
+def runge_kutta(plant: ca.Function, x, tau, truth: dict, h, substeps: int, integrator: str = DEFAULT_INTEGRATOR):
+    """`substeps` explicit Runge-Kutta steps of length h (TABLEAUS[integrator]) with tau held over the whole
+    sample; `truth` holds P, K, Dm, Bm.  Each stage's argument x + h sum_j a_ij k_j is one scalar Function
+    (`combination`), not a chain of vector operations (which CasADi's C would run as one loop each)."""
+    a, b = TABLEAUS[integrator]
+    size = plant.size1_in("x")
+
     def f(z):
         return plant(x=z, tau=tau, P=truth["P"], K=truth["K"], Dm=truth["Dm"], Bm=truth["Bm"])["dx"]
 
     for _ in range(substeps):
-        k1 = f(x)
-        k2 = f(x + h / 2 * k1)
-        k3 = f(x + h / 2 * k2)
-        k4 = f(x + h * k3)
-        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        k = []
+        for j, row in enumerate(a):
+            k.append(f(combination(f"{integrator}_stage{j + 1}", row, size)(x, h, *k) if row else x))
+        x = combination(f"{integrator}_step", b, size)(x, h, *k)
     return x
 
 
+_COMBINATIONS: dict[tuple, ca.Function] = {}
+
+
+def combination(name: str, weights: tuple[float, ...], size: int) -> ca.Function:
+    """`name`(x, h, k_1 .. k_s) -> x + h sum_i weights_i k_i on vectors of `size` (SX, built once)."""
+    key = (name, size)
+    if key not in _COMBINATIONS:
+        x, h = ca.SX.sym("x", size), ca.SX.sym("h")
+        k = [ca.SX.sym(f"k{i + 1}", size) for i in range(len(weights))]
+        total = sum((w * ki for w, ki in zip(weights, k) if w != 0), ca.SX.zeros(size))
+        _COMBINATIONS[key] = ca.Function(name, [x, h, *k], [x + h * total])
+    return _COMBINATIONS[key]
+
+
 def sample_step(pkg, controller: str, substeps: int, functions: dict | None = None,
-                sensors: SensorModel | None = None) -> ca.Function:
+                sensors: SensorModel | None = None, integrator: str = DEFAULT_INTEGRATOR) -> ca.Function:
     """The whole sample (module docstring) for one controller; the switching rule is a setting in theta.
 
     Built from the package's Functions with every sub-Function call expanded (`functions(inline=True)`,
@@ -141,7 +179,7 @@ def sample_step(pkg, controller: str, substeps: int, functions: dict | None = No
     else:
         out = fns[f"{name}_{controller}_step"](y=x, ref=ref, z=c, theta=theta)
         applied, c_next = out["tau"], out["z_next"]
-    x_next = rk4(fns[f"{name}_plant"], x, applied, par, par["Ts"] / substeps, substeps)
+    x_next = runge_kutta(fns[f"{name}_plant"], x, applied, par, par["Ts"] / substeps, substeps, integrator)
     log = ca.vertcat(*(out[k] for k in LOG_FIELDS))
     return ca.Function(f"{name}_{controller}_sample", [x, c, ref, par_vec], [x_next, c_next, log],
                        ["x", "c", "ref", "par"], ["x_next", "c_next", "log"])

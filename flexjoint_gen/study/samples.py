@@ -86,10 +86,10 @@ def _default_estimate_error(pkg, base: ControllerConfig) -> np.ndarray:
 
 
 def substeps_for(scale: float, omega: float, Ts: float, nominal: int, cap: int) -> tuple[int, bool]:
-    """RK4 substeps for a stiffness scale: the fastest spring mode grows as sqrt(scale).
+    """Substeps of the runtime's integrator for a stiffness scale: the fastest spring mode grows as sqrt(scale).
 
     The nominal count (what `simulate` picks from the error, runtime/substeps.py) doubles until
-    h omega is that of the nominal choice and RK4 is stable, so few distinct counts (compiled
+    h omega is that of the nominal choice and the integrator is stable, so few distinct counts (compiled
     Functions) serve a log-spaced stiffness axis; beyond `cap` the sample runs at `cap` and is
     flagged under-resolved.
     """
