@@ -46,7 +46,7 @@ CHAIN_JOINTS = 10
 ERROR_HORIZON = 1.0  # s re-integrated by DOP853 (Python-speed)
 TARGETS = {("panda", "adaptive"): 100.0, ("panda", "pd_gravity"): 200.0, ("single_link", "adaptive"): 5000.0,
            ("chain10", "adaptive"): 20.0, ("chain10", "pd_gravity"): 20.0}
-EVALUATIONS = len(TABLEAUS[DEFAULT_INTEGRATOR][1])  # plant evaluations per substep
+EVALUATIONS = len(TABLEAUS[DEFAULT_INTEGRATOR][0])  # plant evaluations per substep
 
 
 def description(name: str, folder: Path) -> Path:

@@ -116,8 +116,8 @@ def test_halving_the_internal_step_changes_the_log_by_less_than_1e6(name):
     a = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, progress=False)
     m = default_substeps(pkg, controller_config(pkg).Ts)
     b = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, substeps=4 * m, progress=False)
-    assert_close(b.q, a.q, 1e-6, "q with half the RK4 step")
-    assert_close(b.qm, a.qm, 1e-6, "q_m with half the RK4 step")
+    assert_close(b.q, a.q, 1e-6, "q with a quarter of the step")
+    assert_close(b.qm, a.qm, 1e-6, "q_m with a quarter of the step")
 
 
 @pytest.mark.parametrize("controller", ["adaptive", "known", "pd_gravity"])

@@ -52,7 +52,7 @@ _CHUNKS: dict[tuple, ca.Function] = {}
 
 def package_identity(pkg) -> tuple:
     """A package's identity for the in-memory caches: its path and the state of its functions.py."""
-    stat = (Path(pkg.__file__).parent / "functions.py").stat()
+    stat = os.stat(os.path.join(os.path.dirname(pkg.__file__), "functions.py"))  # (os.path: per run, cheap)
     return pkg.__file__, stat.st_mtime_ns, stat.st_size
 
 
@@ -79,13 +79,19 @@ def _build_chunk_function(pkg, controller: str, substeps: int, compiled: bool,
         if so.exists():
             return ca.external(name, str(so))
     step = sample_step(pkg, controller, substeps, sensors=sensors, integrator=integrator)
-    acc = step.mapaccum("acc", CHUNK, 2)
     x0, c0 = ca.MX.sym("x0", step.size1_in("x")), ca.MX.sym("c0", step.size1_in("c"))
     refs = ca.MX.sym("refs", step.size1_in("ref"), CHUNK)
     par = ca.MX.sym("par", step.size1_in("par"))
-    outs = acc(x0, c0, refs, ca.repmat(par, 1, CHUNK))
+    # CHUNK calls in a row, not mapaccum: par reaches every call as it is (mapaccum maps it, so it would
+    # be repeated CHUNK times and copied per sample: 4 % of the Panda's PD loop)
+    x, c, columns = x0, c0, []
+    for k in range(CHUNK):
+        out = step(x=x, c=c, ref=refs[:, k], par=par)
+        x, c = out["x_next"], out["c_next"]
+        columns.append((x, c, out["log"]))
+    outs = [ca.horzcat(*column) for column in zip(*columns)]
     name = f"{step.name()}_{substeps}_chunk"
-    fn = ca.Function(name, [x0, c0, refs, par], list(outs), ["x0", "c0", "refs", "par"], ["X", "C", "L"])
+    fn = ca.Function(name, [x0, c0, refs, par], outs, ["x0", "c0", "refs", "par"], ["X", "C", "L"])
     if not compiled:
         return fn
     try:

@@ -66,8 +66,12 @@ class Layout:
 
     @staticmethod
     def pack(values: dict, fields) -> np.ndarray:
-        return np.concatenate([np.broadcast_to(np.asarray(values[name], dtype=float), (size,))
-                               for name, size in fields])
+        """The fields' values one after the other, a scalar repeated to its field's size."""
+        out, k = np.empty(Layout.size(fields)), 0
+        for name, size in fields:
+            out[k:k + size] = values[name]  # numpy's broadcasting: a scalar or `size` values
+            k += size
+        return out
 
 
 def pack_parameters(layout: Layout, pkg, cfg: ControllerConfig, Ts: float, plant: dict | None = None) -> np.ndarray:
@@ -97,18 +101,20 @@ def initial_controller_state(layout: Layout, cfg: ControllerConfig) -> np.ndarra
     return Layout.pack(cfg.initial_state(), layout.controller_fields)
 
 
-# Butcher tableaux (rows of a, weights b).  Tsit5: Ch. Tsitouras, "Runge-Kutta pairs of order 5(4) satisfying
-# only the first column simplifying assumption", Comput. Math. Appl. 62 (2011) 770-775, Table 1: the
-# fifth-order weights (its seventh stage only estimates the error, so six evaluations a step)
+# Butcher tableaux: the rows of a, then the weights b, each as (d, m) for a_ij = m_j / d (so RK4 rounds as
+# it is usually written, x + h/6 (k1 + 2 k2 + 2 k3 + k4), like examples/closed_loop.c).  Tsit5: Ch. Tsitouras,
+# "Runge-Kutta pairs of order 5(4) satisfying only the first column simplifying assumption", Comput. Math.
+# Appl. 62 (2011) 770-775, Table 1: the fifth-order weights (its seventh stage only estimates the error, so
+# six evaluations a step)
 TABLEAUS = {
-    "tsit5": (((), (0.161,), (-0.008480655492356989, 0.335480655492357),
-               (2.8971530571054935, -6.359448489975075, 4.3622954328695815),
-               (5.325864828439257, -11.748883564062828, 7.4955393428898365, -0.09249506636175525),
-               (5.86145544294642, -12.92096931784711, 8.159367898576159, -0.071584973281401,
-                -0.028269050394068383)),
-              (0.09646076681806523, 0.01, 0.4798896504144996, 1.379008574103742, -3.290069515436081,
-               2.324710524099774)),
-    "rk4": (((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6)),
+    "tsit5": (((1, ()), (1, (0.161,)), (1, (-0.008480655492356989, 0.335480655492357)),
+               (1, (2.8971530571054935, -6.359448489975075, 4.3622954328695815)),
+               (1, (5.325864828439257, -11.748883564062828, 7.4955393428898365, -0.09249506636175525)),
+               (1, (5.86145544294642, -12.92096931784711, 8.159367898576159, -0.071584973281401,
+                    -0.028269050394068383))),
+              (1, (0.09646076681806523, 0.01, 0.4798896504144996, 1.379008574103742, -3.290069515436081,
+                   2.324710524099774))),
+    "rk4": (((1, ()), (2, (1,)), (2, (0, 1)), (1, (0, 0, 1))), (6, (1, 2, 2, 1))),
 }
 ORDER = {"tsit5": 5, "rk4": 4}
 INTEGRATORS = tuple(TABLEAUS)
@@ -119,7 +125,7 @@ def runge_kutta(plant: ca.Function, x, tau, truth: dict, h, substeps: int, integ
     """`substeps` explicit Runge-Kutta steps of length h (TABLEAUS[integrator]) with tau held over the whole
     sample; `truth` holds P, K, Dm, Bm.  Each stage's argument x + h sum_j a_ij k_j is one scalar Function
     (`combination`), not a chain of vector operations (which CasADi's C would run as one loop each)."""
-    a, b = TABLEAUS[integrator]
+    rows, weights = TABLEAUS[integrator]
     size = plant.size1_in("x")
 
     def f(z):
@@ -127,23 +133,26 @@ def runge_kutta(plant: ca.Function, x, tau, truth: dict, h, substeps: int, integ
 
     for _ in range(substeps):
         k = []
-        for j, row in enumerate(a):
-            k.append(f(combination(f"{integrator}_stage{j + 1}", row, size)(x, h, *k) if row else x))
-        x = combination(f"{integrator}_step", b, size)(x, h, *k)
+        for j, row in enumerate(rows):
+            k.append(f(combination(f"{integrator}_stage{j + 1}", row, size)(x, h, *k) if row[1] else x))
+        x = combination(f"{integrator}_step", weights, size)(x, h, *k)
     return x
 
 
 _COMBINATIONS: dict[tuple, ca.Function] = {}
 
 
-def combination(name: str, weights: tuple[float, ...], size: int) -> ca.Function:
-    """`name`(x, h, k_1 .. k_s) -> x + h sum_i weights_i k_i on vectors of `size` (SX, built once)."""
+def combination(name: str, row: tuple, size: int) -> ca.Function:
+    """`name`(x, h, k_1 .. k_s) -> x + h / d (m_1 k_1 + .. + m_s k_s) for row = (d, m), on vectors of `size`
+    (SX, built once; a multiplier 1 multiplies nothing)."""
     key = (name, size)
     if key not in _COMBINATIONS:
+        d, m = row
         x, h = ca.SX.sym("x", size), ca.SX.sym("h")
-        k = [ca.SX.sym(f"k{i + 1}", size) for i in range(len(weights))]
-        total = sum((w * ki for w, ki in zip(weights, k) if w != 0), ca.SX.zeros(size))
-        _COMBINATIONS[key] = ca.Function(name, [x, h, *k], [x + h * total])
+        k = [ca.SX.sym(f"k{i + 1}", size) for i in range(len(m))]
+        terms = [ki if mi == 1 else mi * ki for mi, ki in zip(m, k) if mi != 0]
+        step = h if d == 1 else h / d
+        _COMBINATIONS[key] = ca.Function(name, [x, h, *k], [x + step * sum(terms[1:], terms[0])])
     return _COMBINATIONS[key]
 
 

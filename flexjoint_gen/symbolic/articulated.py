@@ -181,6 +181,13 @@ def inertial_parameters(raw: SX, n: int) -> list:
     return [raw[RAW_PER_JOINT * j + k] for j in range(n) for k in range(len(INERTIAL_PARAMETERS))]
 
 
+def smooth_sign(v):
+    """tanh(v) as 1 - 2 / (e^(2 v) + 1): one exp, about half the instructions of libm's tanh in the compiled
+    loop, where the plant runs six times a substep; within 4e-16 of tanh (absolute), and +-1 in the limits
+    (e^(2 v) overflows to inf: 1)."""
+    return 1 - 2 / (ca.exp(2 * v) + 1)
+
+
 def forward_dynamics_function(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters) -> ca.Function:
     """`forward_dynamics(q, dq, tau, P) -> ddq`: eq 1's rigid part solved for q'' (ABA), F_l and F_c from P.
 
@@ -193,7 +200,7 @@ def forward_dynamics_function(robot: Robot, raw_names: tuple[str, ...], base: Ba
     viscous = [raw[RAW_PER_JOINT * j + len(INERTIAL_PARAMETERS)] for j in range(n)]
     if robot.has_coulomb:
         joint_force = [tau[j] - friction_torque(dq[j], viscous[j], raw[RAW_PER_JOINT * n + j],
-                                                robot.joints[j].friction_velocity_scale, ca.tanh) for j in range(n)]
+                                                robot.joints[j].friction_velocity_scale, smooth_sign) for j in range(n)]
     else:
         joint_force = [tau[j] - viscous[j] * dq[j] for j in range(n)]
     ddq = articulated_body_algorithm(robot, [q[j] for j in range(n)], [dq[j] for j in range(n)], joint_force,
