@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from flexjoint_gen.cli import main
 from flexjoint_gen.runtime import ConfigError, SimulationDiverged, simulate
 from flexjoint_gen.runtime.references import Septic, cosine
-from flexjoint_gen.runtime.step import rk4
+from flexjoint_gen.runtime.step import runge_kutta
 
 STABLE = {"gamma": 0.02, "lambda": 0.05, "kd2": 1.0, "kv2": 3.0, "kv1": 1.0, "kd1": 2.0}  # single link
 STABLE_2R = {"kv1": 5.61, "kv2": 8.2561, "kd1": 0.9522, "kd2": 5.662, "kD": 0.4141, "gamma": 0.0015,
@@ -55,8 +55,8 @@ def test_rk4_conserves_energy_without_torque_and_damping(planar):
     p[[k for k, name in enumerate(pkg.BASE_PARAMETER_NAMES) if name.startswith("FV")]] = 0.0
     x_sym = ca.MX.sym("x", 4 * n)
     par = {"P": ca.DM(p), "K": ca.DM(pkg.STIFFNESS), "Dm": ca.DM(pkg.MOTOR_INERTIA), "Bm": ca.DM.zeros(n)}
-    step = ca.Function("step", [x_sym], [rk4(pkg.functions()["planar_2r_plant"], x_sym, ca.DM.zeros(n), par,
-                                             5e-4, 20)])
+    step = ca.Function("step", [x_sym], [runge_kutta(pkg.functions()["planar_2r_plant"], x_sym, ca.DM.zeros(n),
+                                                     par, 5e-4, 20, "rk4")])
     inertia = pkg.functions()["planar_2r_inertia"]
 
     def energy(x):
@@ -116,8 +116,8 @@ def test_halving_the_internal_step_changes_the_log_by_less_than_1e6(name):
     a = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, progress=False)
     m = default_substeps(pkg, controller_config(pkg).Ts)
     b = simulate(pkg, ref, controller="pd_gravity", t_end=5.0, substeps=4 * m, progress=False)
-    assert_close(b.q, a.q, 1e-6, "q with half the RK4 step")
-    assert_close(b.qm, a.qm, 1e-6, "q_m with half the RK4 step")
+    assert_close(b.q, a.q, 1e-6, "q with a quarter of the step")
+    assert_close(b.qm, a.qm, 1e-6, "q_m with a quarter of the step")
 
 
 @pytest.mark.parametrize("controller", ["adaptive", "known", "pd_gravity"])
