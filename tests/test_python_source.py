@@ -48,7 +48,7 @@ def test_sub_functions_are_printed_once_before_their_callers_and_round_trip():
     x = np.array([0.3, -1.2])
     for name, f in functions.items():
         np.testing.assert_allclose(np.array(built[name](x)), np.array(f(x)), rtol=1e-14)
-    assert "w0 = x[0]" in package.steps[0].body and 'fns["g"].call(' in package.steps[3].body
+    assert "sin(x[0])" in package.steps[0].body and 'fns["g"].call(' in package.steps[3].body
 
 
 def test_a_call_of_an_unknown_derivative_is_refused():

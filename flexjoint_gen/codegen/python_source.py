@@ -1,8 +1,11 @@
 """Stage 4 (codegen): finished SX `casadi.Function`s -> plain Python source that rebuilds them.
 
-`SxSourcePrinter` prints one instruction per line, each temporary named and
+`SxSourcePrinter` prints one operation per line, each temporary named and
 assigned once, so that the generated package is readable, diffable,
 independent of the casadi serialisation format and importable without sympy.
+What only moves data takes no line of its own: an input nonzero is used as
+`<input>[k]`, a call's output as `call<k>[j][nz]`, and the outputs are gathered
+in the `return` (runs of consecutive nonzeros as slices, `*z[3:60]`).
 Table-driven, with one declared place for unsupported operations.
 
 A call of a shared sub-Function (laws/context.py) is printed as a call,
@@ -113,6 +116,45 @@ class _Temporaries:
         self._current[register] = name
         return name
 
+    def bind(self, register: int, text: str) -> None:
+        """The register holds `text` (an input or call-output nonzero): used in place, no line."""
+        self._current[register] = text
+
+
+_INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
+_WIDTH = 116
+
+
+def _items(texts: list[str]) -> list[str]:
+    """Runs of consecutive nonzeros of one list, `a[3], a[4], ..., a[9]`, as one slice `*a[3:10]`."""
+    out, k = [], 0
+    while k < len(texts):
+        m = _INDEXED.match(texts[k])
+        stop = k + 1
+        if m:
+            stem, start = m.group(1), int(m.group(2))
+            while stop < len(texts) and texts[stop] == f"{stem}[{start + stop - k}]":
+                stop += 1
+        if stop - k >= 3:
+            out.append(f"*{m.group(1)}[{start}:{start + stop - k}]")
+        else:
+            out.extend(texts[k:stop])
+        k = stop
+    return out
+
+
+def _wrapped(head: str, items: list[str], tail: str, indent: str) -> list[str]:
+    """`head item, item, ... tail` over as many lines of at most _WIDTH characters as it takes."""
+    lines, line = [], head
+    for k, item in enumerate(items):
+        piece = item + (", " if k + 1 < len(items) else "")
+        if len(line) + len(piece) > _WIDTH and line.strip():
+            lines.append(line.rstrip())
+            line = indent
+        line += piece
+    lines.append(line + tail)
+    return lines
+
 
 class SxSourcePrinter:
     """Prints SX Functions as `def _build_<name>(fns, <inputs>) -> list[SX]` (module docstring).
@@ -176,32 +218,37 @@ class SxSourcePrinter:
                 raise UnsupportedExpression(f"{f.name()}: input {f.name_in(k)} must be a dense column")
         temporaries = _Temporaries()
         instructions = f.instructions_sx() if f.find_functions(0) else None  # only call nodes need it
+        outputs = [["0.0"] * f.nnz_out(k) for k in range(f.n_out())]
         lines = []
         for k in range(f.n_instructions()):
-            lines += self._instruction(f, k, temporaries, instructions)
-        outputs = [self._output(f, k) for k in range(f.n_out())]
+            lines += self._instruction(f, k, temporaries, instructions, outputs)
         builder = f"_build_{f.name()}"
         args = ", ".join([SUB_FUNCTIONS, *f.name_in()])
         header = [f"def {builder}({args}):",
                   f'    """{f.name()}: {f.n_instructions()} SX instructions (generated)."""']
-        declare = [f"    out{k} = [0.0] * {f.nnz_out(k)}" for k in range(f.n_out())]
-        body = "\n".join(header + declare + ["    " + line for line in lines]
-                         + [f"    return [{', '.join(outputs)}]"])
+        returned = ["    return ["]
+        for k in range(f.n_out()):
+            returned += self._output(f, k, outputs[k])
+        body = "\n".join(header + ["    " + line for line in lines] + returned + ["    ]"])
         return FunctionSource(f.name(), builder, tuple(f.name_in()), tuple(f.size1_in(k) for k in range(f.n_in())),
                               tuple(f.name_out()), tuple(f.size_out(k) for k in range(f.n_out())),
                               f.n_instructions(), body, shared, tuple(sorted(g.name() for g in f.find_functions(0))))
 
-    def _instruction(self, f: ca.Function, k: int, t: _Temporaries, instructions) -> list[str]:
+    def _instruction(self, f: ca.Function, k: int, t: _Temporaries, instructions,
+                     outputs: list[list[str]]) -> list[str]:
         op = f.instruction_id(k)
         ins, outs = f.instruction_input(k), f.instruction_output(k)
         if op == ca.OP_INPUT:
-            return [f"{t.assign(outs[0])} = {f.name_in(ins[0])}[{ins[1]}]"]
+            t.bind(outs[0], f"{f.name_in(ins[0])}[{ins[1]}]")
+            return []
         if op == ca.OP_OUTPUT:
-            return [f"out{outs[0]}[{outs[1]}] = {t[ins[0]]}"]
+            outputs[outs[0]][outs[1]] = t[ins[0]]
+            return []
         if op == ca.OP_CONST:
             return [f"{t.assign(outs[0])} = ca.SX({_const(f.instruction_constant(k))})"]
         if op == ca.OP_ASSIGN:
-            return [f"{t.assign(outs[0])} = {t[ins[0]]}"]
+            t.bind(outs[0], t[ins[0]])
+            return []
         if op == ca.OP_CALL:
             return self._call(k, instructions[k].which_function(), ins, outs, t)
         args = [t[i] for i in ins]
@@ -214,30 +261,33 @@ class SxSourcePrinter:
     @staticmethod
     def _call(k: int, g: ca.Function, ins: list[int], outs: list[int], t: _Temporaries) -> list[str]:
         """One call node: the callee's inputs from their nonzeros, then each used output nonzero named."""
-        args, position = [], 0
+        result = f"call{k}"
+        lines = [f'{result} = [y.nonzeros() for y in {SUB_FUNCTIONS}["{g.name()}"].call([']
+        position = 0
         for j in range(g.n_in()):
             s = g.sparsity_in(j)
-            nonzeros = ", ".join(t[i] for i in ins[position:position + s.nnz()])
+            nonzeros = _items([t[i] for i in ins[position:position + s.nnz()]])
             position += s.nnz()
             if s.nnz() == 0:
-                args.append(f"ca.SX({s.size1()}, {s.size2()})")
+                lines.append(f"    ca.SX({s.size1()}, {s.size2()}),")
             elif s.is_dense() and s.size2() == 1:
-                args.append(f"ca.vertcat({nonzeros})")
+                lines += _wrapped("    ca.vertcat(", nonzeros, "),", "        ")
             elif s.is_dense():
-                args.append(f"ca.reshape(ca.vertcat({nonzeros}), {s.size1()}, {s.size2()})")
+                lines += _wrapped("    ca.reshape(ca.vertcat(", nonzeros, f"), {s.size1()}, {s.size2()}),", "        ")
             else:
-                args.append(f"ca.SX({_sparsity(s)}, ca.vertcat({nonzeros}))")
-        result = f"call{k}"
-        lines = [f'{result} = [y.nonzeros() for y in {SUB_FUNCTIONS}["{g.name()}"].call([{", ".join(args)}])]']
+                lines += _wrapped(f"    ca.SX({_sparsity(s)}, ca.vertcat(", nonzeros, ")),", "        ")
+        lines.append("])]")
         position = 0
         for j in range(g.n_out()):
             for nz in range(g.nnz_out(j)):
                 if outs[position] >= 0:  # -1: this output nonzero is not used
-                    lines.append(f"{t.assign(outs[position])} = {result}[{j}][{nz}]")
+                    t.bind(outs[position], f"{result}[{j}][{nz}]")
                 position += 1
         return lines
 
     @staticmethod
-    def _output(f: ca.Function, k: int) -> str:
+    def _output(f: ca.Function, k: int, nonzeros: list[str]) -> list[str]:
         s = f.sparsity_out(k)
-        return f"ca.SX({_sparsity(s)}, ca.vertcat(*out{k}))" if f.nnz_out(k) else f"ca.SX({s.size1()}, {s.size2()})"
+        if not f.nnz_out(k):
+            return [f"        ca.SX({s.size1()}, {s.size2()}),"]
+        return _wrapped(f"        ca.SX({_sparsity(s)}, ca.vertcat(", _items(nonzeros), ")),", "            ")

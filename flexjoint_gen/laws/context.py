@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from .elimination import eliminate
+
 SX = ca.SX
 
 REFERENCE_INPUTS = ("qd", "dqd", "ddqd", "d3qd", "d4qd")
@@ -42,15 +44,16 @@ class LawContext:
     def fn(self, quantity: str, inputs: dict[str, SX], outputs: dict[str, SX],
            options: dict | None = None) -> ca.Function:
         # common-subexpression elimination: sub-Functions are called several times with shared arguments
-        expressions = ca.cse(list(outputs.values()))
+        expressions = eliminate(list(inputs.values()), list(outputs.values()))
         return ca.Function(f"{self.name}_{quantity}", list(inputs.values()), expressions,
                            list(inputs), list(outputs), options or {})
 
-    def shared(self, quantity: str, terms: Callable[[LawContext], Terms]) -> ca.Function:
+    def shared(self, quantity: str, terms: Callable[[LawContext], Terms], expand: bool = False) -> ca.Function:
         """The sub-Function `<robot>_<quantity>` of `terms(ctx)`, built once; `never_inline` unless `inline`
-        (and the quantity is not one of `calls`)."""
+        (and the quantity is not one of `calls`, or it is to `expand`: it shares its work with its callers)."""
         if quantity not in self._shared:
-            options = {} if self.inline and quantity not in self.calls else {"never_inline": True}
+            expanded = self.inline and (expand or quantity not in self.calls)
+            options = {} if expanded else {"never_inline": True}
             self._shared[quantity] = self.fn(quantity, *terms(self), options)
         return self._shared[quantity]
 

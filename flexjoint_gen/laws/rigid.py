@@ -10,7 +10,7 @@ d(YP)/dq'_ref - F_l and YP at rest, with a fraction of the instructions.  Every 
 base parameters P as an input (the description's values are the package's BASE_PARAMETER_VALUES),
 so perturbed arms need no new package.  x = [q, q', q_m, q_m'].
 
-The regressor, the torque Y P, h and G are shared sub-Functions (context.py).
+The regressor, the torque Y P, Y^T s, h and G are shared sub-Functions (context.py).
 """
 
 from __future__ import annotations
@@ -31,6 +31,18 @@ def _torque_terms(ctx: LawContext) -> Terms:
     i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS} | {"P": ctx.vec("P", ctx.r)}
     y = regressor(ctx)(*(i[k] for k in REGRESSOR_INPUTS))
     return i, {"tau": y @ i["P"]}
+
+
+def _regressor_transpose_terms(ctx: LawContext) -> Terms:
+    i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS} | {"s": ctx.vec("s")}
+    y = regressor(ctx)(*(i[k] for k in REGRESSOR_INPUTS))
+    return i, {"Yts": y.T @ i["s"]}
+
+
+def regressor_transpose(ctx: LawContext) -> ca.Function:
+    """Y(q, q', q'_ref, q''_ref)^T s, the r-vector of every adaptation law (shared: the n x r Y stays inside it;
+    expanded into the laws that call it wherever the shared sub-Functions expand, as Y P is)."""
+    return ctx.shared("regressor_transpose", _regressor_transpose_terms, expand=True)
 
 
 def regressor(ctx: LawContext) -> ca.Function:

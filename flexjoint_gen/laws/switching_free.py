@@ -27,7 +27,7 @@ import casadi as ca
 from ..controllers import ControllerSpec
 from ..controllers.switching_free import FILTERS, filter_fields
 from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
-from .rigid import regressor, torque
+from .rigid import regressor, regressor_transpose, torque
 from .sample import Sample, saturate, split
 from .two_stage import link_errors, motor_reference
 
@@ -153,7 +153,8 @@ def singular_perturbation_torque(ctx: LawContext, x: SX, ref: dict[str, SX], p_h
     err = link_errors(q, dq, ref, g["kv1"])
     tau = (torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + th["Dm"] * (err["deta"] + d2)
            + th["Bm"] * (err["eta"] + d1) + g["kD"] * err["s"] + g["kf"] * (d1 - (dqm - dq)))
-    return {"tau": tau, "s": err["s"], "ybar": regressor(ctx)(q, dq, err["eta"], err["deta"]), "qmd": qmd,
+    return {"tau": tau, "s": err["s"], "ybar_s": regressor_transpose(ctx)(q, dq, err["eta"], err["deta"], err["s"]),
+            "qmd": qmd,
             "dqmd": dqmd, "kv1": g["kv1"]}
 
 
@@ -178,7 +179,8 @@ def backstepping_virtual(ctx: LawContext, x: SX, ref: dict[str, SX], p_hat: SX, 
     q, dq, _, _ = split_state(x, ctx.n)
     err = link_errors(q, dq, ref, g["kv1"])
     u = torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + g["k"] * err["s"]
-    return err | {"ybar": regressor(ctx)(q, dq, err["eta"], err["deta"]), "u": u, "delta": kinv_hat * u}
+    ybar_s = regressor_transpose(ctx)(q, dq, err["eta"], err["deta"], err["s"])
+    return err | {"ybar_s": ybar_s, "u": u, "delta": kinv_hat * u}
 
 
 def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict[str, SX], dm: SX, bm: SX,
@@ -199,7 +201,7 @@ def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict
     deta_m = virtual["deta"] + dvc - g["kv2"] * (dqm - dq - vc)
     r = dqm - eta_m
     tau = bm * dqm + dm * deta_m + est["Km_hat"] * dc - g["kr"] * r
-    rates = {"P_hat": g["Gamma_P"] * (virtual["ybar"].T @ s), "Kinv_hat": g["Gamma_Kinv"] * u * s,
+    rates = {"P_hat": g["Gamma_P"] * virtual["ybar_s"], "Kinv_hat": g["Gamma_Kinv"] * u * s,
              "Km_hat": -g["Gamma_K"] * dc * r}
     return {"tau": tau, "dvc": dvc, "z": zm, "r": r, "rates": rates, "chi": dc - delta}
 
@@ -227,7 +229,7 @@ def singular_perturbation_step(ctx: LawContext, controller: ControllerSpec) -> c
     ident = identification(ctx, z, x, tau, th, th["sp_filter_bandwidth"])
     mask = th["adapt_mask"]
     lam_p = th["sp_adaptation"] * th["P_scale"] ** 2 / ca.mmax(th["tau_ref"])
-    rate_p = mask[:r] * (lam_p * (law["ybar"].T @ law["s"]) + th["sp_composite"] * ident["P_rate"])
+    rate_p = mask[:r] * (lam_p * law["ybar_s"] + th["sp_composite"] * ident["P_rate"])
     rate_k = mask[r:] * th["sp_stiffness_adaptation"] * _stiffness_composite(ident["w"], ident["y"], z["K_hat"], th)
     box = boxes(th, th["sp_box"])
     z_next = ca.vertcat(projected_euler(z["P_hat"], rate_p, box["P"], th["Ts"]),

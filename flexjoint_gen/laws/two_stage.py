@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
-from .rigid import regressor, torque
+from .rigid import regressor_transpose, torque
 
 # ------------------------------------------------------------- eq 34
 
@@ -38,7 +38,7 @@ def motor_reference(ctx: LawContext) -> ca.Function:
 
 @dataclass
 class Signals:
-    """The error signals of eqs 7-14 and Ybar of eq 37."""
+    """The error signals of eqs 7-14 and the products of Ybar of eq 37 that the laws use."""
 
     q: SX
     dq: SX
@@ -48,7 +48,7 @@ class Signals:
     sm: SX
     deta_m: SX  # eta_m' = q_md'' + k_v2 e_m'
     ddqmd: SX
-    ybar: SX
+    ybar_s: SX  # Ybar^T s (one call of the shared Y^T s: the n x r Ybar never reaches a law)
     ybar_p: SX  # Ybar P^ (one call of the shared torque, not Ybar @ P^ in every law)
     qmd: SX  # q_md^ of eq 34 (q_md of eq 4 with the true values)
 
@@ -65,8 +65,8 @@ def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, k
     em, dem = qmd - qm, dqmd - dqm
     err = link_errors(q, dq, ref, kv1)
     eta, deta = err["eta"], err["deta"]
-    ybar, ybar_p = regressor(ctx)(q, dq, eta, deta), torque(ctx)(q, dq, eta, deta, p)
-    return Signals(q, dq, qm, dqm, err["s"], dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar, ybar_p, qmd)
+    ybar_s, ybar_p = regressor_transpose(ctx)(q, dq, eta, deta, err["s"]), torque(ctx)(q, dq, eta, deta, p)
+    return Signals(q, dq, qm, dqm, err["s"], dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar_s, ybar_p, qmd)
 
 
 def stage1_torque(sig: Signals, xi: SX, kl: SX, km: SX, dm: SX, bm: SX, kd1: SX, kd2: SX,
@@ -89,7 +89,7 @@ def stage2_torque(sig: Signals, dm: SX, bm: SX, kd: SX, mu_min: SX, mu_max: SX) 
 def extended_regressor_term(sig: Signals, xi: SX) -> SX:
     """Y_E^T s_a of eqs 38-39: the stage-1 adaptation rate of [P^; K_l^; K_m^] before the gain Gamma."""
     spring = (sig.q - sig.qm) + xi
-    return ca.vertcat(sig.ybar.T @ sig.s, spring * sig.s, -spring * sig.sm)
+    return ca.vertcat(sig.ybar_s, spring * sig.s, -spring * sig.sm)
 
 
 def _stage1_inputs(ctx: LawContext) -> dict[str, SX]:
@@ -136,7 +136,7 @@ def stage2_adaptation(ctx: LawContext) -> ca.Function:
     """Eq 41: P^' = Lambda Ybar^T s (K_l^, K_m^ frozen in stage 2)."""
     i = _stage2_inputs(ctx) | {"Lambda": ctx.vec("Lambda", ctx.r)}
     sig = _estimated_signals(ctx, i)
-    return ctx.fn("stage2_adaptation", i, {"dP_hat": i["Lambda"] * (sig.ybar.T @ sig.s)})
+    return ctx.fn("stage2_adaptation", i, {"dP_hat": i["Lambda"] * sig.ybar_s})
 
 
 def known_control(ctx: LawContext) -> ca.Function:

@@ -69,11 +69,16 @@ def find_base_parameters(raw_names: tuple[str, ...], raw_values: np.ndarray, n: 
     p = len(raw_names)
     count = 3 * p // n + 20
     stacked = evaluate(*random_states(n, count, np.random.default_rng(SAMPLE_SEED))).reshape(count * n, p)
-    r = np.linalg.qr(stacked, mode="r")
-    diag = np.abs(np.diag(r))
-    independent = [c for c in range(p) if diag[c] > RANK_TOLERANCE * diag.max()]
+    threshold = RANK_TOLERANCE * float(np.sqrt(np.einsum("ij,ij->j", stacked, stacked)).max())
+    for _ in range(4):  # until the basis holds exactly the independent columns: |R_cc| > RANK_TOLERANCE max |R_jj|
+        r = _triangular_factor(stacked, threshold)
+        diag = np.abs(np.diag(r))
+        if threshold == RANK_TOLERANCE * diag.max():
+            break
+        threshold = RANK_TOLERANCE * diag.max()
+    independent = [c for c in range(p) if diag[c] > threshold]
     dependent = [c for c in range(p) if c not in independent]
-    beta = np.linalg.lstsq(stacked[:, independent], stacked[:, dependent], rcond=None)[0]
+    beta = _back_substitution(r[np.ix_(independent, independent)], r[np.ix_(independent, dependent)])
     beta = np.array([[_round(b) for b in row] for row in beta]).reshape(len(independent), len(dependent))
     grouping = np.zeros((len(independent), p))
     for row, c in enumerate(independent):
@@ -82,6 +87,36 @@ def find_base_parameters(raw_names: tuple[str, ...], raw_values: np.ndarray, n: 
     names = tuple(raw_names[c] + ("R" if np.any(beta[row] != 0) else "")
                   for row, c in enumerate(independent))
     return BaseParameters(names, tuple(independent), grouping, grouping @ raw_values)
+
+
+def _triangular_factor(a: np.ndarray, threshold: float) -> np.ndarray:
+    """R of a = Q R (no pivoting, columns in order) by Gram-Schmidt with one re-orthogonalisation, over the
+    columns with |R_cc| > threshold only: a column below it depends on the earlier ones and joins no basis.
+
+    Written with einsum, not LAPACK: the matrix is small (a few hundred rows), and OpenBLAS's threads
+    can take a second to answer a call of its QR on a loaded machine.
+    """
+    rows, p = a.shape
+    basis = np.zeros((rows, p))
+    r = np.zeros((p, p))
+    for c in range(p):
+        v = a[:, c].copy()
+        for _ in range(2):
+            h = np.einsum("ij,i->j", basis[:, :c], v)
+            v -= np.einsum("ij,j->i", basis[:, :c], h)
+            r[:c, c] += h
+        r[c, c] = float(np.sqrt(np.einsum("i,i->", v, v)))
+        if r[c, c] > threshold:
+            basis[:, c] = v / r[c, c]
+    return r
+
+
+def _back_substitution(u: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with u x = b for an upper triangular u (the grouping beta: Y_dep = Y_ind beta)."""
+    x = np.zeros(b.shape)
+    for i in range(u.shape[0] - 1, -1, -1):
+        x[i] = (b[i] - np.einsum("j,jk->k", u[i, i + 1:], x[i + 1:])) / u[i, i]
+    return x
 
 
 def _round(x: float) -> float:

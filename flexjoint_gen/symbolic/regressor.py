@@ -25,6 +25,7 @@ from ..description.friction import COULOMB_PARAMETER, coulomb_shape
 from ..errors import DescriptionError
 from .base_parameters import BaseParameters, Evaluate, find_base_parameters, numeric_regressor
 from .kinematics import Intermediates, JointSymbols
+from .to_casadi import SxColumns, sx_columns
 from .newton_euler import FRICTION_PARAMETER, INERTIAL_PARAMETERS, inertial_parameter_values
 
 
@@ -39,6 +40,7 @@ class RegressorModel:
     raw_columns: list[list[sp.Expr]]  # raw_columns[c][k]: row k of raw column c
     raw_values: np.ndarray
     base: BaseParameters
+    raw_sx: SxColumns | None = None  # the raw columns as SX (what the generator's Functions are built from)
 
     @property
     def n_joints(self) -> int:
@@ -59,9 +61,9 @@ def regressor_model(robot: Robot, symbols: JointSymbols, names: Intermediates, t
     raw_names = tuple(raw_names[c] for c in kept)
     raw_columns = [raw_columns[c] for c in kept]
     raw_values = raw_values[kept]
-    base = find_base_parameters(raw_names, raw_values, robot.n_joints,
-                                numeric_regressor(symbols, names.definitions, raw_columns))
-    return RegressorModel(robot, symbols, names.definitions, raw_names, raw_columns, raw_values, base)
+    raw_sx = sx_columns(symbols, names.definitions, raw_columns)  # evaluated in CasADi: no SymPy printing
+    base = find_base_parameters(raw_names, raw_values, robot.n_joints, raw_sx.evaluate)
+    return RegressorModel(robot, symbols, names.definitions, raw_names, raw_columns, raw_values, base, raw_sx)
 
 
 def _raw_columns(robot: Robot, symbols: JointSymbols, torques) -> tuple[list[str], list[list[sp.Expr]], np.ndarray]:

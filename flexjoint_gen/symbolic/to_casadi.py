@@ -7,10 +7,17 @@ Newton-Euler recursion becomes one shared SX node, so the graph stays a DAG.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import casadi as ca
+import numpy as np
 import sympy as sp
 
-from .regressor import RegressorModel
+from .kinematics import JointSymbols
+
+if TYPE_CHECKING:
+    from .regressor import RegressorModel
 
 
 class UnsupportedExpression(TypeError):
@@ -68,20 +75,48 @@ def _balanced(op, items: list[ca.SX]) -> ca.SX:
     return items[0]
 
 
-def regressor_function(model: RegressorModel) -> ca.Function:
-    """Y over the base parameters as an SX Function (q, dq, dq_ref, ddq_ref) -> Y."""
-    n = model.n_joints
-    args = {k: ca.SX.sym(k, n) for k in ("q", "dq", "dq_ref", "ddq_ref")}
+REGRESSOR_ARGUMENTS = ("q", "dq", "dq_ref", "ddq_ref")
+
+
+@dataclass(frozen=True)
+class SxColumns:
+    """Columns of the SymPy regressor as one SX matrix over the symbols `inputs` (q, dq, dq_ref, ddq_ref)."""
+
+    inputs: tuple[ca.SX, ...]
+    matrix: ca.SX  # n x len(columns)
+
+    def function(self, name: str, columns: list[int] | None = None) -> ca.Function:
+        y = self.matrix if columns is None else self.matrix[:, columns]
+        return ca.Function(name, list(self.inputs), [y], list(REGRESSOR_ARGUMENTS), ["Y"])
+
+    def evaluate(self, q: np.ndarray, dq: np.ndarray, dq_ref: np.ndarray, ddq_ref: np.ndarray) -> np.ndarray:
+        """The columns at N states (rows of the (N, n) arrays) as an (N, n, len(columns)) array."""
+        count, (n, p) = q.shape[0], self.matrix.shape
+        mapped = self.function("columns").map(count)
+        y = np.array(mapped(q.T, dq.T, dq_ref.T, ddq_ref.T))  # n x (count p), state k in columns k p .. k p + p
+        return y.reshape(n, count, p).transpose(1, 0, 2)
+
+
+def sx_columns(symbols: JointSymbols, definitions: list[tuple[sp.Symbol, sp.Expr]],
+               columns: list[list[sp.Expr]]) -> SxColumns:
+    """The SymPy columns (each a list of n entries over the named `definitions`) as SX, each definition one node."""
+    n = len(symbols.q)
+    args = tuple(ca.SX.sym(k, n) for k in REGRESSOR_ARGUMENTS)
     env = {}
-    for group, syms in zip(args.values(), (model.symbols.q, model.symbols.dq, model.symbols.dq_ref,
-                                           model.symbols.ddq_ref)):
+    for group, syms in zip(args, (symbols.q, symbols.dq, symbols.dq_ref, symbols.ddq_ref)):
         env.update({s: group[i] for i, s in enumerate(syms)})
     printer = CasadiPrinter(env)
-    for symbol, expr in model.definitions:
+    for symbol, expr in definitions:
         printer.define(symbol, expr)
-    cols = model.base_columns()
-    y = ca.SX.zeros(n, len(cols))
-    for c, col in enumerate(cols):
+    y = ca.SX.zeros(n, len(columns))
+    for c, col in enumerate(columns):
         for k in range(n):
             y[k, c] = printer.convert(col[k])
-    return ca.Function("regressor", list(args.values()), [y], list(args), ["Y"])
+    return SxColumns(args, y)
+
+
+def regressor_function(model: RegressorModel) -> ca.Function:
+    """Y over the base parameters as an SX Function (q, dq, dq_ref, ddq_ref) -> Y."""
+    if model.raw_sx is not None:  # the raw columns' SX, converted once for the base-parameter search
+        return model.raw_sx.function("regressor", list(model.base.independent))
+    return sx_columns(model.symbols, model.definitions, model.base_columns()).function("regressor")

@@ -54,1922 +54,1628 @@ tanh = partial(ca.SX.unary, ca.OP_TANH)
 
 def _build_single_link_inertia(fns, q, P):
     """single_link_inertia: 2 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = P[0]
-    out0[0] = w0
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(P[0])),
+    ]
 
 
 def _build_single_link_bias(fns, q, dq, P):
     """single_link_bias: 8 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = P[1]
-    w1 = ca.SX(-9.8)
-    w2 = q[0]
-    w3 = sin(w2)
-    w4 = mul(w1, w3)
-    w5 = mul(w0, w4)
-    w6 = neg(w5)
-    out0[0] = w6
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+    w0 = ca.SX(-9.8)
+    w1 = sin(q[0])
+    w2 = mul(w0, w1)
+    w3 = mul(P[1], w2)
+    w4 = neg(w3)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
+    ]
 
 
 def _build_single_link_coriolis(fns, q, dq, P):
     """single_link_coriolis: 9 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = q[0]
-    w1 = dq[0]
-    w2 = P[0]
-    w3 = P[1]
-    w4 = P[2]
-    w5 = ca.SX(0.0)
-    w6 = ca.SX(0.5)
-    call7 = [y.nonzeros() for y in fns["fwd1_single_link_bias"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2, w3, w4), ca.SX(1, 1), ca.vertcat(w5), ca.vertcat(w6), ca.vertcat(w5, w5, w5)])]
-    w7 = call7[0][0]
-    out0[0] = w7
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+    w0 = ca.SX(0.0)
+    w1 = ca.SX(0.5)
+    call7 = [y.nonzeros() for y in fns["fwd1_single_link_bias"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(dq[0]),
+        ca.vertcat(*P[0:3]),
+        ca.SX(1, 1),
+        ca.vertcat(w0),
+        ca.vertcat(w1),
+        ca.vertcat(w0, w0, w0),
+    ])]
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call7[0][0])),
+    ]
 
 
 def _build_single_link_gravity(fns, q, P):
     """single_link_gravity: 8 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = P[1]
-    w1 = ca.SX(-9.8)
-    w2 = q[0]
-    w3 = sin(w2)
-    w4 = mul(w1, w3)
-    w5 = mul(w0, w4)
-    w6 = neg(w5)
-    out0[0] = w6
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+    w0 = ca.SX(-9.8)
+    w1 = sin(q[0])
+    w2 = mul(w0, w1)
+    w3 = mul(P[1], w2)
+    w4 = neg(w3)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
+    ]
 
 
 def _build_single_link_regressor(fns, q, dq, dq_ref, ddq_ref):
     """single_link_regressor: 9 SX instructions (generated)."""
-    out0 = [0.0] * 3
-    w0 = ddq_ref[0]
-    out0[0] = w0
-    w1 = ca.SX(9.8)
-    w2 = q[0]
-    w3 = sin(w2)
-    w4 = mul(w1, w3)
-    out0[1] = w4
-    w5 = dq_ref[0]
-    out0[2] = w5
-    return [ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(*out0))]
+    w0 = ca.SX(9.8)
+    w1 = sin(q[0])
+    w2 = mul(w0, w1)
+    return [
+        ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(ddq_ref[0], w2, dq_ref[0])),
+    ]
 
 
 def _build_single_link_plant(fns, x, tau, P, K, Dm, Bm):
     """single_link_plant: 29 SX instructions (generated)."""
-    out0 = [0.0] * 4
-    w0 = x[1]
-    out0[0] = w0
-    w1 = P[1]
-    w2 = ca.SX(-9.8)
-    w3 = x[0]
-    w4 = sin(w3)
-    w5 = mul(w2, w4)
-    w6 = mul(w1, w5)
-    w7 = K[0]
-    w8 = x[2]
-    w9 = sub(w3, w8)
-    w10 = mul(w7, w9)
-    w11 = P[2]
-    w12 = mul(w11, w0)
-    w13 = add(w10, w12)
-    w14 = sub(w6, w13)
-    w15 = P[0]
-    w16 = div(w14, w15)
-    out0[1] = w16
-    w17 = x[3]
-    out0[2] = w17
-    w18 = tau[0]
-    w19 = Bm[0]
-    w20 = mul(w19, w17)
-    w21 = sub(w18, w20)
-    w22 = add(w21, w10)
-    w23 = Dm[0]
-    w24 = div(w22, w23)
-    out0[3] = w24
-    return [ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(*out0))]
+    w0 = ca.SX(-9.8)
+    w1 = sin(x[0])
+    w2 = mul(w0, w1)
+    w3 = mul(P[1], w2)
+    w4 = sub(x[0], x[2])
+    w5 = mul(K[0], w4)
+    w6 = mul(P[2], x[1])
+    w7 = add(w5, w6)
+    w8 = sub(w3, w7)
+    w9 = div(w8, P[0])
+    w10 = mul(Bm[0], x[3])
+    w11 = sub(tau[0], w10)
+    w12 = add(w11, w5)
+    w13 = div(w12, Dm[0])
+    return [
+        ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(x[1], w9, x[3], w13)),
+    ]
 
 
 def _build_single_link_torque(fns, q, dq, dq_ref, ddq_ref, P):
     """single_link_torque: 14 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    w0 = q[0]
-    w1 = dq[0]
-    w2 = dq_ref[0]
-    w3 = ddq_ref[0]
-    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3)])]
-    w4 = call4[0][0]
-    w5 = call4[0][1]
-    w6 = call4[0][2]
-    w7 = P[0]
-    w8 = mul(w4, w7)
-    w9 = P[1]
-    w10 = mul(w5, w9)
-    w11 = add(w8, w10)
-    w12 = P[2]
-    w13 = mul(w6, w12)
-    w14 = add(w11, w13)
-    out0[0] = w14
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0))]
+    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(dq[0]),
+        ca.vertcat(dq_ref[0]),
+        ca.vertcat(ddq_ref[0]),
+    ])]
+    w0 = mul(call4[0][0], P[0])
+    w1 = mul(call4[0][1], P[1])
+    w2 = add(w0, w1)
+    w3 = mul(call4[0][2], P[2])
+    w4 = add(w2, w3)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
+    ]
 
 
 def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat):
     """single_link_motor_reference: 22 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 1
-    out2 = [0.0] * 1
-    w0 = qd[0]
-    w1 = dqd[0]
-    w2 = ddqd[0]
-    w3 = P_hat[0]
-    w4 = P_hat[1]
-    w5 = P_hat[2]
-    call6 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3, w4, w5)])]
-    w6 = call6[0][0]
-    w7 = Kl_hat[0]
-    w8 = div(w6, w7)
-    w9 = add(w8, w0)
-    out0[0] = w9
-    w10 = d3qd[0]
-    w11 = ca.SX(0.0)
-    call13 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w10), ca.vertcat(w11, w11, w11)])]
-    w12 = call13[0][0]
-    w13 = div(w12, w7)
-    w14 = add(w13, w1)
-    out1[0] = w14
-    w15 = d4qd[0]
-    call18 = [y.nonzeros() for y in fns["fwd1_fwd1_single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3, w4, w5), ca.SX(1, 1), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w10), ca.vertcat(w11, w11, w11), ca.SX(1, 1), ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w10), ca.vertcat(w11, w11, w11), ca.SX(1, 1), ca.vertcat(w2), ca.vertcat(w10), ca.vertcat(w10), ca.vertcat(w15), ca.vertcat(w11, w11, w11)])]
-    w16 = call18[0][0]
-    w17 = div(w16, w7)
-    w18 = add(w17, w2)
-    out2[0] = w18
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2))]
+    call6 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(*P_hat[0:3]),
+    ])]
+    w0 = div(call6[0][0], Kl_hat[0])
+    w1 = add(w0, qd[0])
+    w2 = ca.SX(0.0)
+    call13 = [y.nonzeros() for y in fns["fwd1_single_link_torque"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(*P_hat[0:3]),
+        ca.SX(1, 1),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(w2, w2, w2),
+    ])]
+    w3 = div(call13[0][0], Kl_hat[0])
+    w4 = add(w3, dqd[0])
+    call18 = [y.nonzeros() for y in fns["fwd1_fwd1_single_link_torque"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(*P_hat[0:3]),
+        ca.SX(1, 1),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(w2, w2, w2),
+        ca.SX(1, 1),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(w2, w2, w2),
+        ca.SX(1, 1),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(d4qd[0]),
+        ca.vertcat(w2, w2, w2),
+    ])]
+    w5 = div(call18[0][0], Kl_hat[0])
+    w6 = add(w5, ddqd[0])
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w1)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w6)),
+    ]
 
 
 def _build_single_link_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2):
     """single_link_stage1_control: 63 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 1
-    out2 = [0.0] * 1
-    w0 = Dm[0]
-    w1 = qd[0]
-    w2 = dqd[0]
-    w3 = ddqd[0]
-    w4 = d3qd[0]
-    w5 = d4qd[0]
-    w6 = P_hat[0]
-    w7 = P_hat[1]
-    w8 = P_hat[2]
-    w9 = Kl_hat[0]
-    call10 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3), ca.vertcat(w4), ca.vertcat(w5), ca.vertcat(w6, w7, w8), ca.vertcat(w9)])]
-    w10 = call10[0][0]
-    w11 = call10[1][0]
-    w12 = call10[2][0]
-    w13 = kv2[0]
-    w14 = x[3]
-    w15 = sub(w11, w14)
-    w16 = mul(w13, w15)
-    w17 = add(w12, w16)
-    w18 = mul(w0, w17)
-    w19 = Bm[0]
-    w20 = mul(w19, w14)
-    w21 = add(w18, w20)
-    w22 = Km_hat[0]
-    w23 = x[2]
-    w24 = x[0]
-    w25 = sub(w23, w24)
-    w26 = xi[0]
-    w27 = sub(w25, w26)
-    w28 = mul(w22, w27)
-    w29 = add(w21, w28)
-    w30 = kd2[0]
-    w31 = sub(w10, w23)
-    w32 = mul(w13, w31)
-    w33 = add(w15, w32)
-    w34 = mul(w30, w33)
-    w35 = add(w29, w34)
-    w36 = x[1]
-    w37 = sub(w2, w36)
-    w38 = kv1[0]
-    w39 = sub(w1, w24)
-    w40 = mul(w38, w39)
-    w41 = add(w37, w40)
-    w42 = add(w2, w40)
-    w43 = mul(w38, w37)
-    w44 = add(w3, w43)
-    call43 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w24), ca.vertcat(w36), ca.vertcat(w42), ca.vertcat(w44), ca.vertcat(w6, w7, w8)])]
-    w45 = call43[0][0]
-    w46 = sub(w24, w23)
-    w47 = add(w46, w26)
-    w48 = mul(w9, w47)
-    w49 = add(w45, w48)
-    w50 = kd1[0]
-    w51 = mul(w50, w41)
-    w52 = add(w49, w51)
-    w53 = mul(w41, w52)
-    w54 = mul(w33, w53)
-    w55 = sq(w33)
-    w56 = fabs(w53)
-    w57 = ca.SX(math.inf)
-    w58 = div(w56, w57)
-    w59 = fmax(w55, w58)
-    w60 = div(w54, w59)
-    w61 = add(w35, w60)
-    out0[0] = w61
-    out1[0] = w41
-    out2[0] = w33
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2))]
+    call10 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(d4qd[0]),
+        ca.vertcat(*P_hat[0:3]),
+        ca.vertcat(Kl_hat[0]),
+    ])]
+    w0 = sub(call10[1][0], x[3])
+    w1 = mul(kv2[0], w0)
+    w2 = add(call10[2][0], w1)
+    w3 = mul(Dm[0], w2)
+    w4 = mul(Bm[0], x[3])
+    w5 = add(w3, w4)
+    w6 = sub(x[2], x[0])
+    w7 = sub(w6, xi[0])
+    w8 = mul(Km_hat[0], w7)
+    w9 = add(w5, w8)
+    w10 = sub(call10[0][0], x[2])
+    w11 = mul(kv2[0], w10)
+    w12 = add(w0, w11)
+    w13 = mul(kd2[0], w12)
+    w14 = add(w9, w13)
+    w15 = sub(dqd[0], x[1])
+    w16 = sub(qd[0], x[0])
+    w17 = mul(kv1[0], w16)
+    w18 = add(w15, w17)
+    w19 = add(dqd[0], w17)
+    w20 = mul(kv1[0], w15)
+    w21 = add(ddqd[0], w20)
+    call43 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(x[0]),
+        ca.vertcat(x[1]),
+        ca.vertcat(w19),
+        ca.vertcat(w21),
+        ca.vertcat(*P_hat[0:3]),
+    ])]
+    w22 = sub(x[0], x[2])
+    w23 = add(w22, xi[0])
+    w24 = mul(Kl_hat[0], w23)
+    w25 = add(call43[0][0], w24)
+    w26 = mul(kd1[0], w18)
+    w27 = add(w25, w26)
+    w28 = mul(w18, w27)
+    w29 = mul(w12, w28)
+    w30 = sq(w12)
+    w31 = fabs(w28)
+    w32 = ca.SX(math.inf)
+    w33 = div(w31, w32)
+    w34 = fmax(w30, w33)
+    w35 = div(w29, w34)
+    w36 = add(w14, w35)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w36)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w18)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w12)),
+    ]
+
+
+def _build_single_link_regressor_transpose(fns, q, dq, dq_ref, ddq_ref, s):
+    """single_link_regressor_transpose: 12 SX instructions (generated)."""
+    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(dq[0]),
+        ca.vertcat(dq_ref[0]),
+        ca.vertcat(ddq_ref[0]),
+    ])]
+    w0 = mul(call4[0][0], s[0])
+    w1 = mul(call4[0][1], s[0])
+    w2 = mul(call4[0][2], s[0])
+    return [
+        ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(w0, w1, w2)),
+    ]
 
 
 def _build_single_link_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2, Gamma):
-    """single_link_stage1_adaptation: 52 SX instructions (generated)."""
-    out0 = [0.0] * 5
-    w0 = Gamma[0]
-    w1 = x[0]
-    w2 = x[1]
-    w3 = dqd[0]
-    w4 = kv1[0]
-    w5 = qd[0]
-    w6 = sub(w5, w1)
-    w7 = mul(w4, w6)
-    w8 = add(w3, w7)
-    w9 = ddqd[0]
-    w10 = sub(w3, w2)
-    w11 = mul(w4, w10)
-    w12 = add(w9, w11)
-    call13 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w8), ca.vertcat(w12)])]
-    w13 = call13[0][0]
-    w14 = call13[0][1]
-    w15 = call13[0][2]
-    w16 = add(w10, w7)
-    w17 = mul(w13, w16)
-    w18 = mul(w0, w17)
-    out0[0] = w18
-    w19 = Gamma[1]
-    w20 = mul(w14, w16)
-    w21 = mul(w19, w20)
-    out0[1] = w21
-    w22 = Gamma[2]
-    w23 = mul(w15, w16)
-    w24 = mul(w22, w23)
-    out0[2] = w24
-    w25 = Gamma[3]
-    w26 = x[2]
-    w27 = sub(w1, w26)
-    w28 = xi[0]
-    w29 = add(w27, w28)
-    w30 = mul(w29, w16)
-    w31 = mul(w25, w30)
-    out0[3] = w31
-    w32 = Gamma[4]
-    w33 = d3qd[0]
-    w34 = d4qd[0]
-    w35 = P_hat[0]
-    w36 = P_hat[1]
-    w37 = P_hat[2]
-    w38 = Kl_hat[0]
-    call41 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w5), ca.vertcat(w3), ca.vertcat(w9), ca.vertcat(w33), ca.vertcat(w34), ca.vertcat(w35, w36, w37), ca.vertcat(w38)])]
-    w39 = call41[0][0]
-    w40 = call41[1][0]
-    w41 = x[3]
-    w42 = sub(w40, w41)
-    w43 = kv2[0]
-    w44 = sub(w39, w26)
-    w45 = mul(w43, w44)
-    w46 = add(w42, w45)
-    w47 = mul(w29, w46)
-    w48 = mul(w32, w47)
-    w49 = neg(w48)
-    out0[4] = w49
-    return [ca.SX(ca.Sparsity(5, 1, [0, 5], [0, 1, 2, 3, 4]), ca.vertcat(*out0))]
+    """single_link_stage1_adaptation: 49 SX instructions (generated)."""
+    w0 = sub(qd[0], x[0])
+    w1 = mul(kv1[0], w0)
+    w2 = add(dqd[0], w1)
+    w3 = sub(dqd[0], x[1])
+    w4 = mul(kv1[0], w3)
+    w5 = add(ddqd[0], w4)
+    w6 = add(w3, w1)
+    call14 = [y.nonzeros() for y in fns["single_link_regressor_transpose"].call([
+        ca.vertcat(x[0]),
+        ca.vertcat(x[1]),
+        ca.vertcat(w2),
+        ca.vertcat(w5),
+        ca.vertcat(w6),
+    ])]
+    w7 = mul(Gamma[0], call14[0][0])
+    w8 = mul(Gamma[1], call14[0][1])
+    w9 = mul(Gamma[2], call14[0][2])
+    w10 = sub(x[0], x[2])
+    w11 = add(w10, xi[0])
+    w12 = mul(w11, w6)
+    w13 = mul(Gamma[3], w12)
+    call38 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(d4qd[0]),
+        ca.vertcat(*P_hat[0:3]),
+        ca.vertcat(Kl_hat[0]),
+    ])]
+    w14 = sub(call38[1][0], x[3])
+    w15 = sub(call38[0][0], x[2])
+    w16 = mul(kv2[0], w15)
+    w17 = add(w14, w16)
+    w18 = mul(w11, w17)
+    w19 = mul(Gamma[4], w18)
+    w20 = neg(w19)
+    return [
+        ca.SX(ca.Sparsity(5, 1, [0, 5], [0, 1, 2, 3, 4]), ca.vertcat(w7, w8, w9, w13, w20)),
+    ]
 
 
 def _build_single_link_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max):
     """single_link_stage2_control: 51 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 1
-    out2 = [0.0] * 1
-    w0 = x[0]
-    w1 = x[1]
-    w2 = dqd[0]
-    w3 = kv1[0]
-    w4 = qd[0]
-    w5 = sub(w4, w0)
-    w6 = mul(w3, w5)
-    w7 = add(w2, w6)
-    w8 = ddqd[0]
-    w9 = sub(w2, w1)
-    w10 = mul(w3, w9)
-    w11 = add(w8, w10)
-    w12 = P_hat[0]
-    w13 = P_hat[1]
-    w14 = P_hat[2]
-    call15 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w7), ca.vertcat(w11), ca.vertcat(w12, w13, w14)])]
-    w15 = call15[0][0]
-    w16 = Dm[0]
-    w17 = d3qd[0]
-    w18 = d4qd[0]
-    w19 = Kl_hat[0]
-    call20 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w4), ca.vertcat(w2), ca.vertcat(w8), ca.vertcat(w17), ca.vertcat(w18), ca.vertcat(w12, w13, w14), ca.vertcat(w19)])]
-    w20 = call20[0][0]
-    w21 = call20[1][0]
-    w22 = call20[2][0]
-    w23 = mul(w16, w22)
-    w24 = add(w15, w23)
-    w25 = Bm[0]
-    w26 = x[3]
-    w27 = mul(w25, w26)
-    w28 = add(w24, w27)
-    w29 = kD[0]
-    w30 = add(w9, w6)
-    w31 = mul(w29, w30)
-    w32 = add(w28, w31)
-    w33 = ca.SX(0.5)
-    w34 = mul(w33, w16)
-    w35 = sign(w30)
-    w36 = mu_min[0]
-    w37 = mu_max[0]
-    w38 = sub(w36, w37)
-    w39 = mul(w35, w38)
-    w40 = add(w39, w36)
-    w41 = add(w40, w37)
-    w42 = mul(w34, w41)
-    w43 = sub(w32, w42)
-    out0[0] = w43
-    out1[0] = w30
-    w44 = sub(w21, w26)
-    w45 = kv2[0]
-    w46 = x[2]
-    w47 = sub(w20, w46)
-    w48 = mul(w45, w47)
-    w49 = add(w44, w48)
-    out2[0] = w49
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2))]
+    w0 = sub(qd[0], x[0])
+    w1 = mul(kv1[0], w0)
+    w2 = add(dqd[0], w1)
+    w3 = sub(dqd[0], x[1])
+    w4 = mul(kv1[0], w3)
+    w5 = add(ddqd[0], w4)
+    call15 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(x[0]),
+        ca.vertcat(x[1]),
+        ca.vertcat(w2),
+        ca.vertcat(w5),
+        ca.vertcat(*P_hat[0:3]),
+    ])]
+    call20 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(d4qd[0]),
+        ca.vertcat(*P_hat[0:3]),
+        ca.vertcat(Kl_hat[0]),
+    ])]
+    w6 = mul(Dm[0], call20[2][0])
+    w7 = add(call15[0][0], w6)
+    w8 = mul(Bm[0], x[3])
+    w9 = add(w7, w8)
+    w10 = add(w3, w1)
+    w11 = mul(kD[0], w10)
+    w12 = add(w9, w11)
+    w13 = ca.SX(0.5)
+    w14 = mul(w13, Dm[0])
+    w15 = sign(w10)
+    w16 = sub(mu_min[0], mu_max[0])
+    w17 = mul(w15, w16)
+    w18 = add(w17, mu_min[0])
+    w19 = add(w18, mu_max[0])
+    w20 = mul(w14, w19)
+    w21 = sub(w12, w20)
+    w22 = sub(call20[1][0], x[3])
+    w23 = sub(call20[0][0], x[2])
+    w24 = mul(kv2[0], w23)
+    w25 = add(w22, w24)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w21)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w10)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w25)),
+    ]
 
 
 def _build_single_link_stage2_adaptation(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max, Lambda):
-    """single_link_stage2_adaptation: 26 SX instructions (generated)."""
-    out0 = [0.0] * 3
-    w0 = Lambda[0]
-    w1 = x[0]
-    w2 = x[1]
-    w3 = dqd[0]
-    w4 = kv1[0]
-    w5 = qd[0]
-    w6 = sub(w5, w1)
-    w7 = mul(w4, w6)
-    w8 = add(w3, w7)
-    w9 = ddqd[0]
-    w10 = sub(w3, w2)
-    w11 = mul(w4, w10)
-    w12 = add(w9, w11)
-    call13 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w8), ca.vertcat(w12)])]
-    w13 = call13[0][0]
-    w14 = call13[0][1]
-    w15 = call13[0][2]
-    w16 = add(w10, w7)
-    w17 = mul(w13, w16)
-    w18 = mul(w0, w17)
-    out0[0] = w18
-    w19 = Lambda[1]
-    w20 = mul(w14, w16)
-    w21 = mul(w19, w20)
-    out0[1] = w21
-    w22 = Lambda[2]
-    w23 = mul(w15, w16)
-    w24 = mul(w22, w23)
-    out0[2] = w24
-    return [ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(*out0))]
+    """single_link_stage2_adaptation: 23 SX instructions (generated)."""
+    w0 = sub(qd[0], x[0])
+    w1 = mul(kv1[0], w0)
+    w2 = add(dqd[0], w1)
+    w3 = sub(dqd[0], x[1])
+    w4 = mul(kv1[0], w3)
+    w5 = add(ddqd[0], w4)
+    w6 = add(w3, w1)
+    call14 = [y.nonzeros() for y in fns["single_link_regressor_transpose"].call([
+        ca.vertcat(x[0]),
+        ca.vertcat(x[1]),
+        ca.vertcat(w2),
+        ca.vertcat(w5),
+        ca.vertcat(w6),
+    ])]
+    w7 = mul(Lambda[0], call14[0][0])
+    w8 = mul(Lambda[1], call14[0][1])
+    w9 = mul(Lambda[2], call14[0][2])
+    return [
+        ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(w7, w8, w9)),
+    ]
 
 
 def _build_single_link_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K, Dm, Bm, kv1, kv2, kd1, kd2, kD, mu_min, mu_max, eps):
     """single_link_known_control: 89 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 1
-    out2 = [0.0] * 1
-    w0 = eps[0]
-    w1 = qd[0]
-    w2 = dqd[0]
-    w3 = ddqd[0]
-    w4 = d3qd[0]
-    w5 = d4qd[0]
-    w6 = P[0]
-    w7 = P[1]
-    w8 = P[2]
-    w9 = K[0]
-    call10 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3), ca.vertcat(w4), ca.vertcat(w5), ca.vertcat(w6, w7, w8), ca.vertcat(w9)])]
-    w10 = call10[0][0]
-    w11 = call10[1][0]
-    w12 = call10[2][0]
-    w13 = x[3]
-    w14 = sub(w11, w13)
-    w15 = kv2[0]
-    w16 = x[2]
-    w17 = sub(w10, w16)
-    w18 = mul(w15, w17)
-    w19 = add(w14, w18)
-    w20 = sq(w19)
-    w21 = lt(w0, w20)
-    w22 = Dm[0]
-    w23 = mul(w15, w14)
-    w24 = add(w12, w23)
-    w25 = mul(w22, w24)
-    w26 = Bm[0]
-    w27 = mul(w26, w13)
-    w28 = add(w25, w27)
-    w29 = x[0]
-    w30 = sub(w16, w29)
-    w31 = xi[0]
-    w32 = sub(w30, w31)
-    w33 = mul(w9, w32)
-    w34 = add(w28, w33)
-    w35 = kd2[0]
-    w36 = mul(w35, w19)
-    w37 = add(w34, w36)
-    w38 = x[1]
-    w39 = sub(w2, w38)
-    w40 = kv1[0]
-    w41 = sub(w1, w29)
-    w42 = mul(w40, w41)
-    w43 = add(w39, w42)
-    w44 = add(w2, w42)
-    w45 = mul(w40, w39)
-    w46 = add(w3, w45)
-    call45 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w29), ca.vertcat(w38), ca.vertcat(w44), ca.vertcat(w46), ca.vertcat(w6, w7, w8)])]
-    w47 = call45[0][0]
-    w48 = sub(w29, w16)
-    w49 = add(w48, w31)
-    w50 = mul(w9, w49)
-    w51 = add(w47, w50)
-    w52 = kd1[0]
-    w53 = mul(w52, w43)
-    w54 = add(w51, w53)
-    w55 = mul(w43, w54)
-    w56 = mul(w19, w55)
-    w57 = if_else_zero(w21, w20)
-    w58 = logic_not(w21)
-    w59 = ca.SX(1.0)
-    w60 = if_else_zero(w58, w59)
-    w61 = add(w57, w60)
-    w62 = fabs(w55)
-    w63 = ca.SX(math.inf)
-    w64 = div(w62, w63)
-    w65 = fmax(w61, w64)
-    w66 = div(w56, w65)
-    w67 = add(w37, w66)
-    w68 = if_else_zero(w21, w67)
-    w69 = mul(w22, w12)
-    w70 = add(w47, w69)
-    w71 = add(w70, w27)
-    w72 = kD[0]
-    w73 = mul(w72, w43)
-    w74 = add(w71, w73)
-    w75 = ca.SX(0.5)
-    w76 = mul(w75, w22)
-    w77 = sign(w43)
-    w78 = mu_min[0]
-    w79 = mu_max[0]
-    w80 = sub(w78, w79)
-    w81 = mul(w77, w80)
-    w82 = add(w81, w78)
-    w83 = add(w82, w79)
-    w84 = mul(w76, w83)
-    w85 = sub(w74, w84)
-    w86 = if_else_zero(w58, w85)
-    w87 = add(w68, w86)
-    out0[0] = w87
-    out1[0] = w43
-    out2[0] = w19
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2))]
+    call10 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(qd[0]),
+        ca.vertcat(dqd[0]),
+        ca.vertcat(ddqd[0]),
+        ca.vertcat(d3qd[0]),
+        ca.vertcat(d4qd[0]),
+        ca.vertcat(*P[0:3]),
+        ca.vertcat(K[0]),
+    ])]
+    w0 = sub(call10[1][0], x[3])
+    w1 = sub(call10[0][0], x[2])
+    w2 = mul(kv2[0], w1)
+    w3 = add(w0, w2)
+    w4 = sq(w3)
+    w5 = lt(eps[0], w4)
+    w6 = mul(kv2[0], w0)
+    w7 = add(call10[2][0], w6)
+    w8 = mul(Dm[0], w7)
+    w9 = mul(Bm[0], x[3])
+    w10 = add(w8, w9)
+    w11 = sub(x[2], x[0])
+    w12 = sub(w11, xi[0])
+    w13 = mul(K[0], w12)
+    w14 = add(w10, w13)
+    w15 = mul(kd2[0], w3)
+    w16 = add(w14, w15)
+    w17 = sub(dqd[0], x[1])
+    w18 = sub(qd[0], x[0])
+    w19 = mul(kv1[0], w18)
+    w20 = add(w17, w19)
+    w21 = add(dqd[0], w19)
+    w22 = mul(kv1[0], w17)
+    w23 = add(ddqd[0], w22)
+    call45 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(x[0]),
+        ca.vertcat(x[1]),
+        ca.vertcat(w21),
+        ca.vertcat(w23),
+        ca.vertcat(*P[0:3]),
+    ])]
+    w24 = sub(x[0], x[2])
+    w25 = add(w24, xi[0])
+    w26 = mul(K[0], w25)
+    w27 = add(call45[0][0], w26)
+    w28 = mul(kd1[0], w20)
+    w29 = add(w27, w28)
+    w30 = mul(w20, w29)
+    w31 = mul(w3, w30)
+    w32 = if_else_zero(w5, w4)
+    w33 = logic_not(w5)
+    w34 = ca.SX(1.0)
+    w35 = if_else_zero(w33, w34)
+    w36 = add(w32, w35)
+    w37 = fabs(w30)
+    w38 = ca.SX(math.inf)
+    w39 = div(w37, w38)
+    w40 = fmax(w36, w39)
+    w41 = div(w31, w40)
+    w42 = add(w16, w41)
+    w43 = if_else_zero(w5, w42)
+    w44 = mul(Dm[0], call10[2][0])
+    w45 = add(call45[0][0], w44)
+    w46 = add(w45, w9)
+    w47 = mul(kD[0], w20)
+    w48 = add(w46, w47)
+    w49 = ca.SX(0.5)
+    w50 = mul(w49, Dm[0])
+    w51 = sign(w20)
+    w52 = sub(mu_min[0], mu_max[0])
+    w53 = mul(w51, w52)
+    w54 = add(w53, mu_min[0])
+    w55 = add(w54, mu_max[0])
+    w56 = mul(w50, w55)
+    w57 = sub(w48, w56)
+    w58 = if_else_zero(w33, w57)
+    w59 = add(w43, w58)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w59)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w20)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w3)),
+    ]
 
 
 def _build_single_link_adaptive_step(fns, y, ref, z, theta):
-    """single_link_adaptive_step: 319 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 7
-    out2 = [0.0] * 1
-    out3 = [0.0] * 1
-    out4 = [0.0] * 1
-    out5 = [0.0] * 1
-    w0 = theta[24]
-    w1 = ca.SX(2.0)
-    w2 = eq(w0, w1)
-    w3 = ca.SX(1.0)
-    w4 = eq(w0, w3)
-    w5 = ca.SX(1.5)
-    w6 = z[6]
-    w7 = lt(w5, w6)
-    w8 = logic_and(w4, w7)
-    w9 = theta[20]
-    w10 = if_else_zero(w8, w9)
-    w11 = logic_not(w8)
-    w12 = theta[19]
-    w13 = if_else_zero(w11, w12)
-    w14 = add(w10, w13)
-    w15 = ref[0]
-    w16 = ref[1]
-    w17 = ref[2]
-    w18 = ref[3]
-    w19 = ref[4]
-    w20 = z[1]
-    w21 = z[2]
-    w22 = z[3]
-    w23 = z[4]
-    call24 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w15), ca.vertcat(w16), ca.vertcat(w17), ca.vertcat(w18), ca.vertcat(w19), ca.vertcat(w20, w21, w22), ca.vertcat(w23)])]
-    w24 = call24[0][0]
-    w25 = call24[1][0]
-    w26 = call24[2][0]
-    w27 = y[3]
-    w28 = sub(w25, w27)
-    w29 = theta[3]
-    w30 = y[2]
-    w31 = sub(w24, w30)
-    w32 = mul(w29, w31)
-    w33 = add(w28, w32)
-    w34 = sq(w33)
-    w35 = lt(w14, w34)
-    w36 = sub(w34, w12)
-    w37 = sub(w9, w12)
-    w38 = ca.SX(1e-300)
-    w39 = fmax(w37, w38)
-    w40 = div(w36, w39)
-    w41 = ca.SX(0.0)
-    w42 = fmax(w40, w41)
-    w43 = fmin(w42, w3)
-    w44 = if_else_zero(w2, w43)
-    w45 = logic_not(w2)
-    w46 = if_else_zero(w45, w3)
-    w47 = add(w44, w46)
-    w48 = theta[0]
-    w49 = mul(w29, w28)
-    w50 = add(w26, w49)
-    w51 = mul(w48, w50)
-    w52 = theta[1]
-    w53 = mul(w52, w27)
-    w54 = add(w51, w53)
-    w55 = z[5]
-    w56 = y[0]
-    w57 = sub(w30, w56)
-    w58 = z[0]
-    w59 = sub(w57, w58)
-    w60 = mul(w55, w59)
-    w61 = add(w54, w60)
-    w62 = theta[5]
-    w63 = mul(w62, w33)
-    w64 = add(w61, w63)
-    w65 = y[1]
-    w66 = sub(w16, w65)
-    w67 = theta[2]
-    w68 = sub(w15, w56)
-    w69 = mul(w67, w68)
-    w70 = add(w66, w69)
-    w71 = add(w16, w69)
-    w72 = mul(w67, w66)
-    w73 = add(w17, w72)
-    call72 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w56), ca.vertcat(w65), ca.vertcat(w71), ca.vertcat(w73), ca.vertcat(w20, w21, w22)])]
-    w74 = call72[0][0]
-    w75 = sub(w56, w30)
-    w76 = add(w75, w58)
-    w77 = mul(w23, w76)
-    w78 = add(w74, w77)
-    w79 = theta[4]
-    w80 = mul(w79, w70)
-    w81 = add(w78, w80)
-    w82 = mul(w70, w81)
-    w83 = mul(w33, w82)
-    w84 = if_else_zero(w35, w34)
-    w85 = logic_not(w35)
-    w86 = if_else_zero(w85, w3)
-    w87 = add(w84, w86)
-    w88 = fabs(w82)
-    w89 = theta[34]
-    w90 = lt(w41, w89)
-    w91 = mul(w89, w48)
-    w92 = theta[21]
-    w93 = div(w91, w92)
-    w94 = if_else_zero(w90, w93)
-    w95 = logic_not(w90)
-    w96 = ca.SX(math.inf)
-    w97 = if_else_zero(w95, w96)
-    w98 = add(w94, w97)
-    w99 = div(w88, w98)
-    w100 = fmax(w87, w99)
-    w101 = div(w83, w100)
-    w102 = add(w64, w101)
-    w103 = mul(w47, w102)
-    w104 = if_else_zero(w35, w103)
-    w105 = if_else_zero(w35, w47)
-    w106 = sub(w3, w105)
-    w107 = mul(w48, w26)
-    w108 = add(w74, w107)
-    w109 = add(w108, w53)
-    w110 = theta[6]
-    w111 = mul(w110, w70)
-    w112 = add(w109, w111)
-    w113 = ca.SX(0.5)
-    w114 = mul(w113, w48)
-    w115 = sign(w70)
-    w116 = theta[15]
-    w117 = theta[16]
-    w118 = sub(w116, w117)
-    w119 = mul(w115, w118)
-    w120 = add(w119, w116)
-    w121 = add(w120, w117)
-    w122 = mul(w114, w121)
-    w123 = sub(w112, w122)
-    w124 = mul(w106, w123)
-    w125 = add(w104, w124)
-    w126 = if_else_zero(w2, w125)
-    w127 = if_else_zero(w35, w102)
-    w128 = if_else_zero(w85, w123)
-    w129 = add(w127, w128)
-    w130 = if_else_zero(w45, w129)
-    w131 = add(w126, w130)
-    w132 = theta[23]
-    w133 = neg(w132)
-    w134 = fmax(w131, w133)
-    w135 = fmin(w134, w132)
-    out0[0] = w135
-    w136 = theta[25]
-    w137 = lt(w113, w136)
-    w138 = ca.SX(1.999)
-    w139 = sub(w1, w105)
-    w140 = if_else_zero(w2, w139)
-    w141 = if_else_zero(w35, w3)
-    w142 = if_else_zero(w85, w1)
-    w143 = add(w141, w142)
-    w144 = if_else_zero(w45, w143)
-    w145 = add(w140, w144)
-    w146 = lt(w138, w145)
-    w147 = logic_and(w137, w146)
-    w148 = logic_not(w147)
-    w149 = sub(w70, w33)
-    w150 = mul(w92, w149)
-    w151 = if_else_zero(w148, w150)
-    w152 = add(w58, w151)
-    out1[0] = w152
-    w153 = theta[26]
-    w154 = lt(w41, w153)
-    w155 = theta[7]
-    call156 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w56), ca.vertcat(w65), ca.vertcat(w71), ca.vertcat(w73)])]
-    w156 = call156[0][0]
-    w157 = call156[0][1]
-    w158 = call156[0][2]
-    w159 = mul(w156, w70)
-    w160 = mul(w155, w159)
-    w161 = mul(w47, w160)
-    w162 = if_else_zero(w35, w161)
-    w163 = theta[12]
-    w164 = mul(w163, w159)
-    w165 = mul(w106, w164)
-    w166 = add(w162, w165)
-    w167 = if_else_zero(w2, w166)
-    w168 = if_else_zero(w35, w160)
-    w169 = if_else_zero(w85, w164)
-    w170 = add(w168, w169)
-    w171 = if_else_zero(w45, w170)
-    w172 = add(w167, w171)
-    w173 = theta[35]
-    w174 = lt(w41, w155)
-    w175 = mul(w173, w174)
-    w176 = theta[27]
-    w177 = sub(w20, w176)
-    w178 = mul(w175, w177)
-    w179 = sub(w172, w178)
-    w180 = mul(w92, w179)
-    w181 = add(w20, w180)
-    w182 = theta[30]
-    w183 = mul(w153, w182)
-    w184 = sub(w176, w183)
-    w185 = fmax(w181, w184)
-    w186 = add(w176, w183)
-    w187 = fmin(w185, w186)
-    w188 = if_else_zero(w154, w187)
-    w189 = logic_not(w154)
-    w190 = if_else_zero(w189, w181)
-    w191 = add(w188, w190)
-    out1[1] = w191
-    w192 = theta[8]
-    w193 = mul(w157, w70)
-    w194 = mul(w192, w193)
-    w195 = mul(w47, w194)
-    w196 = if_else_zero(w35, w195)
-    w197 = theta[13]
-    w198 = mul(w197, w193)
-    w199 = mul(w106, w198)
-    w200 = add(w196, w199)
-    w201 = if_else_zero(w2, w200)
-    w202 = if_else_zero(w35, w194)
-    w203 = if_else_zero(w85, w198)
-    w204 = add(w202, w203)
-    w205 = if_else_zero(w45, w204)
-    w206 = add(w201, w205)
-    w207 = lt(w41, w192)
-    w208 = mul(w173, w207)
-    w209 = theta[28]
-    w210 = sub(w21, w209)
-    w211 = mul(w208, w210)
-    w212 = sub(w206, w211)
-    w213 = mul(w92, w212)
-    w214 = add(w21, w213)
-    w215 = theta[31]
-    w216 = mul(w153, w215)
-    w217 = sub(w209, w216)
-    w218 = fmax(w214, w217)
-    w219 = add(w209, w216)
-    w220 = fmin(w218, w219)
-    w221 = if_else_zero(w154, w220)
-    w222 = if_else_zero(w189, w214)
-    w223 = add(w221, w222)
-    out1[2] = w223
-    w224 = theta[9]
-    w225 = mul(w158, w70)
-    w226 = mul(w224, w225)
-    w227 = mul(w47, w226)
-    w228 = if_else_zero(w35, w227)
-    w229 = theta[14]
-    w230 = mul(w229, w225)
-    w231 = mul(w106, w230)
-    w232 = add(w228, w231)
-    w233 = if_else_zero(w2, w232)
-    w234 = if_else_zero(w35, w226)
-    w235 = if_else_zero(w85, w230)
-    w236 = add(w234, w235)
-    w237 = if_else_zero(w45, w236)
-    w238 = add(w233, w237)
-    w239 = lt(w41, w224)
-    w240 = mul(w173, w239)
-    w241 = theta[29]
-    w242 = sub(w22, w241)
-    w243 = mul(w240, w242)
-    w244 = sub(w238, w243)
-    w245 = mul(w92, w244)
-    w246 = add(w22, w245)
-    w247 = theta[32]
-    w248 = mul(w153, w247)
-    w249 = sub(w241, w248)
-    w250 = fmax(w246, w249)
-    w251 = add(w241, w248)
-    w252 = fmin(w250, w251)
-    w253 = if_else_zero(w154, w252)
-    w254 = if_else_zero(w189, w246)
-    w255 = add(w253, w254)
-    out1[3] = w255
-    w256 = theta[10]
-    w257 = mul(w76, w70)
-    w258 = mul(w256, w257)
-    w259 = mul(w47, w258)
-    w260 = if_else_zero(w35, w259)
-    w261 = if_else_zero(w2, w260)
-    w262 = if_else_zero(w35, w258)
-    w263 = if_else_zero(w45, w262)
-    w264 = add(w261, w263)
-    w265 = lt(w41, w256)
-    w266 = mul(w173, w265)
-    w267 = theta[33]
-    w268 = sub(w23, w267)
-    w269 = mul(w266, w268)
-    w270 = sub(w264, w269)
-    w271 = mul(w92, w270)
-    w272 = add(w23, w271)
-    w273 = theta[22]
-    w274 = add(w3, w153)
-    w275 = div(w267, w274)
-    w276 = fmax(w273, w275)
-    w277 = if_else_zero(w154, w276)
-    w278 = if_else_zero(w189, w273)
-    w279 = add(w277, w278)
-    w280 = fmax(w272, w279)
-    w281 = mul(w267, w274)
-    w282 = fmin(w280, w281)
-    w283 = if_else_zero(w154, w282)
-    w284 = fmax(w272, w273)
-    w285 = if_else_zero(w189, w284)
-    w286 = add(w283, w285)
-    out1[4] = w286
-    w287 = theta[11]
-    w288 = mul(w76, w33)
-    w289 = mul(w287, w288)
-    w290 = mul(w47, w289)
-    w291 = neg(w290)
-    w292 = if_else_zero(w35, w291)
-    w293 = if_else_zero(w2, w292)
-    w294 = neg(w289)
-    w295 = if_else_zero(w35, w294)
-    w296 = if_else_zero(w45, w295)
-    w297 = add(w293, w296)
-    w298 = lt(w41, w287)
-    w299 = mul(w173, w298)
-    w300 = sub(w55, w267)
-    w301 = mul(w299, w300)
-    w302 = sub(w297, w301)
-    w303 = mul(w92, w302)
-    w304 = add(w55, w303)
-    w305 = fmax(w304, w279)
-    w306 = fmin(w305, w281)
-    w307 = if_else_zero(w154, w306)
-    w308 = fmax(w304, w273)
-    w309 = if_else_zero(w189, w308)
-    w310 = add(w307, w309)
-    out1[5] = w310
-    out1[6] = w145
-    out2[0] = w145
-    out3[0] = w24
-    out4[0] = w70
-    out5[0] = w33
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out5))]
+    """single_link_adaptive_step: 316 SX instructions (generated)."""
+    w0 = ca.SX(2.0)
+    w1 = eq(theta[24], w0)
+    w2 = ca.SX(1.0)
+    w3 = eq(theta[24], w2)
+    w4 = ca.SX(1.5)
+    w5 = lt(w4, z[6])
+    w6 = logic_and(w3, w5)
+    w7 = if_else_zero(w6, theta[20])
+    w8 = logic_not(w6)
+    w9 = if_else_zero(w8, theta[19])
+    w10 = add(w7, w9)
+    call24 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(ref[0]),
+        ca.vertcat(ref[1]),
+        ca.vertcat(ref[2]),
+        ca.vertcat(ref[3]),
+        ca.vertcat(ref[4]),
+        ca.vertcat(*z[1:4]),
+        ca.vertcat(z[4]),
+    ])]
+    w11 = sub(call24[1][0], y[3])
+    w12 = sub(call24[0][0], y[2])
+    w13 = mul(theta[3], w12)
+    w14 = add(w11, w13)
+    w15 = sq(w14)
+    w16 = lt(w10, w15)
+    w17 = sub(w15, theta[19])
+    w18 = sub(theta[20], theta[19])
+    w19 = ca.SX(1e-300)
+    w20 = fmax(w18, w19)
+    w21 = div(w17, w20)
+    w22 = ca.SX(0.0)
+    w23 = fmax(w21, w22)
+    w24 = fmin(w23, w2)
+    w25 = if_else_zero(w1, w24)
+    w26 = logic_not(w1)
+    w27 = if_else_zero(w26, w2)
+    w28 = add(w25, w27)
+    w29 = mul(theta[3], w11)
+    w30 = add(call24[2][0], w29)
+    w31 = mul(theta[0], w30)
+    w32 = mul(theta[1], y[3])
+    w33 = add(w31, w32)
+    w34 = sub(y[2], y[0])
+    w35 = sub(w34, z[0])
+    w36 = mul(z[5], w35)
+    w37 = add(w33, w36)
+    w38 = mul(theta[5], w14)
+    w39 = add(w37, w38)
+    w40 = sub(ref[1], y[1])
+    w41 = sub(ref[0], y[0])
+    w42 = mul(theta[2], w41)
+    w43 = add(w40, w42)
+    w44 = add(ref[1], w42)
+    w45 = mul(theta[2], w40)
+    w46 = add(ref[2], w45)
+    call72 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w44),
+        ca.vertcat(w46),
+        ca.vertcat(*z[1:4]),
+    ])]
+    w47 = sub(y[0], y[2])
+    w48 = add(w47, z[0])
+    w49 = mul(z[4], w48)
+    w50 = add(call72[0][0], w49)
+    w51 = mul(theta[4], w43)
+    w52 = add(w50, w51)
+    w53 = mul(w43, w52)
+    w54 = mul(w14, w53)
+    w55 = if_else_zero(w16, w15)
+    w56 = logic_not(w16)
+    w57 = if_else_zero(w56, w2)
+    w58 = add(w55, w57)
+    w59 = fabs(w53)
+    w60 = lt(w22, theta[34])
+    w61 = mul(theta[34], theta[0])
+    w62 = div(w61, theta[21])
+    w63 = if_else_zero(w60, w62)
+    w64 = logic_not(w60)
+    w65 = ca.SX(math.inf)
+    w66 = if_else_zero(w64, w65)
+    w67 = add(w63, w66)
+    w68 = div(w59, w67)
+    w69 = fmax(w58, w68)
+    w70 = div(w54, w69)
+    w71 = add(w39, w70)
+    w72 = mul(w28, w71)
+    w73 = if_else_zero(w16, w72)
+    w74 = if_else_zero(w16, w28)
+    w75 = sub(w2, w74)
+    w76 = mul(theta[0], call24[2][0])
+    w77 = add(call72[0][0], w76)
+    w78 = add(w77, w32)
+    w79 = mul(theta[6], w43)
+    w80 = add(w78, w79)
+    w81 = ca.SX(0.5)
+    w82 = mul(w81, theta[0])
+    w83 = sign(w43)
+    w84 = sub(theta[15], theta[16])
+    w85 = mul(w83, w84)
+    w86 = add(w85, theta[15])
+    w87 = add(w86, theta[16])
+    w88 = mul(w82, w87)
+    w89 = sub(w80, w88)
+    w90 = mul(w75, w89)
+    w91 = add(w73, w90)
+    w92 = if_else_zero(w1, w91)
+    w93 = if_else_zero(w16, w71)
+    w94 = if_else_zero(w56, w89)
+    w95 = add(w93, w94)
+    w96 = if_else_zero(w26, w95)
+    w97 = add(w92, w96)
+    w98 = neg(theta[23])
+    w99 = fmax(w97, w98)
+    w100 = fmin(w99, theta[23])
+    w101 = lt(w81, theta[25])
+    w102 = ca.SX(1.999)
+    w103 = sub(w0, w74)
+    w104 = if_else_zero(w1, w103)
+    w105 = if_else_zero(w16, w2)
+    w106 = if_else_zero(w56, w0)
+    w107 = add(w105, w106)
+    w108 = if_else_zero(w26, w107)
+    w109 = add(w104, w108)
+    w110 = lt(w102, w109)
+    w111 = logic_and(w101, w110)
+    w112 = logic_not(w111)
+    w113 = sub(w43, w14)
+    w114 = mul(theta[21], w113)
+    w115 = if_else_zero(w112, w114)
+    w116 = add(z[0], w115)
+    w117 = lt(w22, theta[26])
+    call156 = [y.nonzeros() for y in fns["single_link_regressor_transpose"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w44),
+        ca.vertcat(w46),
+        ca.vertcat(w43),
+    ])]
+    w118 = mul(theta[7], call156[0][0])
+    w119 = mul(w28, w118)
+    w120 = if_else_zero(w16, w119)
+    w121 = mul(theta[12], call156[0][0])
+    w122 = mul(w75, w121)
+    w123 = add(w120, w122)
+    w124 = if_else_zero(w1, w123)
+    w125 = if_else_zero(w16, w118)
+    w126 = if_else_zero(w56, w121)
+    w127 = add(w125, w126)
+    w128 = if_else_zero(w26, w127)
+    w129 = add(w124, w128)
+    w130 = lt(w22, theta[7])
+    w131 = mul(theta[35], w130)
+    w132 = sub(z[1], theta[27])
+    w133 = mul(w131, w132)
+    w134 = sub(w129, w133)
+    w135 = mul(theta[21], w134)
+    w136 = add(z[1], w135)
+    w137 = mul(theta[26], theta[30])
+    w138 = sub(theta[27], w137)
+    w139 = fmax(w136, w138)
+    w140 = add(theta[27], w137)
+    w141 = fmin(w139, w140)
+    w142 = if_else_zero(w117, w141)
+    w143 = logic_not(w117)
+    w144 = if_else_zero(w143, w136)
+    w145 = add(w142, w144)
+    w146 = mul(theta[8], call156[0][1])
+    w147 = mul(w28, w146)
+    w148 = if_else_zero(w16, w147)
+    w149 = mul(theta[13], call156[0][1])
+    w150 = mul(w75, w149)
+    w151 = add(w148, w150)
+    w152 = if_else_zero(w1, w151)
+    w153 = if_else_zero(w16, w146)
+    w154 = if_else_zero(w56, w149)
+    w155 = add(w153, w154)
+    w156 = if_else_zero(w26, w155)
+    w157 = add(w152, w156)
+    w158 = lt(w22, theta[8])
+    w159 = mul(theta[35], w158)
+    w160 = sub(z[2], theta[28])
+    w161 = mul(w159, w160)
+    w162 = sub(w157, w161)
+    w163 = mul(theta[21], w162)
+    w164 = add(z[2], w163)
+    w165 = mul(theta[26], theta[31])
+    w166 = sub(theta[28], w165)
+    w167 = fmax(w164, w166)
+    w168 = add(theta[28], w165)
+    w169 = fmin(w167, w168)
+    w170 = if_else_zero(w117, w169)
+    w171 = if_else_zero(w143, w164)
+    w172 = add(w170, w171)
+    w173 = mul(theta[9], call156[0][2])
+    w174 = mul(w28, w173)
+    w175 = if_else_zero(w16, w174)
+    w176 = mul(theta[14], call156[0][2])
+    w177 = mul(w75, w176)
+    w178 = add(w175, w177)
+    w179 = if_else_zero(w1, w178)
+    w180 = if_else_zero(w16, w173)
+    w181 = if_else_zero(w56, w176)
+    w182 = add(w180, w181)
+    w183 = if_else_zero(w26, w182)
+    w184 = add(w179, w183)
+    w185 = lt(w22, theta[9])
+    w186 = mul(theta[35], w185)
+    w187 = sub(z[3], theta[29])
+    w188 = mul(w186, w187)
+    w189 = sub(w184, w188)
+    w190 = mul(theta[21], w189)
+    w191 = add(z[3], w190)
+    w192 = mul(theta[26], theta[32])
+    w193 = sub(theta[29], w192)
+    w194 = fmax(w191, w193)
+    w195 = add(theta[29], w192)
+    w196 = fmin(w194, w195)
+    w197 = if_else_zero(w117, w196)
+    w198 = if_else_zero(w143, w191)
+    w199 = add(w197, w198)
+    w200 = mul(w48, w43)
+    w201 = mul(theta[10], w200)
+    w202 = mul(w28, w201)
+    w203 = if_else_zero(w16, w202)
+    w204 = if_else_zero(w1, w203)
+    w205 = if_else_zero(w16, w201)
+    w206 = if_else_zero(w26, w205)
+    w207 = add(w204, w206)
+    w208 = lt(w22, theta[10])
+    w209 = mul(theta[35], w208)
+    w210 = sub(z[4], theta[33])
+    w211 = mul(w209, w210)
+    w212 = sub(w207, w211)
+    w213 = mul(theta[21], w212)
+    w214 = add(z[4], w213)
+    w215 = add(w2, theta[26])
+    w216 = div(theta[33], w215)
+    w217 = fmax(theta[22], w216)
+    w218 = if_else_zero(w117, w217)
+    w219 = if_else_zero(w143, theta[22])
+    w220 = add(w218, w219)
+    w221 = fmax(w214, w220)
+    w222 = mul(theta[33], w215)
+    w223 = fmin(w221, w222)
+    w224 = if_else_zero(w117, w223)
+    w225 = fmax(w214, theta[22])
+    w226 = if_else_zero(w143, w225)
+    w227 = add(w224, w226)
+    w228 = mul(w48, w14)
+    w229 = mul(theta[11], w228)
+    w230 = mul(w28, w229)
+    w231 = neg(w230)
+    w232 = if_else_zero(w16, w231)
+    w233 = if_else_zero(w1, w232)
+    w234 = neg(w229)
+    w235 = if_else_zero(w16, w234)
+    w236 = if_else_zero(w26, w235)
+    w237 = add(w233, w236)
+    w238 = lt(w22, theta[11])
+    w239 = mul(theta[35], w238)
+    w240 = sub(z[5], theta[33])
+    w241 = mul(w239, w240)
+    w242 = sub(w237, w241)
+    w243 = mul(theta[21], w242)
+    w244 = add(z[5], w243)
+    w245 = fmax(w244, w220)
+    w246 = fmin(w245, w222)
+    w247 = if_else_zero(w117, w246)
+    w248 = fmax(w244, theta[22])
+    w249 = if_else_zero(w143, w248)
+    w250 = add(w247, w249)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w100)),
+        ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(w116, w145, w172, w199, w227, w250, w109)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w109)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call24[0][0])),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w43)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w14)),
+    ]
 
 
 def _build_single_link_known_step(fns, y, ref, z, theta):
     """single_link_known_step: 127 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 7
-    out2 = [0.0] * 1
-    out3 = [0.0] * 1
-    out4 = [0.0] * 1
-    out5 = [0.0] * 1
-    w0 = theta[19]
-    w1 = ref[0]
-    w2 = ref[1]
-    w3 = ref[2]
-    w4 = ref[3]
-    w5 = ref[4]
-    w6 = z[1]
-    w7 = z[2]
-    w8 = z[3]
-    w9 = z[4]
-    call10 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w1), ca.vertcat(w2), ca.vertcat(w3), ca.vertcat(w4), ca.vertcat(w5), ca.vertcat(w6, w7, w8), ca.vertcat(w9)])]
-    w10 = call10[0][0]
-    w11 = call10[1][0]
-    w12 = call10[2][0]
-    w13 = y[3]
-    w14 = sub(w11, w13)
-    w15 = theta[3]
-    w16 = y[2]
-    w17 = sub(w10, w16)
-    w18 = mul(w15, w17)
-    w19 = add(w14, w18)
-    w20 = sq(w19)
-    w21 = lt(w0, w20)
-    w22 = theta[0]
-    w23 = mul(w15, w14)
-    w24 = add(w12, w23)
-    w25 = mul(w22, w24)
-    w26 = theta[1]
-    w27 = mul(w26, w13)
-    w28 = add(w25, w27)
-    w29 = y[0]
-    w30 = sub(w16, w29)
-    w31 = z[0]
-    w32 = sub(w30, w31)
-    w33 = mul(w9, w32)
-    w34 = add(w28, w33)
-    w35 = theta[5]
-    w36 = mul(w35, w19)
-    w37 = add(w34, w36)
-    w38 = y[1]
-    w39 = sub(w2, w38)
-    w40 = theta[2]
-    w41 = sub(w1, w29)
-    w42 = mul(w40, w41)
-    w43 = add(w39, w42)
-    w44 = add(w2, w42)
-    w45 = mul(w40, w39)
-    w46 = add(w3, w45)
-    call45 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w29), ca.vertcat(w38), ca.vertcat(w44), ca.vertcat(w46), ca.vertcat(w6, w7, w8)])]
-    w47 = call45[0][0]
-    w48 = sub(w29, w16)
-    w49 = add(w48, w31)
-    w50 = mul(w9, w49)
-    w51 = add(w47, w50)
-    w52 = theta[4]
-    w53 = mul(w52, w43)
-    w54 = add(w51, w53)
-    w55 = mul(w43, w54)
-    w56 = mul(w19, w55)
-    w57 = if_else_zero(w21, w20)
-    w58 = logic_not(w21)
-    w59 = ca.SX(1.0)
-    w60 = if_else_zero(w58, w59)
-    w61 = add(w57, w60)
-    w62 = fabs(w55)
-    w63 = ca.SX(0.0)
-    w64 = theta[34]
-    w65 = lt(w63, w64)
-    w66 = mul(w64, w22)
-    w67 = theta[21]
-    w68 = div(w66, w67)
-    w69 = if_else_zero(w65, w68)
-    w70 = logic_not(w65)
-    w71 = ca.SX(math.inf)
-    w72 = if_else_zero(w70, w71)
-    w73 = add(w69, w72)
-    w74 = div(w62, w73)
-    w75 = fmax(w61, w74)
-    w76 = div(w56, w75)
-    w77 = add(w37, w76)
-    w78 = if_else_zero(w21, w77)
-    w79 = mul(w22, w12)
-    w80 = add(w47, w79)
-    w81 = add(w80, w27)
-    w82 = theta[6]
-    w83 = mul(w82, w43)
-    w84 = add(w81, w83)
-    w85 = ca.SX(0.5)
-    w86 = mul(w85, w22)
-    w87 = sign(w43)
-    w88 = theta[15]
-    w89 = theta[16]
-    w90 = sub(w88, w89)
-    w91 = mul(w87, w90)
-    w92 = add(w91, w88)
-    w93 = add(w92, w89)
-    w94 = mul(w86, w93)
-    w95 = sub(w84, w94)
-    w96 = if_else_zero(w58, w95)
-    w97 = add(w78, w96)
-    w98 = theta[23]
-    w99 = neg(w98)
-    w100 = fmax(w97, w99)
-    w101 = fmin(w100, w98)
-    out0[0] = w101
-    w102 = theta[25]
-    w103 = lt(w85, w102)
-    w104 = ca.SX(1.999)
-    w105 = if_else_zero(w21, w59)
-    w106 = ca.SX(2.0)
-    w107 = if_else_zero(w58, w106)
-    w108 = add(w105, w107)
-    w109 = lt(w104, w108)
-    w110 = logic_and(w103, w109)
-    w111 = logic_not(w110)
-    w112 = sub(w43, w19)
-    w113 = mul(w67, w112)
-    w114 = if_else_zero(w111, w113)
-    w115 = add(w31, w114)
-    out1[0] = w115
-    out1[1] = w6
-    out1[2] = w7
-    out1[3] = w8
-    out1[4] = w9
-    w116 = z[5]
-    out1[5] = w116
-    out1[6] = w108
-    out2[0] = w108
-    out3[0] = w10
-    out4[0] = w43
-    out5[0] = w19
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out5))]
+    call10 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(ref[0]),
+        ca.vertcat(ref[1]),
+        ca.vertcat(ref[2]),
+        ca.vertcat(ref[3]),
+        ca.vertcat(ref[4]),
+        ca.vertcat(*z[1:4]),
+        ca.vertcat(z[4]),
+    ])]
+    w0 = sub(call10[1][0], y[3])
+    w1 = sub(call10[0][0], y[2])
+    w2 = mul(theta[3], w1)
+    w3 = add(w0, w2)
+    w4 = sq(w3)
+    w5 = lt(theta[19], w4)
+    w6 = mul(theta[3], w0)
+    w7 = add(call10[2][0], w6)
+    w8 = mul(theta[0], w7)
+    w9 = mul(theta[1], y[3])
+    w10 = add(w8, w9)
+    w11 = sub(y[2], y[0])
+    w12 = sub(w11, z[0])
+    w13 = mul(z[4], w12)
+    w14 = add(w10, w13)
+    w15 = mul(theta[5], w3)
+    w16 = add(w14, w15)
+    w17 = sub(ref[1], y[1])
+    w18 = sub(ref[0], y[0])
+    w19 = mul(theta[2], w18)
+    w20 = add(w17, w19)
+    w21 = add(ref[1], w19)
+    w22 = mul(theta[2], w17)
+    w23 = add(ref[2], w22)
+    call45 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w21),
+        ca.vertcat(w23),
+        ca.vertcat(*z[1:4]),
+    ])]
+    w24 = sub(y[0], y[2])
+    w25 = add(w24, z[0])
+    w26 = mul(z[4], w25)
+    w27 = add(call45[0][0], w26)
+    w28 = mul(theta[4], w20)
+    w29 = add(w27, w28)
+    w30 = mul(w20, w29)
+    w31 = mul(w3, w30)
+    w32 = if_else_zero(w5, w4)
+    w33 = logic_not(w5)
+    w34 = ca.SX(1.0)
+    w35 = if_else_zero(w33, w34)
+    w36 = add(w32, w35)
+    w37 = fabs(w30)
+    w38 = ca.SX(0.0)
+    w39 = lt(w38, theta[34])
+    w40 = mul(theta[34], theta[0])
+    w41 = div(w40, theta[21])
+    w42 = if_else_zero(w39, w41)
+    w43 = logic_not(w39)
+    w44 = ca.SX(math.inf)
+    w45 = if_else_zero(w43, w44)
+    w46 = add(w42, w45)
+    w47 = div(w37, w46)
+    w48 = fmax(w36, w47)
+    w49 = div(w31, w48)
+    w50 = add(w16, w49)
+    w51 = if_else_zero(w5, w50)
+    w52 = mul(theta[0], call10[2][0])
+    w53 = add(call45[0][0], w52)
+    w54 = add(w53, w9)
+    w55 = mul(theta[6], w20)
+    w56 = add(w54, w55)
+    w57 = ca.SX(0.5)
+    w58 = mul(w57, theta[0])
+    w59 = sign(w20)
+    w60 = sub(theta[15], theta[16])
+    w61 = mul(w59, w60)
+    w62 = add(w61, theta[15])
+    w63 = add(w62, theta[16])
+    w64 = mul(w58, w63)
+    w65 = sub(w56, w64)
+    w66 = if_else_zero(w33, w65)
+    w67 = add(w51, w66)
+    w68 = neg(theta[23])
+    w69 = fmax(w67, w68)
+    w70 = fmin(w69, theta[23])
+    w71 = lt(w57, theta[25])
+    w72 = ca.SX(1.999)
+    w73 = if_else_zero(w5, w34)
+    w74 = ca.SX(2.0)
+    w75 = if_else_zero(w33, w74)
+    w76 = add(w73, w75)
+    w77 = lt(w72, w76)
+    w78 = logic_and(w71, w77)
+    w79 = logic_not(w78)
+    w80 = sub(w20, w3)
+    w81 = mul(theta[21], w80)
+    w82 = if_else_zero(w79, w81)
+    w83 = add(z[0], w82)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w70)),
+        ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(w83, *z[1:6], w76)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w76)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call10[0][0])),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w20)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w3)),
+    ]
 
 
 def _build_single_link_pd_gravity_step(fns, y, ref, z, theta):
     """single_link_pd_gravity_step: 52 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 7
-    out2 = [0.0] * 1
-    out3 = [0.0] * 1
-    out4 = [0.0] * 1
-    out5 = [0.0] * 1
-    w0 = ref[0]
-    w1 = z[1]
-    w2 = z[2]
-    w3 = z[3]
-    call4 = [y.nonzeros() for y in fns["single_link_gravity"].call([ca.vertcat(w0), ca.vertcat(w1, w2, w3)])]
-    w4 = call4[0][0]
-    w5 = theta[17]
-    w6 = z[4]
-    w7 = div(w4, w6)
-    w8 = add(w0, w7)
-    w9 = y[2]
-    w10 = sub(w8, w9)
-    w11 = mul(w5, w10)
-    w12 = add(w4, w11)
-    w13 = theta[18]
-    w14 = ref[1]
-    w15 = y[3]
-    w16 = sub(w14, w15)
-    w17 = mul(w13, w16)
-    w18 = add(w12, w17)
-    w19 = theta[23]
-    w20 = neg(w19)
-    w21 = fmax(w18, w20)
-    w22 = fmin(w21, w19)
-    out0[0] = w22
-    w23 = z[0]
-    w24 = theta[21]
-    w25 = y[1]
-    w26 = sub(w14, w25)
-    w27 = theta[2]
-    w28 = y[0]
-    w29 = sub(w0, w28)
-    w30 = mul(w27, w29)
-    w31 = add(w26, w30)
-    w32 = theta[3]
-    w33 = mul(w32, w10)
-    w34 = add(w16, w33)
-    w35 = sub(w31, w34)
-    w36 = mul(w24, w35)
-    w37 = add(w23, w36)
-    out1[0] = w37
-    out1[1] = w1
-    out1[2] = w2
-    out1[3] = w3
-    out1[4] = w6
-    w38 = z[5]
-    out1[5] = w38
-    w39 = ca.SX(0.0)
-    out1[6] = w39
-    out2[0] = w39
-    out3[0] = w8
-    out4[0] = w31
-    out5[0] = w34
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out5))]
+    call4 = [y.nonzeros() for y in fns["single_link_gravity"].call([
+        ca.vertcat(ref[0]),
+        ca.vertcat(*z[1:4]),
+    ])]
+    w0 = div(call4[0][0], z[4])
+    w1 = add(ref[0], w0)
+    w2 = sub(w1, y[2])
+    w3 = mul(theta[17], w2)
+    w4 = add(call4[0][0], w3)
+    w5 = sub(ref[1], y[3])
+    w6 = mul(theta[18], w5)
+    w7 = add(w4, w6)
+    w8 = neg(theta[23])
+    w9 = fmax(w7, w8)
+    w10 = fmin(w9, theta[23])
+    w11 = sub(ref[1], y[1])
+    w12 = sub(ref[0], y[0])
+    w13 = mul(theta[2], w12)
+    w14 = add(w11, w13)
+    w15 = mul(theta[3], w2)
+    w16 = add(w5, w15)
+    w17 = sub(w14, w16)
+    w18 = mul(theta[21], w17)
+    w19 = add(z[0], w18)
+    w20 = ca.SX(0.0)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w10)),
+        ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(w19, *z[1:6], w20)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w20)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w1)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w14)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w16)),
+    ]
 
 
 def _build_single_link_split_regressor(fns, q, dq):
     """single_link_split_regressor: 23 SX instructions (generated)."""
-    out0 = [0.0] * 3
-    out1 = [0.0] * 3
-    w0 = q[0]
-    w1 = ca.SX(0.0)
-    w2 = dq[0]
-    call3 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2)])]
-    w3 = call3[0][0]
-    w4 = call3[0][1]
-    w5 = call3[0][2]
-    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1)])]
-    w6 = call4[0][0]
-    w7 = call4[0][1]
-    w8 = call4[0][2]
-    w9 = sub(w3, w6)
-    out0[0] = w9
-    w10 = sub(w4, w7)
-    out0[1] = w10
-    w11 = sub(w5, w8)
-    out0[2] = w11
-    call11 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w2), ca.vertcat(w2), ca.vertcat(w1)])]
-    w12 = call11[0][0]
-    w13 = call11[0][1]
-    w14 = call11[0][2]
-    call12 = [y.nonzeros() for y in fns["fwd1_single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w2), ca.SX(1, 3), ca.vertcat(w2), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1)])]
-    w15 = call12[0][0]
-    w16 = call12[0][1]
-    w17 = call12[0][2]
-    call13 = [y.nonzeros() for y in fns["fwd1_single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1), ca.SX(1, 3), ca.vertcat(w2), ca.vertcat(w1), ca.vertcat(w1), ca.vertcat(w1)])]
-    w18 = call13[0][0]
-    w19 = call13[0][1]
-    w20 = call13[0][2]
-    w21 = sub(w15, w18)
-    w22 = sub(w12, w21)
-    out1[0] = w22
-    w23 = sub(w16, w19)
-    w24 = sub(w13, w23)
-    out1[1] = w24
-    w25 = sub(w17, w20)
-    w26 = sub(w14, w25)
-    out1[2] = w26
-    return [ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(*out1))]
+    w0 = ca.SX(0.0)
+    call3 = [y.nonzeros() for y in fns["single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.vertcat(dq[0]),
+    ])]
+    call4 = [y.nonzeros() for y in fns["single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+    ])]
+    w1 = sub(call3[0][0], call4[0][0])
+    w2 = sub(call3[0][1], call4[0][1])
+    w3 = sub(call3[0][2], call4[0][2])
+    call11 = [y.nonzeros() for y in fns["single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(dq[0]),
+        ca.vertcat(dq[0]),
+        ca.vertcat(w0),
+    ])]
+    call12 = [y.nonzeros() for y in fns["fwd1_single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.vertcat(dq[0]),
+        ca.SX(1, 3),
+        ca.vertcat(dq[0]),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+    ])]
+    call13 = [y.nonzeros() for y in fns["fwd1_single_link_regressor"].call([
+        ca.vertcat(q[0]),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.SX(1, 3),
+        ca.vertcat(dq[0]),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+        ca.vertcat(w0),
+    ])]
+    w4 = sub(call12[0][0], call13[0][0])
+    w5 = sub(call11[0][0], w4)
+    w6 = sub(call12[0][1], call13[0][1])
+    w7 = sub(call11[0][1], w6)
+    w8 = sub(call12[0][2], call13[0][2])
+    w9 = sub(call11[0][2], w8)
+    return [
+        ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(w1, w2, w3)),
+        ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(w5, w7, w9)),
+    ]
 
 
 def _build_single_link_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, Ts, P_scale, tau_ref):
     """single_link_identification: 103 SX instructions (generated)."""
-    out0 = [0.0] * 6
-    out1 = [0.0] * 3
-    out2 = [0.0] * 1
-    out3 = [0.0] * 1
-    w0 = filters[0]
-    w1 = Ts[0]
-    w2 = lam[0]
-    w3 = x[0]
-    w4 = x[1]
-    call5 = [y.nonzeros() for y in fns["single_link_split_regressor"].call([ca.vertcat(w3), ca.vertcat(w4)])]
-    w5 = call5[0][0]
-    w6 = call5[0][1]
-    w7 = call5[0][2]
-    w8 = call5[1][0]
-    w9 = call5[1][1]
-    w10 = call5[1][2]
-    w11 = mul(w2, w5)
-    w12 = sub(w11, w8)
-    w13 = sub(w12, w0)
-    w14 = mul(w2, w13)
-    w15 = mul(w1, w14)
-    w16 = add(w0, w15)
-    out0[0] = w16
-    w17 = filters[1]
-    w18 = mul(w2, w6)
-    w19 = sub(w18, w9)
-    w20 = sub(w19, w17)
-    w21 = mul(w2, w20)
-    w22 = mul(w1, w21)
-    w23 = add(w17, w22)
-    out0[1] = w23
-    w24 = filters[2]
-    w25 = mul(w2, w7)
-    w26 = sub(w25, w10)
-    w27 = sub(w26, w24)
-    w28 = mul(w2, w27)
-    w29 = mul(w1, w28)
-    w30 = add(w24, w29)
-    out0[2] = w30
-    w31 = filters[3]
-    w32 = x[3]
-    w33 = sub(w32, w31)
-    w34 = mul(w2, w33)
-    w35 = mul(w1, w34)
-    w36 = add(w31, w35)
-    out0[3] = w36
-    w37 = filters[4]
-    w38 = tau[0]
-    w39 = sub(w38, w37)
-    w40 = mul(w2, w39)
-    w41 = mul(w1, w40)
-    w42 = add(w37, w41)
-    out0[4] = w42
-    w43 = filters[5]
-    w44 = x[2]
-    w45 = sub(w44, w3)
-    w46 = sub(w45, w43)
-    w47 = mul(w2, w46)
-    w48 = mul(w1, w47)
-    w49 = add(w43, w48)
-    out0[5] = w49
-    w50 = P_scale[0]
-    w51 = sq(w50)
-    w52 = sub(w11, w0)
-    w53 = Dm[0]
-    w54 = mul(w53, w2)
-    w55 = mul(w54, w33)
-    w56 = sub(w37, w55)
-    w57 = Bm[0]
-    w58 = mul(w57, w31)
-    w59 = sub(w56, w58)
-    w60 = P_hat[0]
-    w61 = mul(w52, w60)
-    w62 = sub(w18, w17)
-    w63 = P_hat[1]
-    w64 = mul(w62, w63)
-    w65 = add(w61, w64)
-    w66 = sub(w25, w24)
-    w67 = P_hat[2]
-    w68 = mul(w66, w67)
-    w69 = add(w65, w68)
-    w70 = sub(w59, w69)
-    w71 = mul(w52, w70)
-    w72 = mul(w51, w71)
-    w73 = ca.SX(0.01)
-    w74 = tau_ref[0]
-    w75 = sq(w74)
-    w76 = mul(w73, w75)
-    w77 = mul(w52, w50)
-    w78 = sq(w77)
-    w79 = P_scale[1]
-    w80 = mul(w62, w79)
-    w81 = sq(w80)
-    w82 = add(w78, w81)
-    w83 = P_scale[2]
-    w84 = mul(w66, w83)
-    w85 = sq(w84)
-    w86 = add(w82, w85)
-    w87 = add(w76, w86)
-    w88 = div(w72, w87)
-    out1[0] = w88
-    w89 = sq(w79)
-    w90 = mul(w62, w70)
-    w91 = mul(w89, w90)
-    w92 = div(w91, w87)
-    out1[1] = w92
-    w93 = sq(w83)
-    w94 = mul(w66, w70)
-    w95 = mul(w93, w94)
-    w96 = div(w95, w87)
-    out1[2] = w96
-    out2[0] = w59
-    out3[0] = w43
-    return [ca.SX(ca.Sparsity(6, 1, [0, 6], [0, 1, 2, 3, 4, 5]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3))]
+    call5 = [y.nonzeros() for y in fns["single_link_split_regressor"].call([
+        ca.vertcat(x[0]),
+        ca.vertcat(x[1]),
+    ])]
+    w0 = mul(lam[0], call5[0][0])
+    w1 = sub(w0, call5[1][0])
+    w2 = sub(w1, filters[0])
+    w3 = mul(lam[0], w2)
+    w4 = mul(Ts[0], w3)
+    w5 = add(filters[0], w4)
+    w6 = mul(lam[0], call5[0][1])
+    w7 = sub(w6, call5[1][1])
+    w8 = sub(w7, filters[1])
+    w9 = mul(lam[0], w8)
+    w10 = mul(Ts[0], w9)
+    w11 = add(filters[1], w10)
+    w12 = mul(lam[0], call5[0][2])
+    w13 = sub(w12, call5[1][2])
+    w14 = sub(w13, filters[2])
+    w15 = mul(lam[0], w14)
+    w16 = mul(Ts[0], w15)
+    w17 = add(filters[2], w16)
+    w18 = sub(x[3], filters[3])
+    w19 = mul(lam[0], w18)
+    w20 = mul(Ts[0], w19)
+    w21 = add(filters[3], w20)
+    w22 = sub(tau[0], filters[4])
+    w23 = mul(lam[0], w22)
+    w24 = mul(Ts[0], w23)
+    w25 = add(filters[4], w24)
+    w26 = sub(x[2], x[0])
+    w27 = sub(w26, filters[5])
+    w28 = mul(lam[0], w27)
+    w29 = mul(Ts[0], w28)
+    w30 = add(filters[5], w29)
+    w31 = sq(P_scale[0])
+    w32 = sub(w0, filters[0])
+    w33 = mul(Dm[0], lam[0])
+    w34 = mul(w33, w18)
+    w35 = sub(filters[4], w34)
+    w36 = mul(Bm[0], filters[3])
+    w37 = sub(w35, w36)
+    w38 = mul(w32, P_hat[0])
+    w39 = sub(w6, filters[1])
+    w40 = mul(w39, P_hat[1])
+    w41 = add(w38, w40)
+    w42 = sub(w12, filters[2])
+    w43 = mul(w42, P_hat[2])
+    w44 = add(w41, w43)
+    w45 = sub(w37, w44)
+    w46 = mul(w32, w45)
+    w47 = mul(w31, w46)
+    w48 = ca.SX(0.01)
+    w49 = sq(tau_ref[0])
+    w50 = mul(w48, w49)
+    w51 = mul(w32, P_scale[0])
+    w52 = sq(w51)
+    w53 = mul(w39, P_scale[1])
+    w54 = sq(w53)
+    w55 = add(w52, w54)
+    w56 = mul(w42, P_scale[2])
+    w57 = sq(w56)
+    w58 = add(w55, w57)
+    w59 = add(w50, w58)
+    w60 = div(w47, w59)
+    w61 = sq(P_scale[1])
+    w62 = mul(w39, w45)
+    w63 = mul(w61, w62)
+    w64 = div(w63, w59)
+    w65 = sq(P_scale[2])
+    w66 = mul(w42, w45)
+    w67 = mul(w65, w66)
+    w68 = div(w67, w59)
+    return [
+        ca.SX(ca.Sparsity(6, 1, [0, 6], [0, 1, 2, 3, 4, 5]), ca.vertcat(w5, w11, w17, w21, w25, w30)),
+        ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(w60, w64, w68)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w37)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(filters[5])),
+    ]
 
 
 def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
-    """single_link_singular_perturbation_step: 294 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 10
-    out2 = [0.0] * 1
-    out3 = [0.0] * 1
-    out4 = [0.0] * 1
-    out5 = [0.0] * 1
-    w0 = y[0]
-    w1 = y[1]
-    w2 = ref[1]
-    w3 = theta[17]
-    w4 = z[3]
-    w5 = theta[2]
-    w6 = inv(w5)
-    w7 = theta[0]
-    w8 = inv(w7)
-    w9 = add(w6, w8)
-    w10 = mul(w4, w9)
-    w11 = sqrt(w10)
-    w12 = theta[19]
-    w13 = div(w11, w12)
-    w14 = fmin(w3, w13)
-    w15 = theta[18]
-    w16 = theta[4]
-    w17 = div(w15, w16)
-    w18 = fmin(w14, w17)
-    w19 = ref[0]
-    w20 = sub(w19, w0)
-    w21 = mul(w18, w20)
-    w22 = add(w2, w21)
-    w23 = ref[2]
-    w24 = sub(w2, w1)
-    w25 = mul(w18, w24)
-    w26 = add(w23, w25)
-    w27 = z[0]
-    w28 = z[1]
-    w29 = z[2]
-    call30 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w22), ca.vertcat(w26), ca.vertcat(w27, w28, w29)])]
-    w30 = call30[0][0]
-    w31 = ref[3]
-    w32 = ref[4]
-    call33 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([ca.vertcat(w19), ca.vertcat(w2), ca.vertcat(w23), ca.vertcat(w31), ca.vertcat(w32), ca.vertcat(w27, w28, w29), ca.vertcat(w4)])]
-    w33 = call33[0][0]
-    w34 = call33[1][0]
-    w35 = call33[2][0]
-    w36 = sub(w35, w23)
-    w37 = add(w26, w36)
-    w38 = mul(w7, w37)
-    w39 = add(w30, w38)
-    w40 = theta[1]
-    w41 = sub(w34, w2)
-    w42 = add(w22, w41)
+    """single_link_singular_perturbation_step: 291 SX instructions (generated)."""
+    w0 = inv(theta[2])
+    w1 = inv(theta[0])
+    w2 = add(w0, w1)
+    w3 = mul(z[3], w2)
+    w4 = sqrt(w3)
+    w5 = div(w4, theta[19])
+    w6 = fmin(theta[17], w5)
+    w7 = div(theta[18], theta[4])
+    w8 = fmin(w6, w7)
+    w9 = sub(ref[0], y[0])
+    w10 = mul(w8, w9)
+    w11 = add(ref[1], w10)
+    w12 = sub(ref[1], y[1])
+    w13 = mul(w8, w12)
+    w14 = add(ref[2], w13)
+    call30 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w11),
+        ca.vertcat(w14),
+        ca.vertcat(*z[0:3]),
+    ])]
+    call33 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
+        ca.vertcat(ref[0]),
+        ca.vertcat(ref[1]),
+        ca.vertcat(ref[2]),
+        ca.vertcat(ref[3]),
+        ca.vertcat(ref[4]),
+        ca.vertcat(*z[0:3]),
+        ca.vertcat(z[3]),
+    ])]
+    w15 = sub(call33[2][0], ref[2])
+    w16 = add(w14, w15)
+    w17 = mul(theta[0], w16)
+    w18 = add(call30[0][0], w17)
+    w19 = sub(call33[1][0], ref[1])
+    w20 = add(w11, w19)
+    w21 = mul(theta[1], w20)
+    w22 = add(w18, w21)
+    w23 = add(theta[2], theta[0])
+    w24 = mul(w23, w8)
+    w25 = add(w12, w10)
+    w26 = mul(w24, w25)
+    w27 = add(w22, w26)
+    w28 = twice(theta[20])
+    w29 = mul(w28, theta[0])
+    w30 = mul(w29, w4)
+    w31 = mul(theta[21], theta[0])
+    w32 = div(w31, theta[4])
+    w33 = fmin(w30, w32)
+    w34 = ca.SX(1.0)
+    w35 = mul(w4, theta[4])
+    w36 = div(w35, theta[22])
+    w37 = sq(w36)
+    w38 = sq(w37)
+    w39 = add(w34, w38)
+    w40 = div(w33, w39)
+    w41 = sub(y[3], y[1])
+    w42 = sub(w19, w41)
     w43 = mul(w40, w42)
-    w44 = add(w39, w43)
-    w45 = add(w5, w7)
-    w46 = mul(w45, w18)
-    w47 = add(w24, w21)
-    w48 = mul(w46, w47)
-    w49 = add(w44, w48)
-    w50 = theta[20]
-    w51 = twice(w50)
-    w52 = mul(w51, w7)
-    w53 = mul(w52, w11)
-    w54 = theta[21]
-    w55 = mul(w54, w7)
-    w56 = div(w55, w16)
-    w57 = fmin(w53, w56)
-    w58 = ca.SX(1.0)
-    w59 = mul(w11, w16)
-    w60 = theta[22]
-    w61 = div(w59, w60)
-    w62 = sq(w61)
-    w63 = sq(w62)
-    w64 = add(w58, w63)
-    w65 = div(w57, w64)
-    w66 = y[3]
-    w67 = sub(w66, w1)
-    w68 = sub(w41, w67)
-    w69 = mul(w65, w68)
-    w70 = add(w49, w69)
-    w71 = theta[5]
-    w72 = neg(w71)
-    w73 = fmax(w70, w72)
-    w74 = fmin(w73, w71)
-    out0[0] = w74
-    w75 = theta[13]
-    w76 = theta[23]
-    w77 = theta[9]
-    w78 = sq(w77)
-    w79 = mul(w76, w78)
-    w80 = theta[3]
-    w81 = div(w79, w80)
-    call81 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w0), ca.vertcat(w1), ca.vertcat(w22), ca.vertcat(w26)])]
-    w82 = call81[0][0]
-    w83 = call81[0][1]
-    w84 = call81[0][2]
-    w85 = mul(w82, w47)
-    w86 = mul(w81, w85)
-    w87 = theta[24]
-    w88 = y[2]
-    w89 = z[4]
-    w90 = z[5]
-    w91 = z[6]
-    w92 = z[7]
-    w93 = z[8]
-    w94 = z[9]
-    w95 = theta[26]
-    w96 = theta[10]
-    w97 = theta[11]
-    call95 = [y.nonzeros() for y in fns["single_link_identification"].call([ca.vertcat(w0, w1, w88, w66), ca.vertcat(w89, w90, w91, w92, w93, w94), ca.vertcat(w74), ca.vertcat(w27, w28, w29), ca.vertcat(w7), ca.vertcat(w40), ca.vertcat(w95), ca.vertcat(w16), ca.vertcat(w77, w96, w97), ca.vertcat(w80)])]
-    w98 = call95[0][0]
-    w99 = call95[0][1]
-    w100 = call95[0][2]
-    w101 = call95[0][3]
-    w102 = call95[0][4]
-    w103 = call95[0][5]
-    w104 = call95[1][0]
-    w105 = call95[1][1]
-    w106 = call95[1][2]
-    w107 = call95[2][0]
-    w108 = call95[3][0]
-    w109 = mul(w87, w104)
-    w110 = add(w86, w109)
-    w111 = mul(w75, w110)
-    w112 = ca.SX(0.0)
-    w113 = lt(w112, w111)
-    w114 = theta[6]
-    w115 = theta[27]
-    w116 = mul(w115, w77)
-    w117 = add(w114, w116)
-    w118 = ca.SX(0.02)
-    w119 = sub(w114, w116)
-    w120 = sub(w117, w119)
-    w121 = mul(w118, w120)
-    w122 = sub(w117, w121)
-    w123 = sub(w27, w122)
-    w124 = div(w123, w121)
-    w125 = fmax(w124, w112)
-    w126 = fmin(w125, w58)
-    w127 = sq(w126)
-    w128 = ca.SX(3.0)
-    w129 = twice(w126)
-    w130 = sub(w128, w129)
-    w131 = mul(w127, w130)
-    w132 = if_else_zero(w113, w131)
-    w133 = logic_not(w113)
-    w134 = add(w119, w121)
-    w135 = sub(w134, w27)
-    w136 = div(w135, w121)
-    w137 = fmax(w136, w112)
-    w138 = fmin(w137, w58)
-    w139 = sq(w138)
-    w140 = twice(w138)
-    w141 = sub(w128, w140)
-    w142 = mul(w139, w141)
-    w143 = if_else_zero(w133, w142)
-    w144 = add(w132, w143)
-    w145 = sub(w58, w144)
-    w146 = mul(w111, w145)
-    w147 = mul(w16, w146)
-    w148 = add(w27, w147)
-    w149 = fmax(w148, w119)
-    w150 = fmin(w149, w117)
-    out1[0] = w150
-    w151 = theta[14]
-    w152 = sq(w96)
-    w153 = mul(w76, w152)
-    w154 = div(w153, w80)
-    w155 = mul(w83, w47)
-    w156 = mul(w154, w155)
-    w157 = mul(w87, w105)
-    w158 = add(w156, w157)
-    w159 = mul(w151, w158)
-    w160 = lt(w112, w159)
-    w161 = theta[7]
-    w162 = mul(w115, w96)
-    w163 = add(w161, w162)
-    w164 = sub(w161, w162)
-    w165 = sub(w163, w164)
-    w166 = mul(w118, w165)
-    w167 = sub(w163, w166)
-    w168 = sub(w28, w167)
-    w169 = div(w168, w166)
-    w170 = fmax(w169, w112)
-    w171 = fmin(w170, w58)
-    w172 = sq(w171)
-    w173 = twice(w171)
-    w174 = sub(w128, w173)
-    w175 = mul(w172, w174)
-    w176 = if_else_zero(w160, w175)
-    w177 = logic_not(w160)
-    w178 = add(w164, w166)
-    w179 = sub(w178, w28)
-    w180 = div(w179, w166)
-    w181 = fmax(w180, w112)
-    w182 = fmin(w181, w58)
-    w183 = sq(w182)
-    w184 = twice(w182)
-    w185 = sub(w128, w184)
-    w186 = mul(w183, w185)
-    w187 = if_else_zero(w177, w186)
-    w188 = add(w176, w187)
-    w189 = sub(w58, w188)
-    w190 = mul(w159, w189)
-    w191 = mul(w16, w190)
-    w192 = add(w28, w191)
-    w193 = fmax(w192, w164)
-    w194 = fmin(w193, w163)
-    out1[1] = w194
-    w195 = theta[15]
-    w196 = sq(w97)
-    w197 = mul(w76, w196)
-    w198 = div(w197, w80)
-    w199 = mul(w84, w47)
-    w200 = mul(w198, w199)
-    w201 = mul(w87, w106)
-    w202 = add(w200, w201)
-    w203 = mul(w195, w202)
-    w204 = lt(w112, w203)
-    w205 = theta[8]
-    w206 = mul(w115, w97)
-    w207 = add(w205, w206)
-    w208 = sub(w205, w206)
-    w209 = sub(w207, w208)
-    w210 = mul(w118, w209)
-    w211 = sub(w207, w210)
-    w212 = sub(w29, w211)
-    w213 = div(w212, w210)
-    w214 = fmax(w213, w112)
-    w215 = fmin(w214, w58)
-    w216 = sq(w215)
-    w217 = twice(w215)
-    w218 = sub(w128, w217)
-    w219 = mul(w216, w218)
-    w220 = if_else_zero(w204, w219)
-    w221 = logic_not(w204)
-    w222 = add(w208, w210)
-    w223 = sub(w222, w29)
-    w224 = div(w223, w210)
-    w225 = fmax(w224, w112)
-    w226 = fmin(w225, w58)
-    w227 = sq(w226)
-    w228 = twice(w226)
-    w229 = sub(w128, w228)
-    w230 = mul(w227, w229)
-    w231 = if_else_zero(w221, w230)
-    w232 = add(w220, w231)
-    w233 = sub(w58, w232)
-    w234 = mul(w203, w233)
-    w235 = mul(w16, w234)
-    w236 = add(w29, w235)
-    w237 = fmax(w236, w208)
-    w238 = fmin(w237, w207)
-    out1[2] = w238
-    w239 = theta[16]
-    w240 = theta[25]
-    w241 = mul(w239, w240)
-    w242 = mul(w4, w108)
-    w243 = sub(w107, w242)
-    w244 = mul(w108, w243)
-    w245 = sq(w108)
-    w246 = ca.SX(0.01)
-    w247 = mul(w246, w80)
-    w248 = div(w247, w4)
-    w249 = sq(w248)
-    w250 = add(w245, w249)
-    w251 = div(w244, w250)
-    w252 = mul(w241, w251)
-    w253 = lt(w112, w252)
-    w254 = theta[12]
-    w255 = add(w58, w115)
-    w256 = mul(w254, w255)
-    w257 = ca.SX(0.05)
-    w258 = mul(w257, w256)
-    w259 = sub(w256, w258)
-    w260 = sub(w4, w259)
-    w261 = div(w260, w258)
-    w262 = fmax(w261, w112)
-    w263 = fmin(w262, w58)
-    w264 = sq(w263)
-    w265 = twice(w263)
-    w266 = sub(w128, w265)
-    w267 = mul(w264, w266)
-    w268 = if_else_zero(w253, w267)
-    w269 = logic_not(w253)
-    w270 = div(w254, w255)
-    w271 = mul(w257, w270)
-    w272 = add(w270, w271)
-    w273 = sub(w272, w4)
-    w274 = div(w273, w271)
-    w275 = fmax(w274, w112)
-    w276 = fmin(w275, w58)
-    w277 = sq(w276)
-    w278 = twice(w276)
-    w279 = sub(w128, w278)
-    w280 = mul(w277, w279)
-    w281 = if_else_zero(w269, w280)
-    w282 = add(w268, w281)
-    w283 = sub(w58, w282)
-    w284 = mul(w252, w283)
-    w285 = mul(w16, w284)
-    w286 = add(w4, w285)
-    w287 = fmax(w286, w270)
-    w288 = fmin(w287, w256)
-    out1[3] = w288
-    out1[4] = w98
-    out1[5] = w99
-    out1[6] = w100
-    out1[7] = w101
-    out1[8] = w102
-    out1[9] = w103
-    out2[0] = w112
-    out3[0] = w33
-    out4[0] = w47
-    w289 = sub(w34, w66)
-    w290 = sub(w33, w88)
-    w291 = mul(w18, w290)
-    w292 = add(w289, w291)
-    out5[0] = w292
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(10, 1, [0, 10], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out5))]
+    w44 = add(w27, w43)
+    w45 = neg(theta[5])
+    w46 = fmax(w44, w45)
+    w47 = fmin(w46, theta[5])
+    w48 = sq(theta[9])
+    w49 = mul(theta[23], w48)
+    w50 = div(w49, theta[3])
+    call81 = [y.nonzeros() for y in fns["single_link_regressor_transpose"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w11),
+        ca.vertcat(w14),
+        ca.vertcat(w25),
+    ])]
+    w51 = mul(w50, call81[0][0])
+    call94 = [y.nonzeros() for y in fns["single_link_identification"].call([
+        ca.vertcat(*y[0:4]),
+        ca.vertcat(*z[4:10]),
+        ca.vertcat(w47),
+        ca.vertcat(*z[0:3]),
+        ca.vertcat(theta[0]),
+        ca.vertcat(theta[1]),
+        ca.vertcat(theta[26]),
+        ca.vertcat(theta[4]),
+        ca.vertcat(*theta[9:12]),
+        ca.vertcat(theta[3]),
+    ])]
+    w52 = mul(theta[24], call94[1][0])
+    w53 = add(w51, w52)
+    w54 = mul(theta[13], w53)
+    w55 = ca.SX(0.0)
+    w56 = lt(w55, w54)
+    w57 = mul(theta[27], theta[9])
+    w58 = add(theta[6], w57)
+    w59 = ca.SX(0.02)
+    w60 = sub(theta[6], w57)
+    w61 = sub(w58, w60)
+    w62 = mul(w59, w61)
+    w63 = sub(w58, w62)
+    w64 = sub(z[0], w63)
+    w65 = div(w64, w62)
+    w66 = fmax(w65, w55)
+    w67 = fmin(w66, w34)
+    w68 = sq(w67)
+    w69 = ca.SX(3.0)
+    w70 = twice(w67)
+    w71 = sub(w69, w70)
+    w72 = mul(w68, w71)
+    w73 = if_else_zero(w56, w72)
+    w74 = logic_not(w56)
+    w75 = add(w60, w62)
+    w76 = sub(w75, z[0])
+    w77 = div(w76, w62)
+    w78 = fmax(w77, w55)
+    w79 = fmin(w78, w34)
+    w80 = sq(w79)
+    w81 = twice(w79)
+    w82 = sub(w69, w81)
+    w83 = mul(w80, w82)
+    w84 = if_else_zero(w74, w83)
+    w85 = add(w73, w84)
+    w86 = sub(w34, w85)
+    w87 = mul(w54, w86)
+    w88 = mul(theta[4], w87)
+    w89 = add(z[0], w88)
+    w90 = fmax(w89, w60)
+    w91 = fmin(w90, w58)
+    w92 = sq(theta[10])
+    w93 = mul(theta[23], w92)
+    w94 = div(w93, theta[3])
+    w95 = mul(w94, call81[0][1])
+    w96 = mul(theta[24], call94[1][1])
+    w97 = add(w95, w96)
+    w98 = mul(theta[14], w97)
+    w99 = lt(w55, w98)
+    w100 = mul(theta[27], theta[10])
+    w101 = add(theta[7], w100)
+    w102 = sub(theta[7], w100)
+    w103 = sub(w101, w102)
+    w104 = mul(w59, w103)
+    w105 = sub(w101, w104)
+    w106 = sub(z[1], w105)
+    w107 = div(w106, w104)
+    w108 = fmax(w107, w55)
+    w109 = fmin(w108, w34)
+    w110 = sq(w109)
+    w111 = twice(w109)
+    w112 = sub(w69, w111)
+    w113 = mul(w110, w112)
+    w114 = if_else_zero(w99, w113)
+    w115 = logic_not(w99)
+    w116 = add(w102, w104)
+    w117 = sub(w116, z[1])
+    w118 = div(w117, w104)
+    w119 = fmax(w118, w55)
+    w120 = fmin(w119, w34)
+    w121 = sq(w120)
+    w122 = twice(w120)
+    w123 = sub(w69, w122)
+    w124 = mul(w121, w123)
+    w125 = if_else_zero(w115, w124)
+    w126 = add(w114, w125)
+    w127 = sub(w34, w126)
+    w128 = mul(w98, w127)
+    w129 = mul(theta[4], w128)
+    w130 = add(z[1], w129)
+    w131 = fmax(w130, w102)
+    w132 = fmin(w131, w101)
+    w133 = sq(theta[11])
+    w134 = mul(theta[23], w133)
+    w135 = div(w134, theta[3])
+    w136 = mul(w135, call81[0][2])
+    w137 = mul(theta[24], call94[1][2])
+    w138 = add(w136, w137)
+    w139 = mul(theta[15], w138)
+    w140 = lt(w55, w139)
+    w141 = mul(theta[27], theta[11])
+    w142 = add(theta[8], w141)
+    w143 = sub(theta[8], w141)
+    w144 = sub(w142, w143)
+    w145 = mul(w59, w144)
+    w146 = sub(w142, w145)
+    w147 = sub(z[2], w146)
+    w148 = div(w147, w145)
+    w149 = fmax(w148, w55)
+    w150 = fmin(w149, w34)
+    w151 = sq(w150)
+    w152 = twice(w150)
+    w153 = sub(w69, w152)
+    w154 = mul(w151, w153)
+    w155 = if_else_zero(w140, w154)
+    w156 = logic_not(w140)
+    w157 = add(w143, w145)
+    w158 = sub(w157, z[2])
+    w159 = div(w158, w145)
+    w160 = fmax(w159, w55)
+    w161 = fmin(w160, w34)
+    w162 = sq(w161)
+    w163 = twice(w161)
+    w164 = sub(w69, w163)
+    w165 = mul(w162, w164)
+    w166 = if_else_zero(w156, w165)
+    w167 = add(w155, w166)
+    w168 = sub(w34, w167)
+    w169 = mul(w139, w168)
+    w170 = mul(theta[4], w169)
+    w171 = add(z[2], w170)
+    w172 = fmax(w171, w143)
+    w173 = fmin(w172, w142)
+    w174 = mul(theta[16], theta[25])
+    w175 = mul(z[3], call94[3][0])
+    w176 = sub(call94[2][0], w175)
+    w177 = mul(call94[3][0], w176)
+    w178 = sq(call94[3][0])
+    w179 = ca.SX(0.01)
+    w180 = mul(w179, theta[3])
+    w181 = div(w180, z[3])
+    w182 = sq(w181)
+    w183 = add(w178, w182)
+    w184 = div(w177, w183)
+    w185 = mul(w174, w184)
+    w186 = lt(w55, w185)
+    w187 = add(w34, theta[27])
+    w188 = mul(theta[12], w187)
+    w189 = ca.SX(0.05)
+    w190 = mul(w189, w188)
+    w191 = sub(w188, w190)
+    w192 = sub(z[3], w191)
+    w193 = div(w192, w190)
+    w194 = fmax(w193, w55)
+    w195 = fmin(w194, w34)
+    w196 = sq(w195)
+    w197 = twice(w195)
+    w198 = sub(w69, w197)
+    w199 = mul(w196, w198)
+    w200 = if_else_zero(w186, w199)
+    w201 = logic_not(w186)
+    w202 = div(theta[12], w187)
+    w203 = mul(w189, w202)
+    w204 = add(w202, w203)
+    w205 = sub(w204, z[3])
+    w206 = div(w205, w203)
+    w207 = fmax(w206, w55)
+    w208 = fmin(w207, w34)
+    w209 = sq(w208)
+    w210 = twice(w208)
+    w211 = sub(w69, w210)
+    w212 = mul(w209, w211)
+    w213 = if_else_zero(w201, w212)
+    w214 = add(w200, w213)
+    w215 = sub(w34, w214)
+    w216 = mul(w185, w215)
+    w217 = mul(theta[4], w216)
+    w218 = add(z[3], w217)
+    w219 = fmax(w218, w202)
+    w220 = fmin(w219, w188)
+    w221 = sub(call33[1][0], y[3])
+    w222 = sub(call33[0][0], y[2])
+    w223 = mul(w8, w222)
+    w224 = add(w221, w223)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w47)),
+        ca.SX(ca.Sparsity(10, 1, [0, 10], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]), ca.vertcat(w91, w132, w173, w220,
+            *call94[0][0:6])),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w55)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call33[0][0])),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w25)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w224)),
+    ]
 
 
 def _build_single_link_backstepping_step(fns, y, ref, z, theta):
-    """single_link_backstepping_step: 370 SX instructions (generated)."""
-    out0 = [0.0] * 1
-    out1 = [0.0] * 14
-    out2 = [0.0] * 1
-    out3 = [0.0] * 1
-    out4 = [0.0] * 1
-    out5 = [0.0] * 1
-    w0 = theta[1]
-    w1 = y[3]
-    w2 = mul(w0, w1)
-    w3 = theta[0]
-    w4 = ref[2]
-    w5 = theta[17]
-    w6 = theta[18]
-    w7 = theta[12]
-    w8 = theta[2]
-    w9 = div(w7, w8)
-    w10 = sqrt(w9)
-    w11 = mul(w6, w10)
-    w12 = fmin(w5, w11)
-    w13 = ref[1]
-    w14 = y[1]
-    w15 = sub(w13, w14)
-    w16 = mul(w12, w15)
-    w17 = add(w4, w16)
-    w18 = theta[22]
-    w19 = theta[4]
-    w20 = div(w18, w19)
-    w21 = sq(w20)
-    w22 = z[3]
-    w23 = y[0]
-    w24 = ref[0]
-    w25 = sub(w24, w23)
-    w26 = mul(w12, w25)
-    w27 = add(w13, w26)
-    w28 = z[0]
-    w29 = z[1]
-    w30 = z[2]
-    call31 = [y.nonzeros() for y in fns["single_link_torque"].call([ca.vertcat(w23), ca.vertcat(w14), ca.vertcat(w27), ca.vertcat(w17), ca.vertcat(w28, w29, w30)])]
-    w31 = call31[0][0]
-    w32 = mul(w8, w12)
-    w33 = add(w15, w26)
-    w34 = mul(w32, w33)
-    w35 = add(w31, w34)
-    w36 = mul(w22, w35)
-    w37 = ca.SX(0.5)
-    w38 = z[7]
-    w39 = lt(w37, w38)
-    w40 = z[5]
-    w41 = if_else_zero(w39, w40)
-    w42 = logic_not(w39)
-    w43 = if_else_zero(w42, w36)
-    w44 = add(w41, w43)
-    w45 = sub(w36, w44)
-    w46 = mul(w21, w45)
-    w47 = twice(w20)
-    w48 = z[6]
-    w49 = mul(w47, w48)
-    w50 = if_else_zero(w39, w49)
-    w51 = sub(w46, w50)
-    w52 = add(w17, w51)
-    w53 = theta[19]
-    w54 = sub(w1, w14)
-    w55 = if_else_zero(w39, w48)
-    w56 = sub(w54, w55)
-    w57 = mul(w53, w56)
-    w58 = sub(w52, w57)
-    w59 = mul(w3, w58)
-    w60 = add(w2, w59)
-    w61 = z[4]
-    w62 = mul(w61, w44)
-    w63 = add(w60, w62)
-    w64 = theta[20]
-    w65 = mul(w64, w3)
-    w66 = div(w65, w19)
-    w67 = ca.SX(1.0)
-    w68 = inv(w8)
-    w69 = inv(w3)
+    """single_link_backstepping_step: 367 SX instructions (generated)."""
+    w0 = mul(theta[1], y[3])
+    w1 = div(theta[12], theta[2])
+    w2 = sqrt(w1)
+    w3 = mul(theta[18], w2)
+    w4 = fmin(theta[17], w3)
+    w5 = sub(ref[1], y[1])
+    w6 = mul(w4, w5)
+    w7 = add(ref[2], w6)
+    w8 = div(theta[22], theta[4])
+    w9 = sq(w8)
+    w10 = sub(ref[0], y[0])
+    w11 = mul(w4, w10)
+    w12 = add(ref[1], w11)
+    call31 = [y.nonzeros() for y in fns["single_link_torque"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w12),
+        ca.vertcat(w7),
+        ca.vertcat(*z[0:3]),
+    ])]
+    w13 = mul(theta[2], w4)
+    w14 = add(w5, w11)
+    w15 = mul(w13, w14)
+    w16 = add(call31[0][0], w15)
+    w17 = mul(z[3], w16)
+    w18 = ca.SX(0.5)
+    w19 = lt(w18, z[7])
+    w20 = if_else_zero(w19, z[5])
+    w21 = logic_not(w19)
+    w22 = if_else_zero(w21, w17)
+    w23 = add(w20, w22)
+    w24 = sub(w17, w23)
+    w25 = mul(w9, w24)
+    w26 = twice(w8)
+    w27 = mul(w26, z[6])
+    w28 = if_else_zero(w19, w27)
+    w29 = sub(w25, w28)
+    w30 = add(w7, w29)
+    w31 = sub(y[3], y[1])
+    w32 = if_else_zero(w19, z[6])
+    w33 = sub(w31, w32)
+    w34 = mul(theta[19], w33)
+    w35 = sub(w30, w34)
+    w36 = mul(theta[0], w35)
+    w37 = add(w0, w36)
+    w38 = mul(z[4], w23)
+    w39 = add(w37, w38)
+    w40 = mul(theta[20], theta[0])
+    w41 = div(w40, theta[4])
+    w42 = ca.SX(1.0)
+    w43 = inv(theta[2])
+    w44 = inv(theta[0])
+    w45 = add(w43, w44)
+    w46 = mul(theta[12], w45)
+    w47 = sqrt(w46)
+    w48 = mul(w47, theta[4])
+    w49 = div(w48, theta[21])
+    w50 = sq(w49)
+    w51 = sq(w50)
+    w52 = add(w42, w51)
+    w53 = div(w41, w52)
+    w54 = add(w12, w32)
+    w55 = sub(y[2], y[0])
+    w56 = sub(w55, w23)
+    w57 = mul(theta[19], w56)
+    w58 = sub(w54, w57)
+    w59 = sub(y[3], w58)
+    w60 = mul(w53, w59)
+    w61 = sub(w39, w60)
+    w62 = neg(theta[5])
+    w63 = fmax(w61, w62)
+    w64 = fmin(w63, theta[5])
+    w65 = sq(theta[9])
+    w66 = mul(theta[23], w65)
+    w67 = div(w66, theta[3])
+    call101 = [y.nonzeros() for y in fns["single_link_regressor_transpose"].call([
+        ca.vertcat(y[0]),
+        ca.vertcat(y[1]),
+        ca.vertcat(w12),
+        ca.vertcat(w7),
+        ca.vertcat(w14),
+    ])]
+    w68 = mul(w67, call101[0][0])
+    call113 = [y.nonzeros() for y in fns["single_link_identification"].call([
+        ca.vertcat(*y[0:4]),
+        ca.vertcat(*z[8:14]),
+        ca.vertcat(w64),
+        ca.vertcat(*z[0:3]),
+        ca.vertcat(theta[0]),
+        ca.vertcat(theta[1]),
+        ca.vertcat(theta[25]),
+        ca.vertcat(theta[4]),
+        ca.vertcat(*theta[9:12]),
+        ca.vertcat(theta[3]),
+    ])]
+    w69 = mul(theta[24], call113[1][0])
     w70 = add(w68, w69)
-    w71 = mul(w7, w70)
-    w72 = sqrt(w71)
-    w73 = mul(w72, w19)
-    w74 = theta[21]
-    w75 = div(w73, w74)
-    w76 = sq(w75)
-    w77 = sq(w76)
-    w78 = add(w67, w77)
-    w79 = div(w66, w78)
-    w80 = add(w27, w55)
-    w81 = y[2]
-    w82 = sub(w81, w23)
-    w83 = sub(w82, w44)
-    w84 = mul(w53, w83)
-    w85 = sub(w80, w84)
-    w86 = sub(w1, w85)
-    w87 = mul(w79, w86)
-    w88 = sub(w63, w87)
-    w89 = theta[5]
-    w90 = neg(w89)
-    w91 = fmax(w88, w90)
-    w92 = fmin(w91, w89)
-    out0[0] = w92
-    w93 = theta[13]
-    w94 = theta[23]
-    w95 = theta[9]
-    w96 = sq(w95)
-    w97 = mul(w94, w96)
-    w98 = theta[3]
-    w99 = div(w97, w98)
-    call101 = [y.nonzeros() for y in fns["single_link_regressor"].call([ca.vertcat(w23), ca.vertcat(w14), ca.vertcat(w27), ca.vertcat(w17)])]
-    w100 = call101[0][0]
-    w101 = call101[0][1]
-    w102 = call101[0][2]
-    w103 = mul(w100, w33)
-    w104 = mul(w99, w103)
-    w105 = theta[24]
-    w106 = z[8]
-    w107 = z[9]
-    w108 = z[10]
-    w109 = z[11]
-    w110 = z[12]
-    w111 = z[13]
-    w112 = theta[25]
-    w113 = theta[10]
-    w114 = theta[11]
-    call114 = [y.nonzeros() for y in fns["single_link_identification"].call([ca.vertcat(w23, w14, w81, w1), ca.vertcat(w106, w107, w108, w109, w110, w111), ca.vertcat(w92), ca.vertcat(w28, w29, w30), ca.vertcat(w3), ca.vertcat(w0), ca.vertcat(w112), ca.vertcat(w19), ca.vertcat(w95, w113, w114), ca.vertcat(w98)])]
-    w115 = call114[0][0]
-    w116 = call114[0][1]
-    w117 = call114[0][2]
-    w118 = call114[0][3]
-    w119 = call114[0][4]
-    w120 = call114[0][5]
-    w121 = call114[1][0]
-    w122 = call114[1][1]
-    w123 = call114[1][2]
-    w124 = call114[2][0]
-    w125 = call114[3][0]
-    w126 = mul(w105, w121)
-    w127 = add(w104, w126)
-    w128 = mul(w93, w127)
-    w129 = ca.SX(0.0)
-    w130 = lt(w129, w128)
-    w131 = theta[6]
-    w132 = theta[26]
-    w133 = mul(w132, w95)
-    w134 = add(w131, w133)
-    w135 = ca.SX(0.02)
-    w136 = sub(w131, w133)
-    w137 = sub(w134, w136)
-    w138 = mul(w135, w137)
-    w139 = sub(w134, w138)
-    w140 = sub(w28, w139)
-    w141 = div(w140, w138)
-    w142 = fmax(w141, w129)
-    w143 = fmin(w142, w67)
-    w144 = sq(w143)
-    w145 = ca.SX(3.0)
-    w146 = twice(w143)
-    w147 = sub(w145, w146)
-    w148 = mul(w144, w147)
-    w149 = if_else_zero(w130, w148)
-    w150 = logic_not(w130)
-    w151 = add(w136, w138)
-    w152 = sub(w151, w28)
-    w153 = div(w152, w138)
-    w154 = fmax(w153, w129)
-    w155 = fmin(w154, w67)
-    w156 = sq(w155)
-    w157 = twice(w155)
-    w158 = sub(w145, w157)
-    w159 = mul(w156, w158)
-    w160 = if_else_zero(w150, w159)
-    w161 = add(w149, w160)
-    w162 = sub(w67, w161)
-    w163 = mul(w128, w162)
-    w164 = mul(w19, w163)
-    w165 = add(w28, w164)
-    w166 = fmax(w165, w136)
-    w167 = fmin(w166, w134)
-    out1[0] = w167
-    w168 = theta[14]
-    w169 = sq(w113)
-    w170 = mul(w94, w169)
-    w171 = div(w170, w98)
-    w172 = mul(w101, w33)
-    w173 = mul(w171, w172)
-    w174 = mul(w105, w122)
-    w175 = add(w173, w174)
-    w176 = mul(w168, w175)
-    w177 = lt(w129, w176)
-    w178 = theta[7]
-    w179 = mul(w132, w113)
-    w180 = add(w178, w179)
-    w181 = sub(w178, w179)
-    w182 = sub(w180, w181)
-    w183 = mul(w135, w182)
-    w184 = sub(w180, w183)
-    w185 = sub(w29, w184)
-    w186 = div(w185, w183)
-    w187 = fmax(w186, w129)
-    w188 = fmin(w187, w67)
-    w189 = sq(w188)
-    w190 = twice(w188)
-    w191 = sub(w145, w190)
-    w192 = mul(w189, w191)
-    w193 = if_else_zero(w177, w192)
-    w194 = logic_not(w177)
-    w195 = add(w181, w183)
-    w196 = sub(w195, w29)
-    w197 = div(w196, w183)
-    w198 = fmax(w197, w129)
-    w199 = fmin(w198, w67)
-    w200 = sq(w199)
-    w201 = twice(w199)
-    w202 = sub(w145, w201)
-    w203 = mul(w200, w202)
-    w204 = if_else_zero(w194, w203)
-    w205 = add(w193, w204)
-    w206 = sub(w67, w205)
-    w207 = mul(w176, w206)
-    w208 = mul(w19, w207)
-    w209 = add(w29, w208)
-    w210 = fmax(w209, w181)
-    w211 = fmin(w210, w180)
-    out1[1] = w211
-    w212 = theta[15]
-    w213 = sq(w114)
-    w214 = mul(w94, w213)
-    w215 = div(w214, w98)
-    w216 = mul(w102, w33)
-    w217 = mul(w215, w216)
-    w218 = mul(w105, w123)
-    w219 = add(w217, w218)
-    w220 = mul(w212, w219)
-    w221 = lt(w129, w220)
-    w222 = theta[8]
-    w223 = mul(w132, w114)
-    w224 = add(w222, w223)
-    w225 = sub(w222, w223)
-    w226 = sub(w224, w225)
-    w227 = mul(w135, w226)
-    w228 = sub(w224, w227)
-    w229 = sub(w30, w228)
+    w71 = mul(theta[13], w70)
+    w72 = ca.SX(0.0)
+    w73 = lt(w72, w71)
+    w74 = mul(theta[26], theta[9])
+    w75 = add(theta[6], w74)
+    w76 = ca.SX(0.02)
+    w77 = sub(theta[6], w74)
+    w78 = sub(w75, w77)
+    w79 = mul(w76, w78)
+    w80 = sub(w75, w79)
+    w81 = sub(z[0], w80)
+    w82 = div(w81, w79)
+    w83 = fmax(w82, w72)
+    w84 = fmin(w83, w42)
+    w85 = sq(w84)
+    w86 = ca.SX(3.0)
+    w87 = twice(w84)
+    w88 = sub(w86, w87)
+    w89 = mul(w85, w88)
+    w90 = if_else_zero(w73, w89)
+    w91 = logic_not(w73)
+    w92 = add(w77, w79)
+    w93 = sub(w92, z[0])
+    w94 = div(w93, w79)
+    w95 = fmax(w94, w72)
+    w96 = fmin(w95, w42)
+    w97 = sq(w96)
+    w98 = twice(w96)
+    w99 = sub(w86, w98)
+    w100 = mul(w97, w99)
+    w101 = if_else_zero(w91, w100)
+    w102 = add(w90, w101)
+    w103 = sub(w42, w102)
+    w104 = mul(w71, w103)
+    w105 = mul(theta[4], w104)
+    w106 = add(z[0], w105)
+    w107 = fmax(w106, w77)
+    w108 = fmin(w107, w75)
+    w109 = sq(theta[10])
+    w110 = mul(theta[23], w109)
+    w111 = div(w110, theta[3])
+    w112 = mul(w111, call101[0][1])
+    w113 = mul(theta[24], call113[1][1])
+    w114 = add(w112, w113)
+    w115 = mul(theta[14], w114)
+    w116 = lt(w72, w115)
+    w117 = mul(theta[26], theta[10])
+    w118 = add(theta[7], w117)
+    w119 = sub(theta[7], w117)
+    w120 = sub(w118, w119)
+    w121 = mul(w76, w120)
+    w122 = sub(w118, w121)
+    w123 = sub(z[1], w122)
+    w124 = div(w123, w121)
+    w125 = fmax(w124, w72)
+    w126 = fmin(w125, w42)
+    w127 = sq(w126)
+    w128 = twice(w126)
+    w129 = sub(w86, w128)
+    w130 = mul(w127, w129)
+    w131 = if_else_zero(w116, w130)
+    w132 = logic_not(w116)
+    w133 = add(w119, w121)
+    w134 = sub(w133, z[1])
+    w135 = div(w134, w121)
+    w136 = fmax(w135, w72)
+    w137 = fmin(w136, w42)
+    w138 = sq(w137)
+    w139 = twice(w137)
+    w140 = sub(w86, w139)
+    w141 = mul(w138, w140)
+    w142 = if_else_zero(w132, w141)
+    w143 = add(w131, w142)
+    w144 = sub(w42, w143)
+    w145 = mul(w115, w144)
+    w146 = mul(theta[4], w145)
+    w147 = add(z[1], w146)
+    w148 = fmax(w147, w119)
+    w149 = fmin(w148, w118)
+    w150 = sq(theta[11])
+    w151 = mul(theta[23], w150)
+    w152 = div(w151, theta[3])
+    w153 = mul(w152, call101[0][2])
+    w154 = mul(theta[24], call113[1][2])
+    w155 = add(w153, w154)
+    w156 = mul(theta[15], w155)
+    w157 = lt(w72, w156)
+    w158 = mul(theta[26], theta[11])
+    w159 = add(theta[8], w158)
+    w160 = sub(theta[8], w158)
+    w161 = sub(w159, w160)
+    w162 = mul(w76, w161)
+    w163 = sub(w159, w162)
+    w164 = sub(z[2], w163)
+    w165 = div(w164, w162)
+    w166 = fmax(w165, w72)
+    w167 = fmin(w166, w42)
+    w168 = sq(w167)
+    w169 = twice(w167)
+    w170 = sub(w86, w169)
+    w171 = mul(w168, w170)
+    w172 = if_else_zero(w157, w171)
+    w173 = logic_not(w157)
+    w174 = add(w160, w162)
+    w175 = sub(w174, z[2])
+    w176 = div(w175, w162)
+    w177 = fmax(w176, w72)
+    w178 = fmin(w177, w42)
+    w179 = sq(w178)
+    w180 = twice(w178)
+    w181 = sub(w86, w180)
+    w182 = mul(w179, w181)
+    w183 = if_else_zero(w173, w182)
+    w184 = add(w172, w183)
+    w185 = sub(w42, w184)
+    w186 = mul(w156, w185)
+    w187 = mul(theta[4], w186)
+    w188 = add(z[2], w187)
+    w189 = fmax(w188, w160)
+    w190 = fmin(w189, w159)
+    w191 = sq(theta[12])
+    w192 = mul(w191, theta[3])
+    w193 = div(theta[23], w192)
+    w194 = mul(w193, w16)
+    w195 = mul(w194, w14)
+    w196 = mul(theta[24], call113[2][0])
+    w197 = mul(z[3], call113[2][0])
+    w198 = sub(call113[3][0], w197)
+    w199 = mul(w196, w198)
+    w200 = sq(call113[2][0])
+    w201 = ca.SX(0.01)
+    w202 = mul(w201, theta[3])
+    w203 = sq(w202)
+    w204 = add(w200, w203)
+    w205 = div(w199, w204)
+    w206 = add(w195, w205)
+    w207 = mul(theta[16], w206)
+    w208 = lt(w72, w207)
+    w209 = add(w42, theta[26])
+    w210 = div(theta[12], w209)
+    w211 = inv(w210)
+    w212 = ca.SX(0.05)
+    w213 = div(w212, w210)
+    w214 = sub(w211, w213)
+    w215 = sub(z[3], w214)
+    w216 = div(w215, w213)
+    w217 = fmax(w216, w72)
+    w218 = fmin(w217, w42)
+    w219 = sq(w218)
+    w220 = twice(w218)
+    w221 = sub(w86, w220)
+    w222 = mul(w219, w221)
+    w223 = if_else_zero(w208, w222)
+    w224 = logic_not(w208)
+    w225 = mul(theta[12], w209)
+    w226 = inv(w225)
+    w227 = div(w212, w225)
+    w228 = add(w226, w227)
+    w229 = sub(w228, z[3])
     w230 = div(w229, w227)
-    w231 = fmax(w230, w129)
-    w232 = fmin(w231, w67)
+    w231 = fmax(w230, w72)
+    w232 = fmin(w231, w42)
     w233 = sq(w232)
     w234 = twice(w232)
-    w235 = sub(w145, w234)
+    w235 = sub(w86, w234)
     w236 = mul(w233, w235)
-    w237 = if_else_zero(w221, w236)
-    w238 = logic_not(w221)
-    w239 = add(w225, w227)
-    w240 = sub(w239, w30)
-    w241 = div(w240, w227)
-    w242 = fmax(w241, w129)
-    w243 = fmin(w242, w67)
-    w244 = sq(w243)
-    w245 = twice(w243)
-    w246 = sub(w145, w245)
-    w247 = mul(w244, w246)
-    w248 = if_else_zero(w238, w247)
-    w249 = add(w237, w248)
-    w250 = sub(w67, w249)
-    w251 = mul(w220, w250)
-    w252 = mul(w19, w251)
-    w253 = add(w30, w252)
-    w254 = fmax(w253, w225)
-    w255 = fmin(w254, w224)
-    out1[2] = w255
-    w256 = theta[16]
-    w257 = sq(w7)
-    w258 = mul(w257, w98)
-    w259 = div(w94, w258)
-    w260 = mul(w259, w35)
-    w261 = mul(w260, w33)
-    w262 = mul(w105, w124)
-    w263 = mul(w22, w124)
-    w264 = sub(w125, w263)
-    w265 = mul(w262, w264)
-    w266 = sq(w124)
-    w267 = ca.SX(0.01)
-    w268 = mul(w267, w98)
-    w269 = sq(w268)
-    w270 = add(w266, w269)
-    w271 = div(w265, w270)
-    w272 = add(w261, w271)
-    w273 = mul(w256, w272)
-    w274 = lt(w129, w273)
-    w275 = add(w67, w132)
-    w276 = div(w7, w275)
-    w277 = inv(w276)
-    w278 = ca.SX(0.05)
-    w279 = div(w278, w276)
-    w280 = sub(w277, w279)
-    w281 = sub(w22, w280)
-    w282 = div(w281, w279)
-    w283 = fmax(w282, w129)
-    w284 = fmin(w283, w67)
-    w285 = sq(w284)
-    w286 = twice(w284)
-    w287 = sub(w145, w286)
-    w288 = mul(w285, w287)
-    w289 = if_else_zero(w274, w288)
-    w290 = logic_not(w274)
-    w291 = mul(w7, w275)
-    w292 = inv(w291)
-    w293 = div(w278, w291)
-    w294 = add(w292, w293)
-    w295 = sub(w294, w22)
-    w296 = div(w295, w293)
-    w297 = fmax(w296, w129)
-    w298 = fmin(w297, w67)
-    w299 = sq(w298)
-    w300 = twice(w298)
-    w301 = sub(w145, w300)
-    w302 = mul(w299, w301)
-    w303 = if_else_zero(w290, w302)
-    w304 = add(w289, w303)
-    w305 = sub(w67, w304)
-    w306 = mul(w273, w305)
-    w307 = mul(w19, w306)
-    w308 = add(w22, w307)
-    w309 = fmax(w308, w292)
-    w310 = fmin(w309, w277)
-    out1[3] = w310
-    w311 = mul(w61, w125)
-    w312 = sub(w124, w311)
-    w313 = mul(w125, w312)
-    w314 = sq(w125)
-    w315 = div(w268, w61)
-    w316 = sq(w315)
-    w317 = add(w314, w316)
-    w318 = div(w313, w317)
-    w319 = mul(w105, w318)
-    w320 = mul(w94, w257)
-    w321 = div(w320, w98)
-    w322 = mul(w321, w44)
-    w323 = mul(w322, w86)
-    w324 = sub(w319, w323)
-    w325 = mul(w256, w324)
-    w326 = lt(w129, w325)
-    w327 = mul(w278, w291)
-    w328 = sub(w291, w327)
-    w329 = sub(w61, w328)
-    w330 = div(w329, w327)
-    w331 = fmax(w330, w129)
-    w332 = fmin(w331, w67)
-    w333 = sq(w332)
-    w334 = twice(w332)
-    w335 = sub(w145, w334)
-    w336 = mul(w333, w335)
-    w337 = if_else_zero(w326, w336)
-    w338 = logic_not(w326)
-    w339 = mul(w278, w276)
-    w340 = add(w276, w339)
-    w341 = sub(w340, w61)
-    w342 = div(w341, w339)
-    w343 = fmax(w342, w129)
-    w344 = fmin(w343, w67)
-    w345 = sq(w344)
-    w346 = twice(w344)
-    w347 = sub(w145, w346)
-    w348 = mul(w345, w347)
-    w349 = if_else_zero(w338, w348)
-    w350 = add(w337, w349)
-    w351 = sub(w67, w350)
-    w352 = mul(w325, w351)
-    w353 = mul(w19, w352)
-    w354 = add(w61, w353)
-    w355 = fmax(w354, w276)
-    w356 = fmin(w355, w291)
-    out1[4] = w356
-    w357 = mul(w19, w48)
-    w358 = if_else_zero(w39, w357)
-    w359 = add(w44, w358)
-    out1[5] = w359
-    w360 = mul(w19, w51)
-    w361 = add(w55, w360)
-    out1[6] = w361
-    out1[7] = w67
-    out1[8] = w115
-    out1[9] = w116
-    out1[10] = w117
-    out1[11] = w118
-    out1[12] = w119
-    out1[13] = w120
-    out2[0] = w129
-    w362 = add(w23, w36)
-    out3[0] = w362
-    out4[0] = w33
-    out5[0] = w86
-    return [ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out0)), ca.SX(ca.Sparsity(14, 1, [0, 14], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]), ca.vertcat(*out1)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out2)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out3)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out4)), ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(*out5))]
+    w237 = if_else_zero(w224, w236)
+    w238 = add(w223, w237)
+    w239 = sub(w42, w238)
+    w240 = mul(w207, w239)
+    w241 = mul(theta[4], w240)
+    w242 = add(z[3], w241)
+    w243 = fmax(w242, w226)
+    w244 = fmin(w243, w211)
+    w245 = mul(z[4], call113[3][0])
+    w246 = sub(call113[2][0], w245)
+    w247 = mul(call113[3][0], w246)
+    w248 = sq(call113[3][0])
+    w249 = div(w202, z[4])
+    w250 = sq(w249)
+    w251 = add(w248, w250)
+    w252 = div(w247, w251)
+    w253 = mul(theta[24], w252)
+    w254 = mul(theta[23], w191)
+    w255 = div(w254, theta[3])
+    w256 = mul(w255, w23)
+    w257 = mul(w256, w59)
+    w258 = sub(w253, w257)
+    w259 = mul(theta[16], w258)
+    w260 = lt(w72, w259)
+    w261 = mul(w212, w225)
+    w262 = sub(w225, w261)
+    w263 = sub(z[4], w262)
+    w264 = div(w263, w261)
+    w265 = fmax(w264, w72)
+    w266 = fmin(w265, w42)
+    w267 = sq(w266)
+    w268 = twice(w266)
+    w269 = sub(w86, w268)
+    w270 = mul(w267, w269)
+    w271 = if_else_zero(w260, w270)
+    w272 = logic_not(w260)
+    w273 = mul(w212, w210)
+    w274 = add(w210, w273)
+    w275 = sub(w274, z[4])
+    w276 = div(w275, w273)
+    w277 = fmax(w276, w72)
+    w278 = fmin(w277, w42)
+    w279 = sq(w278)
+    w280 = twice(w278)
+    w281 = sub(w86, w280)
+    w282 = mul(w279, w281)
+    w283 = if_else_zero(w272, w282)
+    w284 = add(w271, w283)
+    w285 = sub(w42, w284)
+    w286 = mul(w259, w285)
+    w287 = mul(theta[4], w286)
+    w288 = add(z[4], w287)
+    w289 = fmax(w288, w210)
+    w290 = fmin(w289, w225)
+    w291 = mul(theta[4], z[6])
+    w292 = if_else_zero(w19, w291)
+    w293 = add(w23, w292)
+    w294 = mul(theta[4], w29)
+    w295 = add(w32, w294)
+    w296 = add(y[0], w17)
+    return [
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w64)),
+        ca.SX(ca.Sparsity(14, 1, [0, 14], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]), ca.vertcat(w108, w149,
+            w190, w244, w290, w293, w295, w42, *call113[0][0:6])),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w72)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w296)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w14)),
+        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w59)),
+    ]
 
 
 # name: (builder, input names, input sizes, output names)
@@ -1983,6 +1689,7 @@ _BUILT = {
     "single_link_torque": (_build_single_link_torque, ['q', 'dq', 'dq_ref', 'ddq_ref', 'P'], [1, 1, 1, 1, 3], ['tau']),
     "single_link_motor_reference": (_build_single_link_motor_reference, ['qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat'], [1, 1, 1, 1, 1, 3, 1], ['qmd', 'dqmd', 'ddqmd']),
     "single_link_stage1_control": (_build_single_link_stage1_control, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2'], [4, 1, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1], ['tau', 's', 'sm']),
+    "single_link_regressor_transpose": (_build_single_link_regressor_transpose, ['q', 'dq', 'dq_ref', 'ddq_ref', 's'], [1, 1, 1, 1, 1], ['Yts']),
     "single_link_stage1_adaptation": (_build_single_link_stage1_adaptation, ['x', 'xi', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Km_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kd1', 'kd2', 'Gamma'], [4, 1, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1, 5], ['dPE_hat']),
     "single_link_stage2_control": (_build_single_link_stage2_control, ['x', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kD', 'mu_min', 'mu_max'], [4, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1], ['tau', 's', 'sm']),
     "single_link_stage2_adaptation": (_build_single_link_stage2_adaptation, ['x', 'qd', 'dqd', 'ddqd', 'd3qd', 'd4qd', 'P_hat', 'Kl_hat', 'Dm', 'Bm', 'kv1', 'kv2', 'kD', 'mu_min', 'mu_max', 'Lambda'], [4, 1, 1, 1, 1, 1, 3, 1, 1, 1, 1, 1, 1, 1, 1, 3], ['dP_hat']),
@@ -2002,7 +1709,7 @@ _DERIVED = {
     "fwd1_fwd1_single_link_torque": ("fwd1_single_link_torque", "forward", 1),
     "fwd1_single_link_regressor": ("single_link_regressor", "forward", 1),
 }
-_SHARED = ['single_link_bias', 'single_link_gravity', 'single_link_regressor', 'single_link_torque', 'single_link_motor_reference', 'single_link_split_regressor', 'single_link_identification']
+_SHARED = ['single_link_bias', 'single_link_gravity', 'single_link_regressor', 'single_link_torque', 'single_link_motor_reference', 'single_link_regressor_transpose', 'single_link_split_regressor', 'single_link_identification']
 # name: the sub-Functions it calls (built before it)
 _CALLEES = {
     "single_link_inertia": [],
@@ -2014,17 +1721,18 @@ _CALLEES = {
     "single_link_torque": ['single_link_regressor'],
     "single_link_motor_reference": ['fwd1_fwd1_single_link_torque', 'fwd1_single_link_torque', 'single_link_torque'],
     "single_link_stage1_control": ['single_link_motor_reference', 'single_link_torque'],
-    "single_link_stage1_adaptation": ['single_link_motor_reference', 'single_link_regressor'],
+    "single_link_regressor_transpose": ['single_link_regressor'],
+    "single_link_stage1_adaptation": ['single_link_motor_reference', 'single_link_regressor_transpose'],
     "single_link_stage2_control": ['single_link_motor_reference', 'single_link_torque'],
-    "single_link_stage2_adaptation": ['single_link_regressor'],
+    "single_link_stage2_adaptation": ['single_link_regressor_transpose'],
     "single_link_known_control": ['single_link_motor_reference', 'single_link_torque'],
-    "single_link_adaptive_step": ['single_link_motor_reference', 'single_link_regressor', 'single_link_torque'],
+    "single_link_adaptive_step": ['single_link_motor_reference', 'single_link_regressor_transpose', 'single_link_torque'],
     "single_link_known_step": ['single_link_motor_reference', 'single_link_torque'],
     "single_link_pd_gravity_step": ['single_link_gravity'],
     "single_link_split_regressor": ['fwd1_single_link_regressor', 'single_link_regressor'],
     "single_link_identification": ['single_link_split_regressor'],
-    "single_link_singular_perturbation_step": ['single_link_identification', 'single_link_motor_reference', 'single_link_regressor', 'single_link_torque'],
-    "single_link_backstepping_step": ['single_link_identification', 'single_link_regressor', 'single_link_torque'],
+    "single_link_singular_perturbation_step": ['single_link_identification', 'single_link_motor_reference', 'single_link_regressor_transpose', 'single_link_torque'],
+    "single_link_backstepping_step": ['single_link_identification', 'single_link_regressor_transpose', 'single_link_torque'],
     "fwd1_single_link_bias": ["single_link_bias"],
     "fwd1_single_link_torque": ["single_link_torque"],
     "fwd1_fwd1_single_link_torque": ["fwd1_single_link_torque"],
