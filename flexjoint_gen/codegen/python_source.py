@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..symbolic.to_casadi import UnsupportedExpression
+from .loops import LOOP_NAMES, Call, Const, Op, Statement, Token, render
 
 # CasADi SX operation -> the helper of the generated module that applies it (OPERATIONS defines them)
 _BINARY_NAMES = {"OP_ADD": "add", "OP_SUB": "sub", "OP_MUL": "mul", "OP_DIV": "div", "OP_POW": "power",
@@ -98,27 +99,6 @@ class PackageSource:
         """The public Functions' sources, in the order given to `SxSourcePrinter.package`."""
         built = {s.name: s for s in self.steps if isinstance(s, FunctionSource)}
         return [built[name] for name in self.public]
-
-
-class _Temporaries:
-    """CasADi reuses its work registers; the printed names are fresh at each assignment."""
-
-    def __init__(self) -> None:
-        self._current: dict[int, str] = {}
-        self._count = 0
-
-    def __getitem__(self, register: int) -> str:
-        return self._current[register]
-
-    def assign(self, register: int) -> str:
-        name = f"w{self._count}"
-        self._count += 1
-        self._current[register] = name
-        return name
-
-    def bind(self, register: int, text: str) -> None:
-        """The register holds `text` (an input or call-output nonzero): used in place, no line."""
-        self._current[register] = text
 
 
 _INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
@@ -216,12 +196,16 @@ class SxSourcePrinter:
         for k in range(f.n_in()):
             if not f.sparsity_in(k).is_dense() or f.size2_in(k) != 1:
                 raise UnsupportedExpression(f"{f.name()}: input {f.name_in(k)} must be a dense column")
-        temporaries = _Temporaries()
         instructions = f.instructions_sx() if f.find_functions(0) else None  # only call nodes need it
-        outputs = [["0.0"] * f.nnz_out(k) for k in range(f.n_out())]
-        lines = []
+        registers: dict[int, Token] = {}
+        statements: list[Statement] = []
+        outputs: list[list[Token | None]] = [[None] * f.nnz_out(k) for k in range(f.n_out())]
         for k in range(f.n_instructions()):
-            lines += self._instruction(f, k, temporaries, instructions, outputs)
+            self._instruction(f, k, registers, statements, instructions, outputs)
+        clash = set(f.name_in()) & set(LOOP_NAMES)
+        if clash:
+            raise UnsupportedExpression(f"{f.name()}: input names {sorted(clash)} are the printer's loop names")
+        lines, outputs = render(statements, outputs, _items, _wrapped)
         builder = f"_build_{f.name()}"
         args = ", ".join([SUB_FUNCTIONS, *f.name_in()])
         header = [f"def {builder}({args}):",
@@ -234,56 +218,54 @@ class SxSourcePrinter:
                               tuple(f.name_out()), tuple(f.size_out(k) for k in range(f.n_out())),
                               f.n_instructions(), body, shared, tuple(sorted(g.name() for g in f.find_functions(0))))
 
-    def _instruction(self, f: ca.Function, k: int, t: _Temporaries, instructions,
-                     outputs: list[list[str]]) -> list[str]:
+    def _instruction(self, f: ca.Function, k: int, registers: dict[int, Token], statements: list[Statement],
+                     instructions, outputs: list[list[Token | None]]) -> None:
         op = f.instruction_id(k)
         ins, outs = f.instruction_input(k), f.instruction_output(k)
         if op == ca.OP_INPUT:
-            t.bind(outs[0], f"{f.name_in(ins[0])}[{ins[1]}]")
-            return []
-        if op == ca.OP_OUTPUT:
-            outputs[outs[0]][outs[1]] = t[ins[0]]
-            return []
-        if op == ca.OP_CONST:
-            return [f"{t.assign(outs[0])} = ca.SX({_const(f.instruction_constant(k))})"]
-        if op == ca.OP_ASSIGN:
-            t.bind(outs[0], t[ins[0]])
-            return []
-        if op == ca.OP_CALL:
-            return self._call(k, instructions[k].which_function(), ins, outs, t)
-        args = [t[i] for i in ins]
-        if op in _BINARY:
-            return [f"{t.assign(outs[0])} = {_BINARY[op]}({args[0]}, {args[1]})"]
-        if op in _UNARY:
-            return [f"{t.assign(outs[0])} = {_UNARY[op]}({args[0]})"]
-        raise UnsupportedExpression(f"{f.name()}: SX operation {op} has no Python translation")
+            registers[outs[0]] = ("x", f.name_in(ins[0]), ins[1])
+        elif op == ca.OP_OUTPUT:
+            outputs[outs[0]][outs[1]] = registers[ins[0]]
+        elif op == ca.OP_ASSIGN:
+            registers[outs[0]] = registers[ins[0]]
+        elif op == ca.OP_CALL:
+            self._call(k, instructions[k].which_function(), ins, outs, registers, statements)
+        else:
+            if op == ca.OP_CONST:
+                statements.append(Const(_const(f.instruction_constant(k))))
+            elif op in _BINARY:
+                statements.append(Op(_BINARY[op], [registers[ins[0]], registers[ins[1]]]))
+            elif op in _UNARY:
+                statements.append(Op(_UNARY[op], [registers[ins[0]]]))
+            else:
+                raise UnsupportedExpression(f"{f.name()}: SX operation {op} has no Python translation")
+            registers[outs[0]] = ("t", len(statements) - 1)
 
     @staticmethod
-    def _call(k: int, g: ca.Function, ins: list[int], outs: list[int], t: _Temporaries) -> list[str]:
-        """One call node: the callee's inputs from their nonzeros, then each used output nonzero named."""
+    def _call(k: int, g: ca.Function, ins: list[int], outs: list[int], registers: dict[int, Token],
+              statements: list[Statement]) -> None:
+        """One call node: the callee's inputs from their nonzeros; each used output nonzero is `call<k>[j][nz]`."""
         result = f"call{k}"
-        lines = [f'{result} = [y.nonzeros() for y in {SUB_FUNCTIONS}["{g.name()}"].call([']
-        position = 0
+        args, position = [], 0
         for j in range(g.n_in()):
             s = g.sparsity_in(j)
-            nonzeros = _items([t[i] for i in ins[position:position + s.nnz()]])
+            tokens = [registers[i] for i in ins[position:position + s.nnz()]]
             position += s.nnz()
             if s.nnz() == 0:
-                lines.append(f"    ca.SX({s.size1()}, {s.size2()}),")
+                args.append((f"    ca.SX({s.size1()}, {s.size2()})", [], ","))
             elif s.is_dense() and s.size2() == 1:
-                lines += _wrapped("    ca.vertcat(", nonzeros, "),", "        ")
+                args.append(("    ca.vertcat(", tokens, "),"))
             elif s.is_dense():
-                lines += _wrapped("    ca.reshape(ca.vertcat(", nonzeros, f"), {s.size1()}, {s.size2()}),", "        ")
+                args.append(("    ca.reshape(ca.vertcat(", tokens, f"), {s.size1()}, {s.size2()}),"))
             else:
-                lines += _wrapped(f"    ca.SX({_sparsity(s)}, ca.vertcat(", nonzeros, ")),", "        ")
-        lines.append("])]")
+                args.append((f"    ca.SX({_sparsity(s)}, ca.vertcat(", tokens, ")),"))
+        statements.append(Call(f'{result} = [y.nonzeros() for y in {SUB_FUNCTIONS}["{g.name()}"].call([', args))
         position = 0
         for j in range(g.n_out()):
             for nz in range(g.nnz_out(j)):
                 if outs[position] >= 0:  # -1: this output nonzero is not used
-                    t.bind(outs[position], f"{result}[{j}][{nz}]")
+                    registers[outs[position]] = ("x", f"{result}[{j}]", nz)
                 position += 1
-        return lines
 
     @staticmethod
     def _output(f: ca.Function, k: int, nonzeros: list[str]) -> list[str]:
