@@ -25,8 +25,8 @@ from ..description.friction import COULOMB_PARAMETER, coulomb_shape
 from ..errors import DescriptionError
 from .base_parameters import BaseParameters, Evaluate, find_base_parameters, numeric_regressor
 from .kinematics import Intermediates, JointSymbols
-from .to_casadi import SxColumns, sx_columns
 from .newton_euler import FRICTION_PARAMETER, INERTIAL_PARAMETERS, inertial_parameter_values
+from .to_casadi import SxColumns, sx_columns
 
 
 @dataclass(frozen=True)
