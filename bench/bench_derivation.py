@@ -9,10 +9,11 @@ parameters, from the fastest of --repeat such processes; then, in one more fresh
 process, the tracemalloc peak of the derivation (traced separately because
 tracing slows SymPy down).
 
-Robots: the bundled planar_2r, puma560, panda and synthetic 1..7-joint arms (the
-first k links of a Panda-like modified-DH table, valid masses and inertias).
+Robots: the bundled planar_2r, puma560, panda and synthetic 1..7-, 10- and 15-joint arms (the
+first k links of a Panda-like modified-DH table, repeated past the seventh, valid masses and
+inertias).
 
-    python bench/bench_derivation.py [--repeat 3] [--no-tracemalloc]
+    python bench/bench_derivation.py [--repeat 3] [--no-tracemalloc] [--joints 1 2 ... 15]
 """
 
 from __future__ import annotations
@@ -88,11 +89,13 @@ def run_child(toml: Path, trace: bool) -> dict:
 
 
 def _link_toml(i: int) -> str:
-    m = MASSES[i]
+    """Link i (0-based) of the synthetic arm: the Panda-like table's row i mod 7, lighter down the chain."""
+    m = MASSES[i % 7] * 0.9 ** (i // 7)
     # principal moments 0.008, 0.010, 0.012 (times m) plus small products: positive definite, triangle holds
     inertia = [0.010 * m, 0.012 * m, 0.008 * m, 0.0004 * m, -0.0003 * m, 0.0002 * m]
     com = [0.01 * (i + 1), -0.02, 0.03 + 0.005 * i]
-    return (f"[[links]]\nname = \"joint{i + 1}\"\na = {MDH_A[i]!r}\nalpha = {MDH_ALPHA[i]!r}\nd = {MDH_D[i]!r}\n"
+    a, alpha, d = MDH_A[i % 7], MDH_ALPHA[i % 7], MDH_D[i % 7]
+    return (f"[[links]]\nname = \"joint{i + 1}\"\na = {a!r}\nalpha = {alpha!r}\nd = {d!r}\n"
             f"theta_offset = 0.0\nmass = {m!r}\ncom = {com!r}\ninertia = {inertia!r}\n"
             "link_damping = 0.1\nstiffness = 5000.0\nmotor_inertia = 0.2\nmotor_damping = 0.5\n")
 
@@ -141,6 +144,9 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-tracemalloc", action="store_true", help="skip the traced second run per robot")
     parser.add_argument("--repeat", type=int, default=3, help="fresh processes per robot; the fastest is shown")
+    parser.add_argument("--joints", type=int, nargs="*", default=[*range(1, 8), 10, 15],
+                        help="the synthetic arms' joint counts")
+    parser.add_argument("--no-bundled", action="store_true", help="only the synthetic arms")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--trace", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -153,8 +159,8 @@ def main(argv: list[str] | None = None) -> None:
           f"the fastest of {args.repeat} shown)\n")
     print("\n".join(machine_info()) + "\n")
     with tempfile.TemporaryDirectory(prefix="flexjoint_bench_") as tmp:
-        tomls = [ROOT / "robots" / f"{name}.toml" for name in BUNDLED]
-        for k in range(1, 8):
+        tomls = [] if args.no_bundled else [ROOT / "robots" / f"{name}.toml" for name in BUNDLED]
+        for k in args.joints:
             path = Path(tmp) / f"synthetic_{k}r.toml"
             path.write_text(synthetic_toml(k), encoding="utf-8")
             tomls.append(path)
@@ -171,9 +177,14 @@ def main(argv: list[str] | None = None) -> None:
           "and the base parameters all come from the regressor); generate = every stage incl. laws and emit, "
           "imports excluded; peak RSS = ru_maxrss of the child after generate (imports included); "
           "tracemalloc peak = Python allocations during the derivation, measured in a separate traced run.")
-    slowest = max((r for r in rows if r["joints"] == 7), key=lambda r: r["generate_s"])
-    print(f"\nTarget: 7-joint generate < 3 s without C: slowest 7-joint arm ({slowest['robot']}) "
-          f"{slowest['generate_s']:.2f} s -> {'met' if slowest['generate_s'] < 3 else 'MISSED'}")
+    print()
+    for joints, target in ((7, 3.0), (10, 8.0), (15, 20.0)):  # issue 21's targets, every controller, no C
+        measured = [r for r in rows if r["joints"] == joints]
+        if measured:
+            slowest = max(measured, key=lambda r: r["generate_s"])
+            print(f"Target: {joints}-joint generate < {target:g} s without C: slowest {joints}-joint arm "
+                  f"({slowest['robot']}) {slowest['generate_s']:.2f} s, peak RSS {slowest['peak_rss_mib']:.0f} MiB "
+                  f"-> {'met' if slowest['generate_s'] < target else 'MISSED'}")
 
 
 if __name__ == "__main__":

@@ -69,6 +69,9 @@ class _Printer:
             for token in out:
                 if token is not None and token[0] == "t":
                     self.uses[token[1]].append(end)
+        # what two repetitions' statements must share: the operation and where each operand comes from
+        self.kinds = [(s.fn, *(t[0] if t[0] == "t" else t[1] for t in s.args)) if isinstance(s, Op) else None
+                      for s in statements]
         self.stored: dict[int, Token] = {}  # statement -> ("x", list, repetition): kept by a loop
         self.names: dict[int, str] = {}
         self.loops = 0
@@ -107,11 +110,10 @@ class _Printer:
 
     def _loop(self, p: int) -> tuple[int, int, list] | None:
         """(block length L, repetitions K, operand pattern) of the best loop starting at p, if any."""
-        best, n = None, len(self.statements)
-        first = self.statements[p].fn
+        best, n, kinds = None, len(self.statements), self.kinds
         for length in range(1, min(_LONGEST, (n - p) // 3) + 1):
-            other = self.statements[p + length]
-            if not isinstance(other, Op) or other.fn != first:
+            if kinds[p + length] != kinds[p] or kinds[p + 2 * length] != kinds[p] or \
+                    kinds[p:p + length] != kinds[p + length:p + 2 * length]:
                 continue
             pattern = self._pattern(p, length)
             if pattern is None:
