@@ -1,7 +1,8 @@
-"""Shared test helpers: seeded random states, one tolerance helper, generated packages."""
+"""Shared test helpers: seeded random states, one tolerance helper, generated packages (each derived once)."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import tempfile
@@ -10,6 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import flexjoint_gen.pipeline as pipeline
+from flexjoint_gen.controllers import registry_digest
+from flexjoint_gen.description import description_digest
 from flexjoint_gen.runtime.package import load_package
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -24,6 +28,26 @@ def pytest_configure(config):
     if "FLEXJOINT_GEN_TEST_CACHE" not in os.environ:
         os.environ["FLEXJOINT_GEN_TEST_CACHE"] = tempfile.mkdtemp(prefix="flexjoint_gen_test_cache_")
     os.environ["FLEXJOINT_GEN_CACHE"] = os.environ["FLEXJOINT_GEN_TEST_CACHE"]
+
+
+_GENERATE = pipeline.generate
+_GENERATED: dict[tuple, pipeline.GeneratedPackage] = {}
+
+
+def _generate_once(path, report=None, c_export=False, strict=False):
+    """`pipeline.generate`, derived once per session for each description content, path, options and set of
+    registered controllers (many test modules generate the same bundled robots).  A call that asks for the
+    stage reports runs the stages; each caller gets its own dict of files."""
+    if report is not None:
+        return _GENERATE(path, report, c_export, strict)
+    key = (str(path), description_digest(path), registry_digest(), c_export, strict)
+    if key not in _GENERATED:
+        _GENERATED[key] = _GENERATE(path, None, c_export, strict)
+    package = _GENERATED[key]
+    return dataclasses.replace(package, files=dict(package.files), timings=dict(package.timings))
+
+
+pipeline.generate = _generate_once  # before the test modules import it
 
 
 def pytest_unconfigure(config):

@@ -12,10 +12,10 @@ generated package as `{relative path: text}`:
 * `c/README.md`: how to build it and call a Function from C.
 
 `c_functions(context, functions)` is what the pipeline exports: the package's Functions built
-again with each shared sub-Function that no law differentiates (eq 34's motor reference) kept as
-one call, and the others (the regressor and Y P, whose forward derivatives D, C and eq 34 need)
-expanded where they are used: as fast as the fully inlined form, with eq 34 compiled once instead
-of in every controller (bench/bench_c_export.py).
+again with each shared sub-Function that no law differentiates (eq 34's motor reference, Y P with
+Y^T s, the identification filters, G) kept as one call, and the others (the regressor, the inverse
+dynamics and h, whose forward derivatives the split regressor, eq 34 and C need) expanded where
+they are used: each shared piece compiled once instead of in every controller (bench/bench_c_export.py).
 
 The text is deterministic (no timestamps, no absolute paths; CasADi 3.8's
 output has none, `_normalise` makes sure of it), so `c/` is byte-identical
@@ -50,10 +50,10 @@ def c_functions(context: LawContext, functions: dict[str, ca.Function]) -> dict[
     """The Functions to export as C: `functions` (the package's, with their sub-Function calls) rebuilt with
     calls kept only of the sub-Functions that no Function differentiates.
 
-    A call of a differentiated sub-Function (the regressor, Y P) goes through CasADi's derivative
-    Functions of all of it, 3-20 times slower in C than the expanded graph, where CasADi keeps
-    only what the law uses; a sub-Function only called (eq 34's motor reference) costs one call
-    and is compiled once instead of in every controller.
+    A call of a differentiated sub-Function (the regressor, the inverse dynamics, h) goes through
+    CasADi's derivative Functions of all of it, 3-20 times slower in C than the expanded graph, where
+    CasADi keeps only what the law uses; a sub-Function only called (eq 34's motor reference, Y P
+    with Y^T s) costs one call and is compiled once instead of in every controller.
     """
     called = {g.name() for f in functions.values() for g in f.find_functions()}
     derived = {_DERIVATIVE.sub("", name) for name in called if _DERIVATIVE.match(name)}

@@ -101,9 +101,9 @@ def split(source: str, header: str, sizes: dict[str, tuple[int, int, int, int]],
         unit_of[k], symbol_of[k] = name, name
     for k, (name, _) in parsed.bodies.items():
         if k not in unit_of:
-            stem, j = name, 1
+            stem, j = name, 1  # not a public name, nor one of a public Function's API symbols (<fn>_work, ...)
             while stem in taken or any(stem.startswith(f"{p}_") for p in public):
-                stem, j = f"{name}_{j}", j + 1
+                stem, j = f"unit{j}_{name}", j + 1
             taken.add(stem)
             unit_of[k], symbol_of[k] = stem, stem
     units: dict[str, str] = {}

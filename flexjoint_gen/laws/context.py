@@ -4,7 +4,7 @@ Functions as SX, the dimensions and the shared sub-Functions.
 Gains, eps, mu and true parameters are Function inputs, never constants.
 Input and output names and their order are the generated package's contract.
 
-The regressor, the torque Y P and eq 34 are each built once (`LawContext.shared`) and called by
+The regressor, Y P with Y^T s, the inverse dynamics and eq 34 are each built once (`LawContext.shared`) and called by
 every law that needs them.  With `inline=False` (the generated package's functions.py) they are
 `never_inline` sub-Functions: each law holds call nodes, so the package prints each of them once.
 With `inline=True` (the C export) the same calls expand at build time into one flat SX graph per law.
@@ -48,12 +48,11 @@ class LawContext:
         return ca.Function(f"{self.name}_{quantity}", list(inputs.values()), expressions,
                            list(inputs), list(outputs), options or {})
 
-    def shared(self, quantity: str, terms: Callable[[LawContext], Terms], expand: bool = False) -> ca.Function:
+    def shared(self, quantity: str, terms: Callable[[LawContext], Terms]) -> ca.Function:
         """The sub-Function `<robot>_<quantity>` of `terms(ctx)`, built once; `never_inline` unless `inline`
-        (and the quantity is not one of `calls`, or it is to `expand`: it shares its work with its callers)."""
+        (and the quantity is not one of `calls`)."""
         if quantity not in self._shared:
-            expanded = self.inline and (expand or quantity not in self.calls)
-            options = {} if expanded else {"never_inline": True}
+            options = {} if self.inline and quantity not in self.calls else {"never_inline": True}
             self._shared[quantity] = self.fn(quantity, *terms(self), options)
         return self._shared[quantity]
 

@@ -10,7 +10,7 @@ d(YP)/dq'_ref - F_l and YP at rest, with a fraction of the instructions.  Every 
 base parameters P as an input (the description's values are the package's BASE_PARAMETER_VALUES),
 so perturbed arms need no new package.  x = [q, q', q_m, q_m'].
 
-The regressor, the torque Y P, Y^T s, h and G are shared sub-Functions (context.py).
+The regressor, Y P with Y^T s, the inverse dynamics, h and G are shared sub-Functions (context.py).
 """
 
 from __future__ import annotations
@@ -27,22 +27,17 @@ def _regressor_terms(ctx: LawContext) -> Terms:
     return i, {"Y": ctx.regressor(*i.values())}
 
 
-def _torque_terms(ctx: LawContext) -> Terms:
-    i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS} | {"P": ctx.vec("P", ctx.r)}
+def _ybar_products_terms(ctx: LawContext) -> Terms:
+    i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS} | {"P": ctx.vec("P", ctx.r), "s": ctx.vec("s")}
     y = regressor(ctx)(*(i[k] for k in REGRESSOR_INPUTS))
-    return i, {"tau": y @ i["P"]}
+    return i, {"tau": y @ i["P"], "Yts": y.T @ i["s"]}
 
 
-def _regressor_transpose_terms(ctx: LawContext) -> Terms:
-    i = {k: ctx.vec(k) for k in REGRESSOR_INPUTS} | {"s": ctx.vec("s")}
-    y = regressor(ctx)(*(i[k] for k in REGRESSOR_INPUTS))
-    return i, {"Yts": y.T @ i["s"]}
-
-
-def regressor_transpose(ctx: LawContext) -> ca.Function:
-    """Y(q, q', q'_ref, q''_ref)^T s, the r-vector of every adaptation law (shared: the n x r Y stays inside it;
-    expanded into the laws that call it wherever the shared sub-Functions expand, as Y P is)."""
-    return ctx.shared("regressor_transpose", _regressor_transpose_terms, expand=True)
+def ybar_products(ctx: LawContext) -> ca.Function:
+    """Y(q, q', q'_ref, q''_ref) P = D q''_ref + C q'_ref + G + F_l q'_ref and Y^T s, what every law takes from
+    the regressor, Ybar of eq 37 at q'_ref = eta (shared, not in the package contract: the n x r Y never
+    reaches a law, and one Y serves both)."""
+    return ctx.shared("ybar_products", _ybar_products_terms)
 
 
 def regressor(ctx: LawContext) -> ca.Function:
@@ -50,9 +45,15 @@ def regressor(ctx: LawContext) -> ca.Function:
     return ctx.shared("regressor", _regressor_terms)
 
 
-def torque(ctx: LawContext) -> ca.Function:
-    """Y(q, q', q'_ref, q''_ref) P = D q''_ref + C q'_ref + G + F_l q'_ref (shared, not in the package contract)."""
-    return ctx.shared("torque", _torque_terms)
+def _inverse_dynamics_terms(ctx: LawContext) -> Terms:
+    i = {"q": ctx.vec("q"), "dq": ctx.vec("dq"), "ddq": ctx.vec("ddq"), "P": ctx.vec("P", ctx.r)}
+    return i, {"tau": ctx.rigid_body["inverse_dynamics"](*i.values())}
+
+
+def inverse_dynamics(ctx: LawContext) -> ca.Function:
+    """D(q) q'' + C(q, q') q' + G(q) + F_l q' + F_c tanh(q' / v_s), eq 1's rigid part (recursive Newton-Euler:
+    the value of Y(q, q', q', q'') P; shared: eq 34 and its time derivatives call it)."""
+    return ctx.shared("inverse_dynamics", _inverse_dynamics_terms)
 
 
 def plant(ctx: LawContext) -> ca.Function:

@@ -27,7 +27,7 @@ import casadi as ca
 from ..controllers import ControllerSpec
 from ..controllers.switching_free import FILTERS, filter_fields
 from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
-from .rigid import regressor, regressor_transpose, torque
+from .rigid import regressor, ybar_products
 from .sample import Sample, saturate, split
 from .two_stage import link_errors, motor_reference
 
@@ -151,10 +151,10 @@ def singular_perturbation_torque(ctx: LawContext, x: SX, ref: dict[str, SX], p_h
     qmd, dqmd, ddqmd = motor_reference(ctx)(*(ref[k] for k in REFERENCE_INPUTS), p_hat, k_hat)
     d1, d2 = dqmd - ref["dqd"], ddqmd - ref["ddqd"]
     err = link_errors(q, dq, ref, g["kv1"])
-    tau = (torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + th["Dm"] * (err["deta"] + d2)
+    ybar_p, ybar_s = ybar_products(ctx)(q, dq, err["eta"], err["deta"], p_hat, err["s"])
+    tau = (ybar_p + th["Dm"] * (err["deta"] + d2)
            + th["Bm"] * (err["eta"] + d1) + g["kD"] * err["s"] + g["kf"] * (d1 - (dqm - dq)))
-    return {"tau": tau, "s": err["s"], "ybar_s": regressor_transpose(ctx)(q, dq, err["eta"], err["deta"], err["s"]),
-            "qmd": qmd,
+    return {"tau": tau, "s": err["s"], "ybar_s": ybar_s, "qmd": qmd,
             "dqmd": dqmd, "kv1": g["kv1"]}
 
 
@@ -178,8 +178,8 @@ def backstepping_virtual(ctx: LawContext, x: SX, ref: dict[str, SX], p_hat: SX, 
     """u = Ybar P^ + k s, the desired spring torque, and delta* = Kinv^ o u, the virtual deflection."""
     q, dq, _, _ = split_state(x, ctx.n)
     err = link_errors(q, dq, ref, g["kv1"])
-    u = torque(ctx)(q, dq, err["eta"], err["deta"], p_hat) + g["k"] * err["s"]
-    ybar_s = regressor_transpose(ctx)(q, dq, err["eta"], err["deta"], err["s"])
+    ybar_p, ybar_s = ybar_products(ctx)(q, dq, err["eta"], err["deta"], p_hat, err["s"])
+    u = ybar_p + g["k"] * err["s"]
     return err | {"ybar_s": ybar_s, "u": u, "delta": kinv_hat * u}
 
 

@@ -1,6 +1,6 @@
 """Stage 3 (laws): eq 34 and the paper's two-stage adaptive controller (eqs 33-41) as CasADi Functions.
 
-* eq 34 and its two time derivatives (P^, K^ held constant; exact forward AD)
+* eq 34 and its two time derivatives (P^, K^ held constant; exact forward AD of the inverse dynamics)
 * stage 1: control eq 36, extended adaptation eqs 38-39
 * stage 2: control eq 40 with lambda of eq 24, adaptation eq 41
 * the known-parameter two-stage controller, eqs 19 and 30 with eqs 4-6
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from .context import REFERENCE_INPUTS, SX, LawContext, Terms, split_state
-from .rigid import regressor_transpose, torque
+from .rigid import inverse_dynamics, ybar_products
 
 # ------------------------------------------------------------- eq 34
 
@@ -22,7 +22,7 @@ def _motor_reference_terms(ctx: LawContext) -> Terms:
     """Eq 34 (eq 4 with P^, K_l^) and its first two time derivatives along q_d(t), estimates frozen."""
     i = ctx.reference_symbols() | {"P_hat": ctx.vec("P_hat", ctx.r), "Kl_hat": ctx.vec("Kl_hat")}
     qd, dqd, ddqd, d3qd, d4qd = (i[k] for k in REFERENCE_INPUTS)
-    qmd = torque(ctx)(qd, dqd, dqd, ddqd, i["P_hat"]) / i["Kl_hat"] + qd
+    qmd = inverse_dynamics(ctx)(qd, dqd, ddqd, i["P_hat"]) / i["Kl_hat"] + qd  # Y(q_d, q_d', q_d', q_d'') P^
     dqmd = ca.jtimes(qmd, ca.vertcat(qd, dqd, ddqd), ca.vertcat(dqd, ddqd, d3qd))
     ddqmd = ca.jtimes(dqmd, ca.vertcat(qd, dqd, ddqd, d3qd), ca.vertcat(dqd, ddqd, d3qd, d4qd))
     return i, {"qmd": qmd, "dqmd": dqmd, "ddqmd": ddqmd}
@@ -48,8 +48,8 @@ class Signals:
     sm: SX
     deta_m: SX  # eta_m' = q_md'' + k_v2 e_m'
     ddqmd: SX
-    ybar_s: SX  # Ybar^T s (one call of the shared Y^T s: the n x r Ybar never reaches a law)
-    ybar_p: SX  # Ybar P^ (one call of the shared torque, not Ybar @ P^ in every law)
+    ybar_s: SX  # Ybar^T s and ...
+    ybar_p: SX  # ... Ybar P^: one call of the shared regressor products (the n x r Ybar never reaches a law)
     qmd: SX  # q_md^ of eq 34 (q_md of eq 4 with the true values)
 
 
@@ -65,7 +65,7 @@ def signals(ctx: LawContext, x: SX, ref: dict[str, SX], p: SX, k: SX, kv1: SX, k
     em, dem = qmd - qm, dqmd - dqm
     err = link_errors(q, dq, ref, kv1)
     eta, deta = err["eta"], err["deta"]
-    ybar_s, ybar_p = regressor_transpose(ctx)(q, dq, eta, deta, err["s"]), torque(ctx)(q, dq, eta, deta, p)
+    ybar_p, ybar_s = ybar_products(ctx)(q, dq, eta, deta, p, err["s"])
     return Signals(q, dq, qm, dqm, err["s"], dem + kv2 * em, ddqmd + kv2 * dem, ddqmd, ybar_s, ybar_p, qmd)
 
 

@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
+from ..description.friction import friction_torque
 from .articulated import RAW_PER_JOINT, base_lift, raw_parameter_values
 from .base_parameters import BaseParameters
 from .spatial import (
@@ -162,8 +163,9 @@ class Recursions:
             out.append(mul(m, a[2]) if self.prismatic[i] else cross(h, a)[2])
         return out
 
-    def bias(self, dq, gravity: bool = True) -> list:
-        """h = C(q, q') q' + G(q) by the recursive Newton-Euler algorithm at q'' = 0 (RBDA Table 5.1)."""
+    def bias(self, dq, gravity: bool = True, ddq=None) -> list:
+        """h = C(q, q') q' + G(q) by the recursive Newton-Euler algorithm at q'' = 0 (RBDA Table 5.1); with
+        `ddq`, the inverse dynamics D(q) q'' + h."""
         w, v = ZERO, ZERO
         aw, av = ZERO, (self.gravity if gravity else ZERO)
         forces = []
@@ -174,6 +176,9 @@ class Recursions:
             cw, cv = _cross_motion(w, v, sw, sv)  # v_parent x S q'_i = v_i x S q'_i
             w, v = vadd(w, sw), vadd(v, sv)
             aw, av = vadd(aw, cw), vadd(av, cv)
+            if ddq is not None:  # + S q''_i
+                uw, uv = _unit(self.prismatic[i], ddq[i])
+                aw, av = vadd(aw, uw), vadd(av, uv)
             n, f = _times(self.bodies[i], aw, av)
             mn, mf = _times(self.bodies[i], w, v)
             bn, bf = _cross_force(w, v, mn, mf)
@@ -191,43 +196,63 @@ class Recursions:
         return tau
 
 
-def _raw_inertial(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters, p: SX) -> list:
-    """The 10 inertial parameters of every body from P, lifted as the plant's (articulated.py):
+def _raw(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters, p: SX) -> list:
+    """Every raw parameter (articulated.py's `raw_parameter_names` order) from P, lifted as the plant's:
     P_raw = P_raw0 + L (P - P0), written P_k + (P_raw0 - P0)_k on an independent column (no
     instruction where the two values agree) and the description's number elsewhere."""
     lift, values = base_lift(robot, raw_names, base), raw_parameter_values(robot)
     out = []
-    for j in range(robot.n_joints):
-        for k in range(10):
-            row = RAW_PER_JOINT * j + k
-            columns = np.flatnonzero(lift[row])
-            if len(columns) == 0:
-                out.append(float(values[row]))
-            else:
-                offset = float(values[row] - base.values[columns[0]])
-                out.append(p[int(columns[0])] if offset == 0.0 else p[int(columns[0])] + offset)
+    for row in range(len(values)):
+        columns = np.flatnonzero(lift[row])
+        if len(columns) == 0:
+            out.append(float(values[row]))
+        else:
+            offset = float(values[row] - base.values[columns[0]])
+            out.append(p[int(columns[0])] if offset == 0.0 else p[int(columns[0])] + offset)
     return out
 
 
+def _raw_inertial(raw: list, n: int) -> list:
+    """The 10 inertial parameters of every body, body after body."""
+    return [raw[RAW_PER_JOINT * j + k] for j in range(n) for k in range(RAW_PER_JOINT - 1)]
+
+
+def _friction(robot: Robot, raw: list, dq: SX) -> SX:
+    """F_l q' + F_c tanh(q' / v_s) of eq 1 (F_l, F_c from the lifted raw parameters)."""
+    n = robot.n_joints
+    viscous = [raw[RAW_PER_JOINT * j + RAW_PER_JOINT - 1] for j in range(n)]
+    if not robot.has_coulomb:
+        return vector([mul(viscous[j], dq[j]) for j in range(n)])
+    return vector([friction_torque(dq[j], viscous[j], raw[RAW_PER_JOINT * n + j],
+                                   robot.joints[j].friction_velocity_scale, ca.tanh) for j in range(n)])
+
+
 def rigid_body_functions(robot: Robot, raw_names: tuple[str, ...], base: BaseParameters) -> dict[str, ca.Function]:
-    """`inertia(q, P) -> D`, `gravity(q, P) -> G`, `bias(q, dq, P) -> h` (C = 1/2 dh/dq', module docstring).
+    """`inertia(q, P) -> D`, `gravity(q, P) -> G`, `bias(q, dq, P) -> h` (C = 1/2 dh/dq', module docstring) and
+    `inverse_dynamics(q, dq, ddq, P) -> tau`, eq 1's rigid part with friction: D q'' + h + F_l q' + F_c tanh(q' / v_s)
+    (the value of Y(q, q', q', q'') P at a fraction of its instructions).
 
     `raw_names` are the regressor's kept raw columns (base.independent indexes them).
     """
     n, r = robot.n_joints, len(base.names)
-    q, dq, p = SX.sym("q", n), SX.sym("dq", n), SX.sym("P", r)
-    inertial = _raw_inertial(robot, raw_names, base, p)
-    chain = Recursions(robot, [q[j] for j in range(n)], inertial)
+    q, dq, ddq, p = SX.sym("q", n), SX.sym("dq", n), SX.sym("ddq", n), SX.sym("P", r)
+    raw = _raw(robot, raw_names, base, p)
+    chain = Recursions(robot, [q[j] for j in range(n)], _raw_inertial(raw, n))
     dqs = [dq[j] for j in range(n)]
-
-    def matrix(rows):
-        return ca.vertcat(*[ca.horzcat(*[SX(x) for x in row]) for row in rows])
-
-    def vector(xs):
-        return ca.vertcat(*[SX(x) for x in xs])
+    tau = vector(chain.bias(dqs, ddq=[ddq[j] for j in range(n)])) + _friction(robot, raw, dq)
 
     return {
         "inertia": ca.Function("inertia", [q, p], [ca.cse(matrix(chain.inertia()))], ["q", "P"], ["D"]),
         "gravity": ca.Function("gravity", [q, p], [ca.cse(vector(chain.gravity_torque()))], ["q", "P"], ["G"]),
         "bias": ca.Function("bias", [q, dq, p], [ca.cse(vector(chain.bias(dqs)))], ["q", "dq", "P"], ["h"]),
+        "inverse_dynamics": ca.Function("inverse_dynamics", [q, dq, ddq, p], [ca.cse(tau)], ["q", "dq", "ddq", "P"],
+                                        ["tau"]),
     }
+
+
+def matrix(rows) -> SX:
+    return ca.vertcat(*[ca.horzcat(*[SX(x) for x in row]) for row in rows])
+
+
+def vector(xs) -> SX:
+    return ca.vertcat(*[SX(x) for x in xs])
