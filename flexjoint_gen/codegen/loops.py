@@ -110,14 +110,15 @@ class _Printer:
 
     def _loop(self, p: int) -> tuple[int, int, list] | None:
         """(block length L, repetitions K, operand pattern) of the best loop starting at p, if any."""
-        best, n, kinds = None, len(self.statements), self.kinds
+        best, n, kinds, found = None, len(self.statements), self.kinds, []
         for length in range(1, min(_LONGEST, (n - p) // 3) + 1):
             if kinds[p + length] != kinds[p] or kinds[p + 2 * length] != kinds[p] or \
-                    kinds[p:p + length] != kinds[p + length:p + 2 * length]:
-                continue
+                    kinds[p:p + length] != kinds[p + length:p + 2 * length] or any(length % f == 0 for f in found):
+                continue  # (a multiple of a block that repeats covers no more)
             pattern = self._pattern(p, length)
             if pattern is None:
                 continue
+            found.append(length)
             count = 2
             while p + (count + 1) * length <= n and self._repeats(p, length, count, pattern):
                 count += 1

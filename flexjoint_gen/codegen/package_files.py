@@ -8,6 +8,7 @@ and `MANIFEST.json`, all as a
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import json
@@ -28,7 +29,9 @@ from .mjcf_model import mjcf_text
 from .python_source import OPERATIONS, DerivedSource, FunctionSource, SxSourcePrinter
 
 
+@functools.lru_cache(maxsize=1)
 def _environment() -> jinja2.Environment:
+    """One environment per process: it compiles each template once (and again only when its file changes)."""
     return jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())),
                               undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
                               trim_blocks=True, lstrip_blocks=True)

@@ -64,13 +64,24 @@ class _ValueNumbering:
         return found
 
     def outputs(self) -> list[SX]:
-        f, values = self.f, self.values
+        f, values, numbers = self.f, self.values, self._numbers
         calls = f.instructions_sx()
         register: dict[int, int] = {}
         out = [[SX(0)] * f.nnz_out(k) for k in range(f.n_out())]
+        # the SWIG methods without their Python wrappers: this loop visits every instruction
+        op_of, inputs_of, outputs_of = (getattr(ca._casadi, f"Function_instruction_{what}")
+                                        for what in ("id", "input", "output"))
+        binary, unary = SX.binary, SX.unary
         for k in range(f.n_instructions()):
-            op, ins, outs = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
-            if op == ca.OP_OUTPUT:
+            op, ins, outs = op_of(f, k), inputs_of(f, k), outputs_of(f, k)
+            if op in _BINARY:
+                key = (op, register[ins[0]], register[ins[1]])
+                found = numbers.get(key)
+                if found is None:
+                    found = numbers[key] = len(values)
+                    values.append(binary(op, values[key[1]], values[key[2]]))
+                register[outs[0]] = found
+            elif op == ca.OP_OUTPUT:
                 out[outs[0]][outs[1]] = values[register[ins[0]]]
             elif op == ca.OP_INPUT:
                 i, j = ins[0], ins[1]
@@ -85,11 +96,12 @@ class _ValueNumbering:
                 for position, r in enumerate(outs):
                     if r >= 0:  # -1: an output nonzero nothing uses
                         register[r] = found[position]
-            elif op in _BINARY:
-                a, b = register[ins[0]], register[ins[1]]
-                register[outs[0]] = self._number((op, a, b), lambda: SX.binary(op, values[a], values[b]))
             else:
-                a = register[ins[0]]
-                register[outs[0]] = self._number((op, a), lambda: SX.unary(op, values[a]))
+                key = (op, register[ins[0]])
+                found = numbers.get(key)
+                if found is None:
+                    found = numbers[key] = len(values)
+                    values.append(unary(op, values[key[1]]))
+                register[outs[0]] = found
         return [SX(f.sparsity_out(k), ca.vertcat(*out[k])) if f.nnz_out(k) else SX(f.sparsity_out(k))
                 for k in range(f.n_out())]
