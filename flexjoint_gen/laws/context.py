@@ -4,7 +4,7 @@ Functions as SX, the dimensions and the shared sub-Functions.
 Gains, eps, mu and true parameters are Function inputs, never constants.
 Input and output names and their order are the generated package's contract.
 
-The regressor, the torque Y P and eq 34 are each built once (`LawContext.shared`) and called by
+The regressor, Y P with Y^T s, the inverse dynamics and eq 34 are each built once (`LawContext.shared`) and called by
 every law that needs them.  With `inline=False` (the generated package's functions.py) they are
 `never_inline` sub-Functions: each law holds call nodes, so the package prints each of them once.
 With `inline=True` (the C export) the same calls expand at build time into one flat SX graph per law.
@@ -16,6 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
+
+from .elimination import eliminate
 
 SX = ca.SX
 
@@ -42,7 +44,7 @@ class LawContext:
     def fn(self, quantity: str, inputs: dict[str, SX], outputs: dict[str, SX],
            options: dict | None = None) -> ca.Function:
         # common-subexpression elimination: sub-Functions are called several times with shared arguments
-        expressions = ca.cse(list(outputs.values()))
+        expressions = eliminate(list(inputs.values()), list(outputs.values()))
         return ca.Function(f"{self.name}_{quantity}", list(inputs.values()), expressions,
                            list(inputs), list(outputs), options or {})
 
