@@ -12,7 +12,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import flexjoint_gen
-from flexjoint_gen.pipeline import generate
+import flexjoint_gen.pipeline as pipeline
 from flexjoint_gen.runtime import cosine, simulate
 
 ROOT = Path(flexjoint_gen.__file__).parent
@@ -60,7 +60,8 @@ def test_generate_enters_each_stage_once_in_order():
         return caller == ("pipeline.py",) and callee[0].removesuffix(".py") not in LEAVES | {"pipeline"}
 
     with _calls(keep) as seen:
-        generate(REPO / "robots" / "planar_2r.toml")
+        # a report asks for the stages to run (tests/conftest.py memoises generate without one)
+        pipeline.generate(REPO / "robots" / "planar_2r.toml", report=lambda stage, seconds: None)
     stages = _runs(module.split("/")[0] for module, qualname in seen if "." not in qualname)
     assert stages == ["description", "symbolic", "laws", "codegen"], seen
 
