@@ -29,10 +29,9 @@ from ..description import Robot
 from ..description.friction import COULOMB_PARAMETER, friction_torque
 from .base_parameters import BaseParameters
 from .newton_euler import FRICTION_PARAMETER, INERTIAL_PARAMETERS, inertial_parameter_values
-from .spatial import (
+from .spatial import body_inertia, chain_links, number, transform
+from .vectors import (
     add,
-    body_inertia,
-    chain_links,
     congruence,
     cross,
     dot,
@@ -41,12 +40,10 @@ from .spatial import (
     mm,
     mul,
     mv,
-    number,
     skew,
     sub,
     symmetric,
     tr,
-    transform,
     vadd,
     vsub,
 )

@@ -29,6 +29,7 @@ import numpy as np
 import sympy as sp
 
 from ..description import Robot
+from .vectors import cross, mtv, vadd
 
 SNAP = 1e-12  # numbers this close to 0 or +-1 become exact (rpy = pi/2 gives cos = 6e-17)
 
@@ -104,22 +105,6 @@ class BodyMotion:
     kind: str = "revolute"  # of the joint that moves this body
 
 
-def cross(a, b) -> list[sp.Expr]:
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-
-def add(a, b) -> list[sp.Expr]:
-    return [x + y for x, y in zip(a, b)]
-
-
-def matvec(m, v) -> list[sp.Expr]:
-    return [sum((m[i][k] * v[k] for k in range(3)), sp.Integer(0)) for i in range(3)]
-
-
-def matTvec(m, v) -> list[sp.Expr]:
-    return [sum((m[k][i] * v[k] for k in range(3)), sp.Integer(0)) for i in range(3)]
-
-
 def joint_rotation(origin: np.ndarray, axis: np.ndarray, q: sp.Symbol, names: Intermediates) -> list[list[sp.Expr]]:
     """R = R_origin * Rot(axis, q) (Rodrigues), entries named."""
     c, s = names.name(sp.cos(q)), names.name(sp.sin(q))
@@ -156,25 +141,25 @@ def motion_recursion(robot: Robot, symbols: JointSymbols, names: Intermediates) 
             rot = [[exact(x) for x in row] for row in joint.rotation]
             r = joint_translation(joint.rotation, joint.translation, joint.axis, q, names)
             # S = (0, z): the joint adds z q' to the linear velocity, and -(S q') x Vr = (0, -z q' x wr)
-            w_i = names.vector(matTvec(rot, w))
-            v_i = names.vector(add(matTvec(rot, add(v, cross(w, r))), _scaled(z, dq)))
-            wr_i = names.vector(matTvec(rot, wr))
-            vr_i = names.vector(add(matTvec(rot, add(vr, cross(wr, r))), _scaled(z, dqr)))
-            alr_i = names.vector(matTvec(rot, alr))
-            alin_i = names.vector(add(add(matTvec(rot, add(alin, cross(alr, r))), _scaled(z, ddqr)),
+            w_i = names.vector(mtv(rot, w))
+            v_i = names.vector(vadd(mtv(rot, vadd(v, cross(w, r))), _scaled(z, dq)))
+            wr_i = names.vector(mtv(rot, wr))
+            vr_i = names.vector(vadd(mtv(rot, vadd(vr, cross(wr, r))), _scaled(z, dqr)))
+            alr_i = names.vector(mtv(rot, alr))
+            alin_i = names.vector(vadd(vadd(mtv(rot, vadd(alin, cross(alr, r))), _scaled(z, ddqr)),
                                       [-x for x in cross(_scaled(z, dq), wr_i)]))
         else:
             rot = joint_rotation(joint.rotation, joint.axis, q, names)
             r = [exact(x) for x in joint.translation]
             # S = (z, 0): -(S q') x Vr = (-z q' x wr, -z q' x vr)
-            w_i = names.vector(add(matTvec(rot, w), _scaled(z, dq)))
-            v_i = names.vector(matTvec(rot, add(v, cross(w, r))))
-            wr_p = names.vector(matTvec(rot, wr))
-            wr_i = names.vector(add(wr_p, _scaled(z, dqr)))
-            vr_i = names.vector(matTvec(rot, add(vr, cross(wr, r))))
+            w_i = names.vector(vadd(mtv(rot, w), _scaled(z, dq)))
+            v_i = names.vector(mtv(rot, vadd(v, cross(w, r))))
+            wr_p = names.vector(mtv(rot, wr))
+            wr_i = names.vector(vadd(wr_p, _scaled(z, dqr)))
+            vr_i = names.vector(mtv(rot, vadd(vr, cross(wr, r))))
             zq = _scaled(z, dq)
-            alr_i = names.vector(add(add(matTvec(rot, alr), _scaled(z, ddqr)), [-x for x in cross(zq, wr_p)]))
-            alin_i = names.vector(add(matTvec(rot, add(alin, cross(alr, r))), [-x for x in cross(zq, vr_i)]))
+            alr_i = names.vector(vadd(vadd(mtv(rot, alr), _scaled(z, ddqr)), [-x for x in cross(zq, wr_p)]))
+            alin_i = names.vector(vadd(mtv(rot, vadd(alin, cross(alr, r))), [-x for x in cross(zq, vr_i)]))
         bodies.append(BodyMotion(rot, r, z, w_i, v_i, wr_i, vr_i, alr_i, alin_i, joint.kind))
         w, v, wr, vr, alr, alin = w_i, v_i, wr_i, vr_i, alr_i, alin_i
     return bodies

@@ -27,7 +27,8 @@ import numpy as np
 import sympy as sp
 
 from ..description import Body
-from .kinematics import BodyMotion, Intermediates, add, cross, matvec
+from .kinematics import BodyMotion, Intermediates
+from .vectors import cross, mv, vadd
 
 INERTIAL_PARAMETERS = ("XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M")
 FRICTION_PARAMETER = "FV"
@@ -63,15 +64,15 @@ def _inertia_times(w: Vec, u: Vec) -> list[Wrench]:
 def _cross_force(w: Vec, v: Vec, wrench: Wrench) -> Wrench:
     """(w, v) x* (n, f) = (w x n + v x f, w x f)."""
     n, f = wrench
-    return add(cross(w, n), cross(v, f)), cross(w, f)
+    return vadd(cross(w, n), cross(v, f)), cross(w, f)
 
 
 def body_wrench_columns(m: BodyMotion, names: Intermediates) -> list[Wrench]:
     """The 10 columns of F_i (module docstring), each named component-wise."""
     half = sp.Rational(1, 2)
     # U = Ar + 1/2 V x Vr  (spatial motion cross product)
-    uw = add(m.alr, [half * c for c in cross(m.w, m.wr)])
-    uv = add(m.alin, [half * c for c in add(cross(m.w, m.vr), cross(m.v, m.wr))])
+    uw = vadd(m.alr, [half * c for c in cross(m.w, m.wr)])
+    uv = vadd(m.alin, [half * c for c in vadd(cross(m.w, m.vr), cross(m.v, m.wr))])
     uw, uv = names.vector(uw), names.vector(uv)
     columns = []
     for i_u, i_vr, i_v in zip(_inertia_times(uw, uv), _inertia_times(m.wr, m.vr), _inertia_times(m.w, m.v)):
@@ -86,9 +87,9 @@ def body_wrench_columns(m: BodyMotion, names: Intermediates) -> list[Wrench]:
 def to_parent(m: BodyMotion, wrench: Wrench, names: Intermediates) -> Wrench:
     """Express a wrench about the parent frame's origin: f_p = R f, n_p = R n + r x f_p."""
     n, f = wrench
-    fp = names.vector(matvec(m.rotation, f))
-    n_rot = matvec(m.rotation, n)
-    np_ = names.vector(add(n_rot, cross(m.translation, fp)))
+    fp = names.vector(mv(m.rotation, f))
+    n_rot = mv(m.rotation, n)
+    np_ = names.vector(vadd(n_rot, cross(m.translation, fp)))
     return np_, fp
 
 

@@ -33,24 +33,8 @@ from ..description import Robot
 from ..description.friction import friction_torque
 from .articulated import RAW_PER_JOINT, base_lift, raw_parameter_values
 from .base_parameters import BaseParameters
-from .spatial import (
-    add,
-    chain_links,
-    congruence,
-    cross,
-    dot,
-    is_num,
-    mul,
-    mv,
-    number,
-    numbers,
-    sub,
-    symmetric,
-    tr,
-    transform,
-    vadd,
-    vsub,
-)
+from .spatial import chain_links, number, numbers, transform
+from .vectors import add, congruence, cross, dot, is_num, mul, mv, sub, symmetric, tr, vadd, vsub
 
 SX = ca.SX
 ZERO = [0, 0, 0]

@@ -12,7 +12,8 @@ p + R0 e_z q), as in kinematics.py.  Transforms from the parent to frame i:
     force,  i -> parent:   f_p = R f,                n_p = R n + p x f_p
 
 Entries are Python numbers where the geometry makes them constant, so zero and unit factors
-(frames at multiples of pi/2, after `kinematics.SNAP`) cost no instruction; SX stays symbolic.
+(frames at multiples of pi/2, after `kinematics.SNAP`) cost no instruction; SX stays symbolic
+(the entry algebra is vectors.py's, shared with the SymPy regressor).
 """
 
 from __future__ import annotations
@@ -22,86 +23,7 @@ import numpy as np
 
 from ..description import Robot
 from .kinematics import SNAP
-
-# ------------------------------------------------------------------ entries: numbers fold, SX stays symbolic
-
-
-def is_num(a) -> bool:
-    return isinstance(a, (int, float))
-
-
-def mul(a, b):
-    if is_num(a) and is_num(b):
-        return a * b
-    if is_num(b):
-        a, b = b, a
-    if is_num(a):
-        return 0 if a == 0 else b if a == 1 else -b if a == -1 else a * b
-    return a * b
-
-
-def add(a, b):
-    if is_num(a) and a == 0:
-        return b
-    if is_num(b) and b == 0:
-        return a
-    return a + b
-
-
-def sub(a, b):
-    return add(a, mul(-1, b))
-
-
-def dot(a, b):
-    acc = 0
-    for x, y in zip(a, b):
-        acc = add(acc, mul(x, y))
-    return acc
-
-
-def mv(m, v) -> list:
-    return [dot(row, v) for row in m]
-
-
-def tr(m) -> list:
-    return [[m[j][i] for j in range(3)] for i in range(3)]
-
-
-def mm(a, b) -> list:
-    bt = tr(b)
-    return [[dot(a[i], bt[j]) for j in range(3)] for i in range(3)]
-
-
-def vadd(a, b) -> list:
-    return [add(x, y) for x, y in zip(a, b)]
-
-
-def vsub(a, b) -> list:
-    return [sub(x, y) for x, y in zip(a, b)]
-
-
-def madd(a, b) -> list:
-    return [[add(a[i][j], b[i][j]) for j in range(3)] for i in range(3)]
-
-
-def skew(p) -> list:
-    return [[0, mul(-1, p[2]), p[1]], [p[2], 0, mul(-1, p[0])], [mul(-1, p[1]), p[0], 0]]
-
-
-def cross(a, b) -> list:
-    return mv(skew(a), b)
-
-
-def symmetric(upper) -> list:
-    """A symmetric 3x3 from a function of (i, j), evaluated for i <= j only."""
-    entries = {(i, j): upper(i, j) for i in range(3) for j in range(i, 3)}
-    return [[entries[min(i, j), max(i, j)] for j in range(3)] for i in range(3)]
-
-
-def congruence(r, a) -> list:
-    """r a r^T for a symmetric a, upper triangle only."""
-    ra = mm(r, a)
-    return symmetric(lambda i, j: dot(ra[i], r[j]))
+from .vectors import add, congruence, mm, mul, mv, skew
 
 
 def number(x: float) -> float:
