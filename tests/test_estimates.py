@@ -48,6 +48,33 @@ def test_bad_estimates_one_line_each(tmp_path, names, p, k, message):
         info.value.problems
 
 
+@pytest.mark.parametrize("names", [[["ZZ1R"]] + NAMES[1:], NAMES[:-1] + ["ZZ1R"], NAMES[:-1] + [7]])
+def test_names_that_are_not_distinct_strings_are_one_line(tmp_path, names):
+    """A list, a repeated or a numeric name in P_names: one line, not a TypeError (nor a silent last-wins)."""
+    path = identified(tmp_path, names, P)
+    for source in (path, json.loads(path.read_text())):
+        with pytest.raises(ConfigError, match="identified.json: estimates.P_names: must be distinct names"):
+            load_estimates(source, NAMES, 2)
+
+
+@pytest.mark.parametrize("inline, message", [
+    ('P_names = [["ZZ1R"]]\nP = [1.0]', "estimates.P_names: must be distinct names"),
+    ('P_names = ["ZZ1R", "MX1R"]\nP = [1.0]', "estimates: missing or malformed"),
+    ('P_names = ["ZZ1R"]\nP = "x"', "estimates: missing or malformed"),
+])
+def test_inline_estimates_by_name_are_checked_like_a_file(tmp_path, capfd, inline, message):
+    """[controller.initial_estimates] with P_names and P written in the description: the file's shape rules."""
+    text = (ROBOTS / "planar_2r.toml").read_text()
+    old = "[controller.initial_estimates]\nP_scale = 0.5\nK_scale = 1.5\n"
+    assert old in text
+    path = tmp_path / "planar_2r.toml"
+    path.write_text(text.replace(old, f"[controller.initial_estimates]\n{inline}\n"), encoding="utf-8")
+    assert main(["generate", str(path), "-o", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capfd.readouterr().err
+    assert f"planar_2r.toml: controller.initial_estimates: {message}" in err and "Traceback" not in err, err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
 def description_with_estimates(folder, name="identified.json"):
     text = (ROBOTS / "planar_2r.toml").read_text()
     text = text.replace("[controller]\n", f'[controller]\ninitial_estimates = "{name}"\n')

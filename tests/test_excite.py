@@ -43,3 +43,21 @@ def test_soft_peak_bounds_the_tightest_limit(cost):
     exact = 1.0 / excite.feasible_scale(*cost.motion(x), cost.middle, cost.half, cost.settings)
     soft, _ = cost._peak(x)
     assert exact <= soft <= 1.1 * exact, (exact, soft)
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--duration", "inf"], "excite: duration: must be a finite number > 0, got inf"),
+    (["--max-velocity", "nan"], "excite: max_velocity: must be a finite number > 0, got nan"),
+    (["--iterations", "-3"], "excite: iterations: must be >= 0, got -3"),
+    (["--seed", "-1"], "excite: seed: must be >= 0, got -1"),
+    (["--rate", "1e-9"], "excite: --rate: must be a finite number of Hz giving at least two samples"),
+])
+def test_bad_options_are_one_line_and_exit_2(tmp_path, capfd, options, message):
+    """Before the fix: inf and a negative seed ended in a traceback, a negative count or a 1-row CSV passed."""
+    from flexjoint_gen.cli import main
+
+    out = tmp_path / "traj.csv"
+    assert main(["excite", str(ROBOTS / "planar_2r.toml"), "-o", str(out), "--quiet", *options]) == 2
+    err = capfd.readouterr().err
+    assert message in err and "Traceback" not in err, err
+    assert not out.exists()

@@ -64,3 +64,29 @@ def test_panda_samples_at_the_chosen_substeps_match_dop853(controller):
     worst = max(float(np.max(np.abs(_dop853(plant, logged[k], res.tau[k], truth, res.Ts) - logged[k + 1])[:n]))
                 for k in range(res.nsamples - 1))
     assert worst <= LOCAL_TOL, f"{controller}: a sample differs from DOP853 by {worst:.2e} rad"
+
+
+def _amplification(integrator: str, h_omega: float) -> float:
+    """Spectral radius of one runge_kutta step on the undamped oscillator q'' = -omega^2 q (h = 1, omega = h_omega):
+    the method's |R(i h omega)|, computed through the runtime's own tableau and combination Functions."""
+    import casadi as ca
+
+    x, tau, p, k, dm, bm = (ca.SX.sym(name, size) for name, size in
+                            (("x", 2), ("tau", 1), ("P", 1), ("K", 1), ("Dm", 1), ("Bm", 1)))
+    plant = ca.Function("oscillator", [x, tau, p, k, dm, bm], [ca.vertcat(x[1], -h_omega**2 * x[0])],
+                        ["x", "tau", "P", "K", "Dm", "Bm"], ["dx"])
+    truth = {"P": 0.0, "K": 0.0, "Dm": 0.0, "Bm": 0.0}
+    z = ca.SX.sym("z", 2)
+    step = ca.Function("step", [z], [ca.jacobian(runge_kutta(plant, z, 0.0, truth, 1.0, 1, integrator), z)])
+    return float(np.max(np.abs(np.linalg.eigvals(np.array(step(np.zeros(2)))))))
+
+
+@pytest.mark.parametrize("integrator, beyond", [("tsit5", 0.6), ("rk4", 2.9)])
+def test_stability_floor_does_not_amplify_an_undamped_oscillation(integrator, beyond):
+    """substeps.STABLE: h omega up to it never amplifies (|R(i y)| <= 1, 40 points), and just past the
+    method's stretch of the imaginary axis (0.478 for Tsit5, 2 sqrt 2 for RK4) it does, so the bound is tight."""
+    from flexjoint_gen.runtime.substeps import STABLE
+
+    radii = [_amplification(integrator, y) for y in np.linspace(0.01, STABLE[integrator], 40)]
+    assert max(radii) <= 1.0 + 1e-13, f"{integrator}: |R| - 1 = {max(radii) - 1:.2e} within h omega <= STABLE"
+    assert _amplification(integrator, beyond) > 1.0 + 1e-9, f"{integrator}: h omega = {beyond} should amplify"

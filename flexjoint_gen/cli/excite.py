@@ -16,8 +16,9 @@ def cmd_excite(args) -> int:
     settings = excite.Excitation(args.duration, args.base_frequency, args.harmonics, args.ramp, args.max_velocity,
                                  args.max_acceleration, args.iterations, args.seed)
     settings.check()
-    if not args.rate > 0:
-        raise ConfigError(f"excite: --rate: must be > 0 Hz, got {args.rate:g}")
+    if not (0 < args.rate < np.inf and args.rate * settings.duration >= 1):
+        raise ConfigError(f"excite: --rate: must be a finite number of Hz giving at least two samples over "
+                          f"the {settings.duration:g} s, got {args.rate:g}")
     say(args.quiet, f"optimising an exciting trajectory for {robot.name} "
                      f"({settings.harmonics} harmonics of {settings.base_frequency:g} Hz, {settings.duration:g} s)")
     obs = Observation(derive_model(robot))

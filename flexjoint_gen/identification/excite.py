@@ -54,11 +54,15 @@ class Excitation:
     seed: int = 0
 
     def check(self, label: str = "excite") -> None:
-        problems = [f"{label}: {name}: must be > 0, got {getattr(self, name):g}"
+        problems = [f"{label}: {name}: must be a finite number > 0, got {getattr(self, name):g}"
                     for name in ("duration", "base_frequency", "max_velocity", "max_acceleration")
-                    if not getattr(self, name) > 0]
+                    if not 0 < getattr(self, name) < np.inf]
         if self.harmonics < 1:
             problems.append(f"{label}: harmonics: must be >= 1, got {self.harmonics}")
+        if self.iterations < 0:
+            problems.append(f"{label}: iterations: must be >= 0, got {self.iterations}")
+        if self.seed < 0:
+            problems.append(f"{label}: seed: must be >= 0, got {self.seed}")
         if not 0 <= 2 * self.ramp < self.duration:
             problems.append(f"{label}: ramp: 2 x {self.ramp:g} s must be shorter than the duration")
         if problems:
