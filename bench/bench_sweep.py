@@ -144,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     alone, ceiling = cpu_ceiling()
     print(f"machine: {os.cpu_count()} CPUs, load average before {os.getloadavg()[0]:.2f}; busy loop {alone:.2f} s "
           f"alone, 1 -> 2 process ceiling {ceiling:.2f}x\n")
-    print("| robot | controller | workers | samples x t_end | batch | RK4 substeps | diverged | sim phase [s] "
+    print("| robot | controller | workers | samples x t_end | batch | substeps | diverged | sim phase [s] "
           "| sims/s | end to end [s] | client CPU [s] | scaling 1 -> 2 |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, (robot, table) in specs(args).items():

@@ -14,8 +14,8 @@ from flexjoint_gen.description import description_digest, load_robot
 from flexjoint_gen.errors import ConfigError, DescriptionError
 from flexjoint_gen.estimates import load_estimates
 from flexjoint_gen.pipeline import generate
-from flexjoint_gen.runtime.config import controller_config
 from flexjoint_gen.runtime.package import load_package
+from flexjoint_gen.runtime.simulate import _config as simulate_config
 from flexjoint_gen.runtime.step import Layout, for_controller, initial_controller_state, pack_parameters
 
 NAMES = ["ZZ1R", "MX1R", "MY1", "FV1", "ZZ2", "MX2", "MY2", "FV2"]
@@ -122,10 +122,9 @@ def test_simulate_with_estimates(tmp_path, capfd):
 
 
 def runtime_start(pkg, controller, estimates):
-    """z and theta at t = 0 as `simulate --estimates` builds them (flexjoint_gen.estimates, controller_config)."""
-    table = dict(pkg.MODEL["controller"]["table"])
-    table["initial_estimates"] = load_estimates(estimates, pkg.BASE_PARAMETER_NAMES, pkg.N_JOINTS)
-    cfg = for_controller(controller_config(pkg, table), controller, pkg)
+    """z and theta at t = 0 as `simulate --estimates` builds them (flexjoint_gen.estimates, simulate's config)."""
+    start = load_estimates(estimates, pkg.BASE_PARAMETER_NAMES, pkg.N_JOINTS)
+    cfg = for_controller(simulate_config(pkg, None, start, None, None), controller, pkg)
     layout = Layout.of(pkg, controller)
     theta = pack_parameters(layout, pkg, cfg, cfg.Ts)[layout.r + layout.n:]
     return initial_controller_state(layout, cfg), theta
@@ -188,3 +187,29 @@ def test_package_controller_refuses_an_unreadable_file(tmp_path):
         pkg.Controller(estimates={"format": "something else"})
     with pytest.raises(ValueError, match="either estimates"):
         pkg.Controller(estimates=identified(tmp_path), initial_estimates={"K": [1.0, 1.0]})
+
+
+@pytest.mark.parametrize("controller", ["adaptive", "backstepping"])
+def test_a_file_without_k_keeps_the_description_k_everywhere(tmp_path, controller):
+    """Identified P only (no motor positions in the log): K^(0) stays the description's (K_scale = 2 here, not the
+    schema's default 1.5) in simulate --estimates, Controller(estimates=...) and a sweep's estimates axis alike.
+    Before the fix simulate dropped the description's K_scale and the sweep started K^(0) at the true K."""
+    from flexjoint_gen import study as sw
+
+    text = (ROBOTS / "planar_2r.toml").read_text()
+    assert "K_scale = 1.5" in text
+    (tmp_path / "planar_2r.toml").write_text(text.replace("K_scale = 1.5", "K_scale = 2.0"))
+    assert main(["generate", str(tmp_path / "planar_2r.toml"), "-o", str(tmp_path / "g"), "--quiet"]) == 0
+    pkg = load_package(tmp_path / "g" / "planar_2r")
+    path = identified(tmp_path, k=None)
+    z, theta = runtime_start(pkg, controller, path)
+    ctl = pkg.Controller(controller, estimates=path)
+    np.testing.assert_array_equal(ctl.z, z)
+    np.testing.assert_array_equal(ctl.theta, theta)
+    if controller == "adaptive":
+        np.testing.assert_allclose(ctl.Km_hat, 2.0 * np.asarray(pkg.STIFFNESS), rtol=1e-12)
+    spec = sw.parse_spec({"axes": {"estimates": "identified.json", "stiffness_scale": 3.0}}, folder=tmp_path)
+    sample = sw.sample_inputs(spec.for_robot(pkg), pkg)[0]
+    config = sw.sample_config(pkg, sample)
+    np.testing.assert_allclose(config.P_hat0, P, rtol=1e-12)
+    np.testing.assert_allclose(config.K_hat0, 2.0 * 3.0 * np.asarray(pkg.STIFFNESS), rtol=1e-12)

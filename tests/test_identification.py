@@ -168,3 +168,11 @@ def test_consistent_panda_bodies_predict_like_pinocchio(seed):
         assert np.allclose(predicted[k], expected, rtol=1e-8, atol=1e-7), (seed, predicted[k], expected)
     # the description's arm is consistent, so the consistent fit costs little over least squares
     assert fit.cost <= 1.10 * fit.least_squares_cost, (seed, fit.cost, fit.least_squares_cost)
+
+
+def test_a_short_row_is_one_line_not_a_nan_per_column(tmp_path):
+    """A row with a field missing: "line 3: 4 fields", and no "not finite" line for the columns it left empty."""
+    text = "t,q_1,q_2,tau_1,tau_2\n0,0,0,0,0\n0.001,0,0,0\n"
+    with pytest.raises(LogError) as info:
+        read_log(_write(tmp_path / "bad.csv", text), JOINTS, need=("tau",))
+    assert info.value.problems == ["bad.csv: line 3: 4 fields, the header has 5"], info.value.problems

@@ -30,7 +30,7 @@ REQUIRED_SETTINGS = ("Dm", "Bm", "Ts", "torque_limit")
 DEFAULT = "adaptive"  # the paper's two-stage law: the default wherever a description names none
 PAPER = (DEFAULT, "known", "pd_gravity")  # the paper's comparison (section 5): adaptive vs known P, K vs PD
 PLUGINS = "FLEXJOINT_GEN_CONTROLLERS"  # environment: modules registering more controllers, comma-separated
-CALIBRATION_CONTROLLER = "pd_gravity"  # what the runtime's RK4 substep calibration runs: smooth, no adaptation
+CALIBRATION_CONTROLLER = "pd_gravity"  # what the runtime's substep calibration runs: smooth, no adaptation
 
 
 @dataclass(frozen=True, kw_only=True)

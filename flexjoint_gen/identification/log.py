@@ -127,10 +127,13 @@ def _joint_columns(label, index, joint_names, need, problems) -> dict[str, list[
 def _numbers(label, header, rows, problems) -> np.ndarray:
     data = np.full((len(rows), len(header)), np.nan)
     bad: dict[str, int] = {}
+    read = np.ones(len(rows), dtype=bool)  # a row with the wrong field count is its own line, not a NaN per column
     for r, row in enumerate(rows, start=2):
         if len(row) != len(header):
+            read[r - 2] = False
             problems.append(f"{label}: line {r}: {len(row)} fields, the header has {len(header)}")
             if len(problems) > 20:
+                read[r - 2:] = False  # not read either
                 break
             continue
         for c, cell in enumerate(row):
@@ -139,7 +142,7 @@ def _numbers(label, header, rows, problems) -> np.ndarray:
             except ValueError:
                 bad.setdefault(header[c], r)
     for c, name in enumerate(header):
-        finite = np.isfinite(data[:, c])
+        finite = np.isfinite(data[:, c]) | ~read
         if name in bad:
             problems.append(f"{label}: {name}: line {bad[name]}: not a number")
         elif not finite.all():

@@ -77,7 +77,8 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
     `reference`: a reference object, a constant, a callable or the path of a CSV file
     (trajectory_file.py). `controller` defaults to the description's `[controller] default`.
     `gains` and `initial_estimates` override the package's `[controller]` defaults
-    (keys as in the robot description); `plant` may override the true "P" or "K"
+    (keys as in the robot description; initial estimates of P alone keep the description's K^(0), as the
+    generated Controller does, and the other way round); `plant` may override the true "P" or "K"
     (robustness studies); `x0` is the initial [q, q', q_m, q_m'] (default rest at the home pose).
     `Ts` defaults to the description's `controller.Ts`, else the paper's 0.01 s.
     `conditions` names a profile of the description (`ideal`, `realistic`, ...: sensors, delay,
@@ -196,8 +197,13 @@ def _config(pkg, gains, initial_estimates, switching, eps) -> ControllerConfig:
     table = dict(pkg.MODEL["controller"]["table"])
     if gains:
         table["gains"] = dict(table.get("gains", {})) | dict(gains)
-    if initial_estimates:
-        table["initial_estimates"] = dict(initial_estimates)
+    if initial_estimates:  # over the description's: a P (or K) not given keeps the description's P^(0) (K^(0))
+        start, given = dict(table.get("initial_estimates", {})), dict(initial_estimates)
+        for group in (("P", "P_scale"), ("K", "K_scale")):
+            if any(key in given for key in group):
+                for key in group:
+                    start.pop(key, None)
+        table["initial_estimates"] = start | given
     if switching is not None:
         table["switching"] = switching
     if eps is not None:

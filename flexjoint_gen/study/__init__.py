@@ -11,7 +11,7 @@ Sample i takes grid point i mod (grid size) and draws its random inputs from
 number of workers or on how a resumed run regroups the samples.  Rerunning
 with the same spec and output skips the samples already on disk.
 
-Each task advances a batch of samples that share controller and RK4 substeps
+Each task advances a batch of samples that share controller and substeps
 through the runtime's chunk engine (batches.py); dask runs the tasks (cluster.py; a
 sweep too small to pay for starting a LocalCluster runs in this process) and the table
 is stored part by part (store.py).

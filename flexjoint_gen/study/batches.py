@@ -1,6 +1,6 @@
 """Study: samples -> batch jobs -> table rows, run through the runtime's own chunk engine.
 
-Each job advances samples that share controller and RK4 substeps through
+Each job advances samples that share controller and substeps through
 `runtime.engine.run_chunks` (one CasADi call per CHUNK samples of the whole batch),
 so the step count and the divergence rule are
 those of `simulate`.

@@ -77,6 +77,8 @@ def sample_inputs(spec: SweepSpec, pkg) -> list[SampleInputs]:
             values[axis.name] = axis.draw(rng, r + n if axis.name == "estimate_error" else None)
         start = starts.get(values["estimates"], {})
         error = np.broadcast_to(values.get("estimate_error", 0.0 if start else default_error), (r + n,)).copy()
+        if start and "K" not in start and "estimate_error" not in values:
+            error[r:] = default_error[r:]  # a file without K: the description's K^(0), as simulate --estimates
         error[frozen] = 0.0
         scale = float(values["stiffness_scale"])
         substeps, under = substeps_for(scale, omega, spec.Ts, nominal, spec.max_substeps)

@@ -117,11 +117,16 @@ def estimates_table(data, label: str) -> dict:
             not isinstance(table.get("P"), list) or len(table["P_names"]) != len(table["P"]):
         raise ConfigError(f"{label}: estimates: missing or malformed (needs P_names and P of equal length; "
                           f"write it with flexjoint-gen identify)")
+    names = table["P_names"]
+    if not all(isinstance(name, str) for name in names) or len(set(names)) != len(names):
+        raise ConfigError(f"{label}: estimates.P_names: must be distinct names (strings), got {names!r}")
     return {key: table[key] for key in ("P_names", "P", "K") if key in table}
 
 
 def estimates_for(table: dict, base_names, n: int, label: str) -> dict:
-    """A read_estimates table mapped by name onto these base parameters (module docstring)."""
+    """A read_estimates table (or a description's inline one) mapped by name onto these base parameters (module
+    docstring)."""
+    table = estimates_table({"estimates": table}, label)  # its shape checked again: an inline table was not
     by_name = dict(zip(table["P_names"], table["P"]))
     problems = [f"{label}: estimates.P_names: no {name} (the package's base parameters: {', '.join(base_names)})"
                 for name in base_names if name not in by_name]
