@@ -176,3 +176,13 @@ def test_a_short_row_is_one_line_not_a_nan_per_column(tmp_path):
     with pytest.raises(LogError) as info:
         read_log(_write(tmp_path / "bad.csv", text), JOINTS, need=("tau",))
     assert info.value.problems == ["bad.csv: line 3: 4 fields, the header has 5"], info.value.problems
+
+
+def test_a_pause_in_the_log_is_one_line_not_a_memory_error(tmp_path):
+    """2 s at 1 kHz, then one row 1e7 s later: the grid would need 1e10 samples (a MemoryError traceback before)."""
+    stamps = [k * 1e-3 for k in range(2000)] + [1e7]
+    rows = "\n".join(f"{t!r},{np.sin(t)},{np.cos(t)},0.1,0.2" for t in stamps)
+    log = read_log(_write(tmp_path / "pause.csv", f"t,q_1,q_2,tau_1,tau_2\n{rows}\n"), JOINTS, need=("tau",))
+    with pytest.raises(LogError, match=r"pause.csv: t: a uniform grid of 0.001 s would hold 10000000000 samples "
+                                       r"for 2001 rows \(largest gap 1e\+07 s, after t = 1.999 s\): split the log"):
+        prepare(log)

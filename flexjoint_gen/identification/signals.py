@@ -42,6 +42,7 @@ CUTOFF_PER_BANDWIDTH = 20.0
 POWER_FRACTION = 0.9999
 RATE_PER_CUTOFF = 4.0  # decimated sample rate / cut-off
 POSITIONS = ("q", "qm")
+GRID_PER_ROW = 100  # a grid with more samples than this per kept row would interpolate across pauses, not ticks
 LINEAR = ("tau",)  # the signals interpolated linearly (step 2)
 MISSING_SCIPY = "identification needs SciPy's signal module: pip install 'flexjoint_gen[identify]'"
 
@@ -100,10 +101,17 @@ def prepare(log: Log, cutoff: float | None = None, step: float | None = None, de
     signal, interpolate = scipy_signal()
     t, raw, report = drop_repeated_rows(log)
     spacing = np.diff(t)
+    chosen = step is not None
     step = float(np.median(spacing)) if step is None else float(step)
     if not step > 0:
         raise LogError(f"{log.source}: t: grid step must be positive, got {step:g}")
-    grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step)) + 1)
+    count = int(np.floor((t[-1] - t[0]) / step)) + 1
+    if count > GRID_PER_ROW * t.size:  # a pause in the log, or a step far below the logged spacing
+        k = int(np.argmax(spacing))
+        raise LogError(f"{log.source}: t: a uniform grid of {step:g} s would hold {count} samples for {t.size} "
+                       f"rows (largest gap {spacing[k]:g} s, after t = {t[k]:g} s): "
+                       + ("choose a larger grid step" if chosen else "split the log there"))
+    grid = t[0] + step * np.arange(count)
     regridded = {s: interpolate.make_interp_spline(t, v, k=1 if s in LINEAR else 3, axis=0)(grid)
                  for s, v in raw.items()}
     nyquist = 0.5 / step
