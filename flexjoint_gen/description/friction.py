@@ -8,8 +8,8 @@ F_v is the viscous coefficient (link_damping F_l, motor_damping B_m), F_c >= 0 t
 (coulomb_friction on the link side, in the plant and the regressor; identification also estimates
 the motor side's, which the plant does not model yet) and v_s > 0 the velocity scale of the smooth sign
 (friction_velocity_scale, rad/s or m/s).  tanh(v / v_s) reaches 0.76 F_c at v = v_s and 0.995 F_c at
-3 v_s; it is smooth, so the Runge-Kutta integrators keep their order, and its slope F_c / v_s at rest behaves as a viscous
-damping that the substep choice sees like any other.  The default v_s = 0.05 rad/s follows the
+3 v_s; it is smooth, so the Runge-Kutta integrators keep their order, and its slope F_c / v_s at rest
+behaves as a viscous damping that the substep choice sees like any other.  The default v_s = 0.05 rad/s follows the
 sigmoid friction models identified on real arms (Gaz et al., "Dynamic identification of the Franka
 Emika Panda robot with retrieval of feasible parameters using penalty-based optimization",
 IEEE RA-L 4(4), 2019: transition velocities of a few hundredths of a rad/s).
