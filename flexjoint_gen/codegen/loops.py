@@ -27,6 +27,7 @@ Token = tuple  # ("t", statement) a value a statement computed, or ("x", stem, i
 LOOP_NAMES = ("k",)  # names a loop introduces besides u<m>, v<i>_<m>
 _LONGEST = 48  # statements per repeated block looked for
 _SHORTEST_GAIN = 8  # statements a loop must save
+_NESTED_WIDTH = 96  # characters of a value used once that is written into its user instead of named
 
 
 @dataclass
@@ -73,7 +74,8 @@ class _Printer:
         self.kinds = [(s.fn, *(t[0] if t[0] == "t" else t[1] for t in s.args)) if isinstance(s, Op) else None
                       for s in statements]
         self.stored: dict[int, Token] = {}  # statement -> ("x", list, repetition): kept by a loop
-        self.names: dict[int, str] = {}
+        self.names: dict[int, str] = {}  # statement -> its temporary `w<j>`, or its expression if nested
+        self.temporaries = 0
         self.loops = 0
 
     def resolved(self, token: Token) -> Token:
@@ -99,12 +101,27 @@ class _Printer:
                         else [head + tail]
                 out.append("])]")
             else:
-                self.names[i] = f"w{len(self.names)}"
                 value = f"ca.SX({s.text})" if isinstance(s, Const) else \
                     f"{s.fn}({', '.join(self.text(a) for a in s.args)})"
-                out.append(f"{self.names[i]} = {value}")
+                if self._nested(i, value):
+                    self.names[i] = value
+                else:
+                    self.names[i] = f"w{self.temporaries}"
+                    self.temporaries += 1
+                    out.append(f"{self.names[i]} = {value}")
             i += 1
         return out
+
+    def _nested(self, i: int, value: str) -> bool:
+        """Whether statement i's value is written into the one operation that uses it, `mul(add(a, b), c)`.
+
+        Fewer lines compile faster (Python's compiler takes about 20 us a statement, most of a package's
+        import).  Only a value with one use, by a straight-line operation or as the value before a loop,
+        qualifies (a loop's operand used once is only that): it is still built once, in the same graph.
+        """
+        uses = self.uses[i]
+        return len(uses) == 1 and uses[0] < len(self.statements) and isinstance(self.statements[uses[0]], Op) \
+            and len(value) <= _NESTED_WIDTH
 
     # ---------------------------------------------------------------- finding a loop
 

@@ -2,7 +2,9 @@
 
 `SxSourcePrinter` prints one operation per line, each temporary named and
 assigned once, so that the generated package is readable, diffable,
-independent of the casadi serialisation format and importable without sympy.
+independent of the casadi serialisation format and importable without sympy;
+a value used only once is written into its user instead (`sub(mul(a, b), c)`,
+loops.py), which halves the lines Python compiles at import.
 What only moves data takes no line of its own: an input nonzero is used as
 `<input>[k]`, a call's output as `call<k>[j][nz]`, and the outputs are gathered
 in the `return` (runs of consecutive nonzeros as slices, `*z[3:60]`).
@@ -58,6 +60,8 @@ def _const(x: float) -> str:
 
 
 def _sparsity(s: ca.Sparsity) -> str:
+    if s.is_dense():  # most outputs: no row list to print (and to compile)
+        return f"ca.Sparsity.dense({s.size1()}, {s.size2()})"
     return f"ca.Sparsity({s.size1()}, {s.size2()}, {list(s.colind())}, {list(s.row())})"
 
 

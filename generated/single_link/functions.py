@@ -6,7 +6,8 @@ Do NOT modify by hand.
 The regressor, Y P with Y^T s, the inverse dynamics, eq 34 and the identification filters are shared sub-Functions,
 each printed once below, before the Functions that call them (`fns[...].call`); the derivatives
 of them that the laws call are derived again at load (`_DERIVED`).  `w = mul(a, b)` is the SX
-node a * b.  `functions()` builds a Function (and what it calls) when it is first looked up.
+node a * b; a value used once is nested in its user, `sub(mul(a, b), c)`.  `functions()` builds
+a Function (and what it calls) when it is first looked up.
 """
 # flake8: noqa
 # ruff: noqa
@@ -55,19 +56,15 @@ tanh = partial(ca.SX.unary, ca.OP_TANH)
 def _build_single_link_inertia(fns, q, P):
     """single_link_inertia: 2 SX instructions (generated)."""
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(P[0])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(P[0])),
     ]
 
 
 def _build_single_link_bias(fns, q, dq, P):
     """single_link_bias: 8 SX instructions (generated)."""
-    w0 = ca.SX(-9.8)
-    w1 = sin(q[0])
-    w2 = mul(w0, w1)
-    w3 = mul(P[1], w2)
-    w4 = neg(w3)
+    w0 = neg(mul(P[1], mul(ca.SX(-9.8), sin(q[0]))))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
     ]
 
 
@@ -85,65 +82,41 @@ def _build_single_link_coriolis(fns, q, dq, P):
         ca.vertcat(w0, w0, w0),
     ])]
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call7[0][0])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call7[0][0])),
     ]
 
 
 def _build_single_link_gravity(fns, q, P):
     """single_link_gravity: 8 SX instructions (generated)."""
-    w0 = ca.SX(-9.8)
-    w1 = sin(q[0])
-    w2 = mul(w0, w1)
-    w3 = mul(P[1], w2)
-    w4 = neg(w3)
+    w0 = neg(mul(P[1], mul(ca.SX(-9.8), sin(q[0]))))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
     ]
 
 
 def _build_single_link_regressor(fns, q, dq, dq_ref, ddq_ref):
     """single_link_regressor: 9 SX instructions (generated)."""
-    w0 = ca.SX(9.8)
-    w1 = sin(q[0])
-    w2 = mul(w0, w1)
+    w0 = mul(ca.SX(9.8), sin(q[0]))
     return [
-        ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(ddq_ref[0], w2, dq_ref[0])),
+        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(ddq_ref[0], w0, dq_ref[0])),
     ]
 
 
 def _build_single_link_plant(fns, x, tau, P, K, Dm, Bm):
     """single_link_plant: 29 SX instructions (generated)."""
-    w0 = ca.SX(-9.8)
-    w1 = sin(x[0])
-    w2 = mul(w0, w1)
-    w3 = mul(P[1], w2)
-    w4 = sub(x[0], x[2])
-    w5 = mul(K[0], w4)
-    w6 = mul(P[2], x[1])
-    w7 = add(w5, w6)
-    w8 = sub(w3, w7)
-    w9 = div(w8, P[0])
-    w10 = mul(Bm[0], x[3])
-    w11 = sub(tau[0], w10)
-    w12 = add(w11, w5)
-    w13 = div(w12, Dm[0])
+    w0 = mul(K[0], sub(x[0], x[2]))
+    w1 = div(sub(mul(P[1], mul(ca.SX(-9.8), sin(x[0]))), add(w0, mul(P[2], x[1]))), P[0])
+    w2 = div(add(sub(tau[0], mul(Bm[0], x[3])), w0), Dm[0])
     return [
-        ca.SX(ca.Sparsity(4, 1, [0, 4], [0, 1, 2, 3]), ca.vertcat(x[1], w9, x[3], w13)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(x[1], w1, x[3], w2)),
     ]
 
 
 def _build_single_link_inverse_dynamics(fns, q, dq, ddq, P):
     """single_link_inverse_dynamics: 15 SX instructions (generated)."""
-    w0 = mul(P[0], ddq[0])
-    w1 = ca.SX(-9.8)
-    w2 = sin(q[0])
-    w3 = mul(w1, w2)
-    w4 = mul(P[1], w3)
-    w5 = sub(w0, w4)
-    w6 = mul(P[2], dq[0])
-    w7 = add(w5, w6)
+    w0 = add(sub(mul(P[0], ddq[0]), mul(P[1], mul(ca.SX(-9.8), sin(q[0])))), mul(P[2], dq[0]))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w7)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
     ]
 
 
@@ -155,9 +128,8 @@ def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(ddqd[0]),
         ca.vertcat(*P_hat[0:3]),
     ])]
-    w0 = div(call6[0][0], Kl_hat[0])
-    w1 = add(w0, qd[0])
-    w2 = ca.SX(0.0)
+    w0 = add(div(call6[0][0], Kl_hat[0]), qd[0])
+    w1 = ca.SX(0.0)
     call13 = [y.nonzeros() for y in fns["fwd1_single_link_inverse_dynamics"].call([
         ca.vertcat(qd[0]),
         ca.vertcat(dqd[0]),
@@ -167,10 +139,9 @@ def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(dqd[0]),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
-        ca.vertcat(w2, w2, w2),
+        ca.vertcat(w1, w1, w1),
     ])]
-    w3 = div(call13[0][0], Kl_hat[0])
-    w4 = add(w3, dqd[0])
+    w2 = add(div(call13[0][0], Kl_hat[0]), dqd[0])
     call18 = [y.nonzeros() for y in fns["fwd1_fwd1_single_link_inverse_dynamics"].call([
         ca.vertcat(qd[0]),
         ca.vertcat(dqd[0]),
@@ -180,24 +151,23 @@ def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(dqd[0]),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
-        ca.vertcat(w2, w2, w2),
+        ca.vertcat(w1, w1, w1),
         ca.SX(1, 1),
         ca.vertcat(dqd[0]),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
-        ca.vertcat(w2, w2, w2),
+        ca.vertcat(w1, w1, w1),
         ca.SX(1, 1),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
         ca.vertcat(d4qd[0]),
-        ca.vertcat(w2, w2, w2),
+        ca.vertcat(w1, w1, w1),
     ])]
-    w5 = div(call18[0][0], Kl_hat[0])
-    w6 = add(w5, ddqd[0])
+    w3 = add(div(call18[0][0], Kl_hat[0]), ddqd[0])
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w1)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w6)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w3)),
     ]
 
 
@@ -209,17 +179,13 @@ def _build_single_link_ybar_products(fns, q, dq, dq_ref, ddq_ref, P, s):
         ca.vertcat(dq_ref[0]),
         ca.vertcat(ddq_ref[0]),
     ])]
-    w0 = mul(call4[0][0], P[0])
-    w1 = mul(call4[0][1], P[1])
-    w2 = add(w0, w1)
-    w3 = mul(call4[0][2], P[2])
-    w4 = add(w2, w3)
-    w5 = mul(call4[0][0], s[0])
-    w6 = mul(call4[0][1], s[0])
-    w7 = mul(call4[0][2], s[0])
+    w0 = add(add(mul(call4[0][0], P[0]), mul(call4[0][1], P[1])), mul(call4[0][2], P[2]))
+    w1 = mul(call4[0][0], s[0])
+    w2 = mul(call4[0][1], s[0])
+    w3 = mul(call4[0][2], s[0])
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w4)),
-        ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(w5, w6, w7)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w1, w2, w3)),
     ]
 
 
@@ -235,81 +201,50 @@ def _build_single_link_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
         ca.vertcat(Kl_hat[0]),
     ])]
     w0 = sub(call10[1][0], x[3])
-    w1 = mul(kv2[0], w0)
-    w2 = add(call10[2][0], w1)
-    w3 = mul(Dm[0], w2)
-    w4 = mul(Bm[0], x[3])
+    w1 = add(add(mul(Dm[0], add(call10[2][0], mul(kv2[0], w0))), mul(Bm[0], x[3])), mul(Km_hat[0], sub(sub(x[2], x[0]), xi[0])))
+    w2 = add(w0, mul(kv2[0], sub(call10[0][0], x[2])))
+    w3 = sub(dqd[0], x[1])
+    w4 = mul(kv1[0], sub(qd[0], x[0]))
     w5 = add(w3, w4)
-    w6 = sub(x[2], x[0])
-    w7 = sub(w6, xi[0])
-    w8 = mul(Km_hat[0], w7)
-    w9 = add(w5, w8)
-    w10 = sub(call10[0][0], x[2])
-    w11 = mul(kv2[0], w10)
-    w12 = add(w0, w11)
-    w13 = mul(kd2[0], w12)
-    w14 = add(w9, w13)
-    w15 = sub(dqd[0], x[1])
-    w16 = sub(qd[0], x[0])
-    w17 = mul(kv1[0], w16)
-    w18 = add(w15, w17)
-    w19 = add(dqd[0], w17)
-    w20 = mul(kv1[0], w15)
-    w21 = add(ddqd[0], w20)
+    w6 = add(dqd[0], w4)
+    w7 = add(ddqd[0], mul(kv1[0], w3))
     call43 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w19),
-        ca.vertcat(w21),
+        ca.vertcat(w6),
+        ca.vertcat(w7),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w18),
+        ca.vertcat(w5),
     ])]
-    w22 = sub(x[0], x[2])
-    w23 = add(w22, xi[0])
-    w24 = mul(Kl_hat[0], w23)
-    w25 = add(call43[0][0], w24)
-    w26 = mul(kd1[0], w18)
-    w27 = add(w25, w26)
-    w28 = mul(w18, w27)
-    w29 = mul(w12, w28)
-    w30 = sq(w12)
-    w31 = fabs(w28)
-    w32 = ca.SX(math.inf)
-    w33 = div(w31, w32)
-    w34 = fmax(w30, w33)
-    w35 = div(w29, w34)
-    w36 = add(w14, w35)
+    w8 = mul(w5, add(add(call43[0][0], mul(Kl_hat[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w5)))
+    w9 = add(add(w1, mul(kd2[0], w2)), div(mul(w2, w8), fmax(sq(w2), div(fabs(w8), ca.SX(math.inf)))))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w36)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w18)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w12)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w9)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
     ]
 
 
 def _build_single_link_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2, Gamma):
     """single_link_stage1_adaptation: 49 SX instructions (generated)."""
-    w0 = sub(qd[0], x[0])
-    w1 = mul(kv1[0], w0)
-    w2 = add(dqd[0], w1)
-    w3 = sub(dqd[0], x[1])
-    w4 = mul(kv1[0], w3)
-    w5 = add(ddqd[0], w4)
-    w6 = add(w3, w1)
+    w0 = mul(kv1[0], sub(qd[0], x[0]))
+    w1 = add(dqd[0], w0)
+    w2 = sub(dqd[0], x[1])
+    w3 = add(ddqd[0], mul(kv1[0], w2))
+    w4 = add(w2, w0)
     call17 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w2),
-        ca.vertcat(w5),
+        ca.vertcat(w1),
+        ca.vertcat(w3),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w6),
+        ca.vertcat(w4),
     ])]
-    w7 = mul(Gamma[0], call17[1][0])
-    w8 = mul(Gamma[1], call17[1][1])
-    w9 = mul(Gamma[2], call17[1][2])
-    w10 = sub(x[0], x[2])
-    w11 = add(w10, xi[0])
-    w12 = mul(w11, w6)
-    w13 = mul(Gamma[3], w12)
+    w5 = mul(Gamma[0], call17[1][0])
+    w6 = mul(Gamma[1], call17[1][1])
+    w7 = mul(Gamma[2], call17[1][2])
+    w8 = add(sub(x[0], x[2]), xi[0])
+    w9 = mul(Gamma[3], mul(w8, w4))
     call38 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
         ca.vertcat(qd[0]),
         ca.vertcat(dqd[0]),
@@ -319,34 +254,26 @@ def _build_single_link_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, 
         ca.vertcat(*P_hat[0:3]),
         ca.vertcat(Kl_hat[0]),
     ])]
-    w14 = sub(call38[1][0], x[3])
-    w15 = sub(call38[0][0], x[2])
-    w16 = mul(kv2[0], w15)
-    w17 = add(w14, w16)
-    w18 = mul(w11, w17)
-    w19 = mul(Gamma[4], w18)
-    w20 = neg(w19)
+    w10 = neg(mul(Gamma[4], mul(w8, add(sub(call38[1][0], x[3]), mul(kv2[0], sub(call38[0][0], x[2]))))))
     return [
-        ca.SX(ca.Sparsity(5, 1, [0, 5], [0, 1, 2, 3, 4]), ca.vertcat(w7, w8, w9, w13, w20)),
+        ca.SX(ca.Sparsity.dense(5, 1), ca.vertcat(w5, w6, w7, w9, w10)),
     ]
 
 
 def _build_single_link_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max):
     """single_link_stage2_control: 51 SX instructions (generated)."""
-    w0 = sub(qd[0], x[0])
-    w1 = mul(kv1[0], w0)
-    w2 = add(dqd[0], w1)
-    w3 = sub(dqd[0], x[1])
-    w4 = mul(kv1[0], w3)
-    w5 = add(ddqd[0], w4)
-    w6 = add(w3, w1)
+    w0 = mul(kv1[0], sub(qd[0], x[0]))
+    w1 = add(dqd[0], w0)
+    w2 = sub(dqd[0], x[1])
+    w3 = add(ddqd[0], mul(kv1[0], w2))
+    w4 = add(w2, w0)
     call16 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w2),
-        ca.vertcat(w5),
+        ca.vertcat(w1),
+        ca.vertcat(w3),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w6),
+        ca.vertcat(w4),
     ])]
     call21 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
         ca.vertcat(qd[0]),
@@ -357,54 +284,36 @@ def _build_single_link_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, 
         ca.vertcat(*P_hat[0:3]),
         ca.vertcat(Kl_hat[0]),
     ])]
-    w7 = mul(Dm[0], call21[2][0])
-    w8 = add(call16[0][0], w7)
-    w9 = mul(Bm[0], x[3])
-    w10 = add(w8, w9)
-    w11 = mul(kD[0], w6)
-    w12 = add(w10, w11)
-    w13 = ca.SX(0.5)
-    w14 = mul(w13, Dm[0])
-    w15 = sign(w6)
-    w16 = sub(mu_min[0], mu_max[0])
-    w17 = mul(w15, w16)
-    w18 = add(w17, mu_min[0])
-    w19 = add(w18, mu_max[0])
-    w20 = mul(w14, w19)
-    w21 = sub(w12, w20)
-    w22 = sub(call21[1][0], x[3])
-    w23 = sub(call21[0][0], x[2])
-    w24 = mul(kv2[0], w23)
-    w25 = add(w22, w24)
+    w5 = mul(mul(ca.SX(0.5), Dm[0]), add(add(mul(sign(w4), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w6 = sub(add(add(add(call16[0][0], mul(Dm[0], call21[2][0])), mul(Bm[0], x[3])), mul(kD[0], w4)), w5)
+    w7 = add(sub(call21[1][0], x[3]), mul(kv2[0], sub(call21[0][0], x[2])))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w21)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w6)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w25)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w7)),
     ]
 
 
 def _build_single_link_stage2_adaptation(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max, Lambda):
     """single_link_stage2_adaptation: 26 SX instructions (generated)."""
-    w0 = sub(qd[0], x[0])
-    w1 = mul(kv1[0], w0)
-    w2 = add(dqd[0], w1)
-    w3 = sub(dqd[0], x[1])
-    w4 = mul(kv1[0], w3)
-    w5 = add(ddqd[0], w4)
-    w6 = add(w3, w1)
+    w0 = mul(kv1[0], sub(qd[0], x[0]))
+    w1 = add(dqd[0], w0)
+    w2 = sub(dqd[0], x[1])
+    w3 = add(ddqd[0], mul(kv1[0], w2))
+    w4 = add(w2, w0)
     call17 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w2),
-        ca.vertcat(w5),
+        ca.vertcat(w1),
+        ca.vertcat(w3),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w6),
+        ca.vertcat(w4),
     ])]
-    w7 = mul(Lambda[0], call17[1][0])
-    w8 = mul(Lambda[1], call17[1][1])
-    w9 = mul(Lambda[2], call17[1][2])
+    w5 = mul(Lambda[0], call17[1][0])
+    w6 = mul(Lambda[1], call17[1][1])
+    w7 = mul(Lambda[2], call17[1][2])
     return [
-        ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(w7, w8, w9)),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w5, w6, w7)),
     ]
 
 
@@ -420,77 +329,34 @@ def _build_single_link_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K
         ca.vertcat(K[0]),
     ])]
     w0 = sub(call10[1][0], x[3])
-    w1 = sub(call10[0][0], x[2])
-    w2 = mul(kv2[0], w1)
-    w3 = add(w0, w2)
-    w4 = sq(w3)
-    w5 = lt(eps[0], w4)
-    w6 = mul(kv2[0], w0)
-    w7 = add(call10[2][0], w6)
-    w8 = mul(Dm[0], w7)
-    w9 = mul(Bm[0], x[3])
-    w10 = add(w8, w9)
-    w11 = sub(x[2], x[0])
-    w12 = sub(w11, xi[0])
-    w13 = mul(K[0], w12)
-    w14 = add(w10, w13)
-    w15 = mul(kd2[0], w3)
-    w16 = add(w14, w15)
-    w17 = sub(dqd[0], x[1])
-    w18 = sub(qd[0], x[0])
-    w19 = mul(kv1[0], w18)
-    w20 = add(w17, w19)
-    w21 = add(dqd[0], w19)
-    w22 = mul(kv1[0], w17)
-    w23 = add(ddqd[0], w22)
+    w1 = add(w0, mul(kv2[0], sub(call10[0][0], x[2])))
+    w2 = sq(w1)
+    w3 = lt(eps[0], w2)
+    w4 = mul(Bm[0], x[3])
+    w5 = add(add(mul(Dm[0], add(call10[2][0], mul(kv2[0], w0))), w4), mul(K[0], sub(sub(x[2], x[0]), xi[0])))
+    w6 = sub(dqd[0], x[1])
+    w7 = mul(kv1[0], sub(qd[0], x[0]))
+    w8 = add(w6, w7)
+    w9 = add(dqd[0], w7)
+    w10 = add(ddqd[0], mul(kv1[0], w6))
     call45 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w21),
-        ca.vertcat(w23),
+        ca.vertcat(w9),
+        ca.vertcat(w10),
         ca.vertcat(*P[0:3]),
-        ca.vertcat(w20),
+        ca.vertcat(w8),
     ])]
-    w24 = sub(x[0], x[2])
-    w25 = add(w24, xi[0])
-    w26 = mul(K[0], w25)
-    w27 = add(call45[0][0], w26)
-    w28 = mul(kd1[0], w20)
-    w29 = add(w27, w28)
-    w30 = mul(w20, w29)
-    w31 = mul(w3, w30)
-    w32 = if_else_zero(w5, w4)
-    w33 = logic_not(w5)
-    w34 = ca.SX(1.0)
-    w35 = if_else_zero(w33, w34)
-    w36 = add(w32, w35)
-    w37 = fabs(w30)
-    w38 = ca.SX(math.inf)
-    w39 = div(w37, w38)
-    w40 = fmax(w36, w39)
-    w41 = div(w31, w40)
-    w42 = add(w16, w41)
-    w43 = if_else_zero(w5, w42)
-    w44 = mul(Dm[0], call10[2][0])
-    w45 = add(call45[0][0], w44)
-    w46 = add(w45, w9)
-    w47 = mul(kD[0], w20)
-    w48 = add(w46, w47)
-    w49 = ca.SX(0.5)
-    w50 = mul(w49, Dm[0])
-    w51 = sign(w20)
-    w52 = sub(mu_min[0], mu_max[0])
-    w53 = mul(w51, w52)
-    w54 = add(w53, mu_min[0])
-    w55 = add(w54, mu_max[0])
-    w56 = mul(w50, w55)
-    w57 = sub(w48, w56)
-    w58 = if_else_zero(w33, w57)
-    w59 = add(w43, w58)
+    w11 = mul(w8, add(add(call45[0][0], mul(K[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w8)))
+    w12 = logic_not(w3)
+    w13 = div(mul(w1, w11), fmax(add(if_else_zero(w3, w2), if_else_zero(w12, ca.SX(1.0))), div(fabs(w11), ca.SX(math.inf))))
+    w14 = mul(mul(ca.SX(0.5), Dm[0]), add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w15 = if_else_zero(w12, sub(add(add(add(call45[0][0], mul(Dm[0], call10[2][0])), w4), mul(kD[0], w8)), w14))
+    w16 = add(if_else_zero(w3, add(add(w5, mul(kd2[0], w1)), w13)), w15)
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w59)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w20)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w3)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w1)),
     ]
 
 
@@ -499,14 +365,7 @@ def _build_single_link_adaptive_step(fns, y, ref, z, theta):
     w0 = ca.SX(2.0)
     w1 = eq(theta[24], w0)
     w2 = ca.SX(1.0)
-    w3 = eq(theta[24], w2)
-    w4 = ca.SX(1.5)
-    w5 = lt(w4, z[6])
-    w6 = logic_and(w3, w5)
-    w7 = if_else_zero(w6, theta[20])
-    w8 = logic_not(w6)
-    w9 = if_else_zero(w8, theta[19])
-    w10 = add(w7, w9)
+    w3 = logic_and(eq(theta[24], w2), lt(ca.SX(1.5), z[6]))
     call24 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
         ca.vertcat(ref[0]),
         ca.vertcat(ref[1]),
@@ -516,261 +375,83 @@ def _build_single_link_adaptive_step(fns, y, ref, z, theta):
         ca.vertcat(*z[1:4]),
         ca.vertcat(z[4]),
     ])]
-    w11 = sub(call24[1][0], y[3])
-    w12 = sub(call24[0][0], y[2])
-    w13 = mul(theta[3], w12)
-    w14 = add(w11, w13)
-    w15 = sq(w14)
-    w16 = lt(w10, w15)
-    w17 = sub(w15, theta[19])
-    w18 = sub(theta[20], theta[19])
-    w19 = ca.SX(1e-300)
-    w20 = fmax(w18, w19)
-    w21 = div(w17, w20)
-    w22 = ca.SX(0.0)
-    w23 = fmax(w21, w22)
-    w24 = fmin(w23, w2)
-    w25 = if_else_zero(w1, w24)
-    w26 = logic_not(w1)
-    w27 = if_else_zero(w26, w2)
-    w28 = add(w25, w27)
-    w29 = mul(theta[3], w11)
-    w30 = add(call24[2][0], w29)
-    w31 = mul(theta[0], w30)
-    w32 = mul(theta[1], y[3])
-    w33 = add(w31, w32)
-    w34 = sub(y[2], y[0])
-    w35 = sub(w34, z[0])
-    w36 = mul(z[5], w35)
-    w37 = add(w33, w36)
-    w38 = mul(theta[5], w14)
-    w39 = add(w37, w38)
-    w40 = sub(ref[1], y[1])
-    w41 = sub(ref[0], y[0])
-    w42 = mul(theta[2], w41)
-    w43 = add(w40, w42)
-    w44 = add(ref[1], w42)
-    w45 = mul(theta[2], w40)
-    w46 = add(ref[2], w45)
+    w4 = sub(call24[1][0], y[3])
+    w5 = add(w4, mul(theta[3], sub(call24[0][0], y[2])))
+    w6 = sq(w5)
+    w7 = lt(add(if_else_zero(w3, theta[20]), if_else_zero(logic_not(w3), theta[19])), w6)
+    w8 = ca.SX(0.0)
+    w9 = if_else_zero(w1, fmin(fmax(div(sub(w6, theta[19]), fmax(sub(theta[20], theta[19]), ca.SX(1e-300))), w8), w2))
+    w10 = logic_not(w1)
+    w11 = add(w9, if_else_zero(w10, w2))
+    w12 = mul(theta[1], y[3])
+    w13 = add(add(mul(theta[0], add(call24[2][0], mul(theta[3], w4))), w12), mul(z[5], sub(sub(y[2], y[0]), z[0])))
+    w14 = sub(ref[1], y[1])
+    w15 = mul(theta[2], sub(ref[0], y[0]))
+    w16 = add(w14, w15)
+    w17 = add(ref[1], w15)
+    w18 = add(ref[2], mul(theta[2], w14))
     call72 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(y[0]),
         ca.vertcat(y[1]),
-        ca.vertcat(w44),
-        ca.vertcat(w46),
+        ca.vertcat(w17),
+        ca.vertcat(w18),
         ca.vertcat(*z[1:4]),
-        ca.vertcat(w43),
+        ca.vertcat(w16),
     ])]
-    w47 = sub(y[0], y[2])
-    w48 = add(w47, z[0])
-    w49 = mul(z[4], w48)
-    w50 = add(call72[0][0], w49)
-    w51 = mul(theta[4], w43)
-    w52 = add(w50, w51)
-    w53 = mul(w43, w52)
-    w54 = mul(w14, w53)
-    w55 = if_else_zero(w16, w15)
-    w56 = logic_not(w16)
-    w57 = if_else_zero(w56, w2)
-    w58 = add(w55, w57)
-    w59 = fabs(w53)
-    w60 = lt(w22, theta[34])
-    w61 = mul(theta[34], theta[0])
-    w62 = div(w61, theta[21])
-    w63 = if_else_zero(w60, w62)
-    w64 = logic_not(w60)
-    w65 = ca.SX(math.inf)
-    w66 = if_else_zero(w64, w65)
-    w67 = add(w63, w66)
-    w68 = div(w59, w67)
-    w69 = fmax(w58, w68)
-    w70 = div(w54, w69)
-    w71 = add(w39, w70)
-    w72 = mul(w28, w71)
-    w73 = if_else_zero(w16, w72)
-    w74 = if_else_zero(w16, w28)
-    w75 = sub(w2, w74)
-    w76 = mul(theta[0], call24[2][0])
-    w77 = add(call72[0][0], w76)
-    w78 = add(w77, w32)
-    w79 = mul(theta[6], w43)
-    w80 = add(w78, w79)
-    w81 = ca.SX(0.5)
-    w82 = mul(w81, theta[0])
-    w83 = sign(w43)
-    w84 = sub(theta[15], theta[16])
-    w85 = mul(w83, w84)
-    w86 = add(w85, theta[15])
-    w87 = add(w86, theta[16])
-    w88 = mul(w82, w87)
-    w89 = sub(w80, w88)
-    w90 = mul(w75, w89)
-    w91 = add(w73, w90)
-    w92 = if_else_zero(w1, w91)
-    w93 = if_else_zero(w16, w71)
-    w94 = if_else_zero(w56, w89)
-    w95 = add(w93, w94)
-    w96 = if_else_zero(w26, w95)
-    w97 = add(w92, w96)
-    w98 = neg(theta[23])
-    w99 = fmax(w97, w98)
-    w100 = fmin(w99, theta[23])
-    w101 = lt(w81, theta[25])
-    w102 = ca.SX(1.999)
-    w103 = sub(w0, w74)
-    w104 = if_else_zero(w1, w103)
-    w105 = if_else_zero(w16, w2)
-    w106 = if_else_zero(w56, w0)
-    w107 = add(w105, w106)
-    w108 = if_else_zero(w26, w107)
-    w109 = add(w104, w108)
-    w110 = lt(w102, w109)
-    w111 = logic_and(w101, w110)
-    w112 = logic_not(w111)
-    w113 = sub(w43, w14)
-    w114 = mul(theta[21], w113)
-    w115 = if_else_zero(w112, w114)
-    w116 = add(z[0], w115)
-    w117 = lt(w22, theta[26])
-    w118 = mul(theta[7], call72[1][0])
-    w119 = mul(w28, w118)
-    w120 = if_else_zero(w16, w119)
-    w121 = mul(theta[12], call72[1][0])
-    w122 = mul(w75, w121)
-    w123 = add(w120, w122)
-    w124 = if_else_zero(w1, w123)
-    w125 = if_else_zero(w16, w118)
-    w126 = if_else_zero(w56, w121)
-    w127 = add(w125, w126)
-    w128 = if_else_zero(w26, w127)
-    w129 = add(w124, w128)
-    w130 = lt(w22, theta[7])
-    w131 = mul(theta[35], w130)
-    w132 = sub(z[1], theta[27])
-    w133 = mul(w131, w132)
-    w134 = sub(w129, w133)
-    w135 = mul(theta[21], w134)
-    w136 = add(z[1], w135)
-    w137 = mul(theta[26], theta[30])
-    w138 = sub(theta[27], w137)
-    w139 = fmax(w136, w138)
-    w140 = add(theta[27], w137)
-    w141 = fmin(w139, w140)
-    w142 = if_else_zero(w117, w141)
-    w143 = logic_not(w117)
-    w144 = if_else_zero(w143, w136)
-    w145 = add(w142, w144)
-    w146 = mul(theta[8], call72[1][1])
-    w147 = mul(w28, w146)
-    w148 = if_else_zero(w16, w147)
-    w149 = mul(theta[13], call72[1][1])
-    w150 = mul(w75, w149)
-    w151 = add(w148, w150)
-    w152 = if_else_zero(w1, w151)
-    w153 = if_else_zero(w16, w146)
-    w154 = if_else_zero(w56, w149)
-    w155 = add(w153, w154)
-    w156 = if_else_zero(w26, w155)
-    w157 = add(w152, w156)
-    w158 = lt(w22, theta[8])
-    w159 = mul(theta[35], w158)
-    w160 = sub(z[2], theta[28])
-    w161 = mul(w159, w160)
-    w162 = sub(w157, w161)
-    w163 = mul(theta[21], w162)
-    w164 = add(z[2], w163)
-    w165 = mul(theta[26], theta[31])
-    w166 = sub(theta[28], w165)
-    w167 = fmax(w164, w166)
-    w168 = add(theta[28], w165)
-    w169 = fmin(w167, w168)
-    w170 = if_else_zero(w117, w169)
-    w171 = if_else_zero(w143, w164)
-    w172 = add(w170, w171)
-    w173 = mul(theta[9], call72[1][2])
-    w174 = mul(w28, w173)
-    w175 = if_else_zero(w16, w174)
-    w176 = mul(theta[14], call72[1][2])
-    w177 = mul(w75, w176)
-    w178 = add(w175, w177)
-    w179 = if_else_zero(w1, w178)
-    w180 = if_else_zero(w16, w173)
-    w181 = if_else_zero(w56, w176)
-    w182 = add(w180, w181)
-    w183 = if_else_zero(w26, w182)
-    w184 = add(w179, w183)
-    w185 = lt(w22, theta[9])
-    w186 = mul(theta[35], w185)
-    w187 = sub(z[3], theta[29])
-    w188 = mul(w186, w187)
-    w189 = sub(w184, w188)
-    w190 = mul(theta[21], w189)
-    w191 = add(z[3], w190)
-    w192 = mul(theta[26], theta[32])
-    w193 = sub(theta[29], w192)
-    w194 = fmax(w191, w193)
-    w195 = add(theta[29], w192)
-    w196 = fmin(w194, w195)
-    w197 = if_else_zero(w117, w196)
-    w198 = if_else_zero(w143, w191)
-    w199 = add(w197, w198)
-    w200 = mul(w48, w43)
-    w201 = mul(theta[10], w200)
-    w202 = mul(w28, w201)
-    w203 = if_else_zero(w16, w202)
-    w204 = if_else_zero(w1, w203)
-    w205 = if_else_zero(w16, w201)
-    w206 = if_else_zero(w26, w205)
-    w207 = add(w204, w206)
-    w208 = lt(w22, theta[10])
-    w209 = mul(theta[35], w208)
-    w210 = sub(z[4], theta[33])
-    w211 = mul(w209, w210)
-    w212 = sub(w207, w211)
-    w213 = mul(theta[21], w212)
-    w214 = add(z[4], w213)
-    w215 = add(w2, theta[26])
-    w216 = div(theta[33], w215)
-    w217 = fmax(theta[22], w216)
-    w218 = if_else_zero(w117, w217)
-    w219 = if_else_zero(w143, theta[22])
-    w220 = add(w218, w219)
-    w221 = fmax(w214, w220)
-    w222 = mul(theta[33], w215)
-    w223 = fmin(w221, w222)
-    w224 = if_else_zero(w117, w223)
-    w225 = fmax(w214, theta[22])
-    w226 = if_else_zero(w143, w225)
-    w227 = add(w224, w226)
-    w228 = mul(w48, w14)
-    w229 = mul(theta[11], w228)
-    w230 = mul(w28, w229)
-    w231 = neg(w230)
-    w232 = if_else_zero(w16, w231)
-    w233 = if_else_zero(w1, w232)
-    w234 = neg(w229)
-    w235 = if_else_zero(w16, w234)
-    w236 = if_else_zero(w26, w235)
-    w237 = add(w233, w236)
-    w238 = lt(w22, theta[11])
-    w239 = mul(theta[35], w238)
-    w240 = sub(z[5], theta[33])
-    w241 = mul(w239, w240)
-    w242 = sub(w237, w241)
-    w243 = mul(theta[21], w242)
-    w244 = add(z[5], w243)
-    w245 = fmax(w244, w220)
-    w246 = fmin(w245, w222)
-    w247 = if_else_zero(w117, w246)
-    w248 = fmax(w244, theta[22])
-    w249 = if_else_zero(w143, w248)
-    w250 = add(w247, w249)
+    w19 = add(sub(y[0], y[2]), z[0])
+    w20 = mul(w16, add(add(call72[0][0], mul(z[4], w19)), mul(theta[4], w16)))
+    w21 = logic_not(w7)
+    w22 = lt(w8, theta[34])
+    w23 = add(if_else_zero(w22, div(mul(theta[34], theta[0]), theta[21])), if_else_zero(logic_not(w22), ca.SX(math.inf)))
+    w24 = add(add(w13, mul(theta[5], w5)), div(mul(w5, w20), fmax(add(if_else_zero(w7, w6), if_else_zero(w21, w2)), div(fabs(w20), w23))))
+    w25 = if_else_zero(w7, w11)
+    w26 = sub(w2, w25)
+    w27 = ca.SX(0.5)
+    w28 = mul(mul(w27, theta[0]), add(add(mul(sign(w16), sub(theta[15], theta[16])), theta[15]), theta[16]))
+    w29 = sub(add(add(add(call72[0][0], mul(theta[0], call24[2][0])), w12), mul(theta[6], w16)), w28)
+    w30 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w24)), mul(w26, w29))), if_else_zero(w10, add(if_else_zero(w7, w24), if_else_zero(w21, w29))))
+    w31 = fmin(fmax(w30, neg(theta[23])), theta[23])
+    w32 = add(if_else_zero(w1, sub(w0, w25)), if_else_zero(w10, add(if_else_zero(w7, w2), if_else_zero(w21, w0))))
+    w33 = if_else_zero(logic_not(logic_and(lt(w27, theta[25]), lt(ca.SX(1.999), w32))), mul(theta[21], sub(w16, w5)))
+    w34 = add(z[0], w33)
+    w35 = lt(w8, theta[26])
+    w36 = mul(theta[7], call72[1][0])
+    w37 = mul(theta[12], call72[1][0])
+    w38 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w36)), mul(w26, w37))), if_else_zero(w10, add(if_else_zero(w7, w36), if_else_zero(w21, w37))))
+    w39 = add(z[1], mul(theta[21], sub(w38, mul(mul(theta[35], lt(w8, theta[7])), sub(z[1], theta[27])))))
+    w40 = mul(theta[26], theta[30])
+    w41 = logic_not(w35)
+    w42 = add(if_else_zero(w35, fmin(fmax(w39, sub(theta[27], w40)), add(theta[27], w40))), if_else_zero(w41, w39))
+    w43 = mul(theta[8], call72[1][1])
+    w44 = mul(theta[13], call72[1][1])
+    w45 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w43)), mul(w26, w44))), if_else_zero(w10, add(if_else_zero(w7, w43), if_else_zero(w21, w44))))
+    w46 = add(z[2], mul(theta[21], sub(w45, mul(mul(theta[35], lt(w8, theta[8])), sub(z[2], theta[28])))))
+    w47 = mul(theta[26], theta[31])
+    w48 = add(if_else_zero(w35, fmin(fmax(w46, sub(theta[28], w47)), add(theta[28], w47))), if_else_zero(w41, w46))
+    w49 = mul(theta[9], call72[1][2])
+    w50 = mul(theta[14], call72[1][2])
+    w51 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w49)), mul(w26, w50))), if_else_zero(w10, add(if_else_zero(w7, w49), if_else_zero(w21, w50))))
+    w52 = add(z[3], mul(theta[21], sub(w51, mul(mul(theta[35], lt(w8, theta[9])), sub(z[3], theta[29])))))
+    w53 = mul(theta[26], theta[32])
+    w54 = add(if_else_zero(w35, fmin(fmax(w52, sub(theta[29], w53)), add(theta[29], w53))), if_else_zero(w41, w52))
+    w55 = mul(theta[10], mul(w19, w16))
+    w56 = sub(add(if_else_zero(w1, if_else_zero(w7, mul(w11, w55))), if_else_zero(w10, if_else_zero(w7, w55))), mul(mul(theta[35], lt(w8, theta[10])), sub(z[4], theta[33])))
+    w57 = add(z[4], mul(theta[21], w56))
+    w58 = add(w2, theta[26])
+    w59 = add(if_else_zero(w35, fmax(theta[22], div(theta[33], w58))), if_else_zero(w41, theta[22]))
+    w60 = mul(theta[33], w58)
+    w61 = add(if_else_zero(w35, fmin(fmax(w57, w59), w60)), if_else_zero(w41, fmax(w57, theta[22])))
+    w62 = mul(theta[11], mul(w19, w5))
+    w63 = add(if_else_zero(w1, if_else_zero(w7, neg(mul(w11, w62)))), if_else_zero(w10, if_else_zero(w7, neg(w62))))
+    w64 = add(z[5], mul(theta[21], sub(w63, mul(mul(theta[35], lt(w8, theta[11])), sub(z[5], theta[33])))))
+    w65 = add(if_else_zero(w35, fmin(fmax(w64, w59), w60)), if_else_zero(w41, fmax(w64, theta[22])))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w100)),
-        ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(w116, w145, w172, w199, w227, w250, w109)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w109)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call24[0][0])),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w43)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w14)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w31)),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w34, w42, w48, w54, w61, w65, w32)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w32)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call24[0][0])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
     ]
 
 
@@ -786,104 +467,44 @@ def _build_single_link_known_step(fns, y, ref, z, theta):
         ca.vertcat(z[4]),
     ])]
     w0 = sub(call10[1][0], y[3])
-    w1 = sub(call10[0][0], y[2])
-    w2 = mul(theta[3], w1)
-    w3 = add(w0, w2)
-    w4 = sq(w3)
-    w5 = lt(theta[19], w4)
-    w6 = mul(theta[3], w0)
-    w7 = add(call10[2][0], w6)
-    w8 = mul(theta[0], w7)
-    w9 = mul(theta[1], y[3])
-    w10 = add(w8, w9)
-    w11 = sub(y[2], y[0])
-    w12 = sub(w11, z[0])
-    w13 = mul(z[4], w12)
-    w14 = add(w10, w13)
-    w15 = mul(theta[5], w3)
-    w16 = add(w14, w15)
-    w17 = sub(ref[1], y[1])
-    w18 = sub(ref[0], y[0])
-    w19 = mul(theta[2], w18)
-    w20 = add(w17, w19)
-    w21 = add(ref[1], w19)
-    w22 = mul(theta[2], w17)
-    w23 = add(ref[2], w22)
+    w1 = add(w0, mul(theta[3], sub(call10[0][0], y[2])))
+    w2 = sq(w1)
+    w3 = lt(theta[19], w2)
+    w4 = mul(theta[1], y[3])
+    w5 = add(add(mul(theta[0], add(call10[2][0], mul(theta[3], w0))), w4), mul(z[4], sub(sub(y[2], y[0]), z[0])))
+    w6 = sub(ref[1], y[1])
+    w7 = mul(theta[2], sub(ref[0], y[0]))
+    w8 = add(w6, w7)
+    w9 = add(ref[1], w7)
+    w10 = add(ref[2], mul(theta[2], w6))
     call45 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(y[0]),
         ca.vertcat(y[1]),
-        ca.vertcat(w21),
-        ca.vertcat(w23),
+        ca.vertcat(w9),
+        ca.vertcat(w10),
         ca.vertcat(*z[1:4]),
-        ca.vertcat(w20),
+        ca.vertcat(w8),
     ])]
-    w24 = sub(y[0], y[2])
-    w25 = add(w24, z[0])
-    w26 = mul(z[4], w25)
-    w27 = add(call45[0][0], w26)
-    w28 = mul(theta[4], w20)
-    w29 = add(w27, w28)
-    w30 = mul(w20, w29)
-    w31 = mul(w3, w30)
-    w32 = if_else_zero(w5, w4)
-    w33 = logic_not(w5)
-    w34 = ca.SX(1.0)
-    w35 = if_else_zero(w33, w34)
-    w36 = add(w32, w35)
-    w37 = fabs(w30)
-    w38 = ca.SX(0.0)
-    w39 = lt(w38, theta[34])
-    w40 = mul(theta[34], theta[0])
-    w41 = div(w40, theta[21])
-    w42 = if_else_zero(w39, w41)
-    w43 = logic_not(w39)
-    w44 = ca.SX(math.inf)
-    w45 = if_else_zero(w43, w44)
-    w46 = add(w42, w45)
-    w47 = div(w37, w46)
-    w48 = fmax(w36, w47)
-    w49 = div(w31, w48)
-    w50 = add(w16, w49)
-    w51 = if_else_zero(w5, w50)
-    w52 = mul(theta[0], call10[2][0])
-    w53 = add(call45[0][0], w52)
-    w54 = add(w53, w9)
-    w55 = mul(theta[6], w20)
-    w56 = add(w54, w55)
-    w57 = ca.SX(0.5)
-    w58 = mul(w57, theta[0])
-    w59 = sign(w20)
-    w60 = sub(theta[15], theta[16])
-    w61 = mul(w59, w60)
-    w62 = add(w61, theta[15])
-    w63 = add(w62, theta[16])
-    w64 = mul(w58, w63)
-    w65 = sub(w56, w64)
-    w66 = if_else_zero(w33, w65)
-    w67 = add(w51, w66)
-    w68 = neg(theta[23])
-    w69 = fmax(w67, w68)
-    w70 = fmin(w69, theta[23])
-    w71 = lt(w57, theta[25])
-    w72 = ca.SX(1.999)
-    w73 = if_else_zero(w5, w34)
-    w74 = ca.SX(2.0)
-    w75 = if_else_zero(w33, w74)
-    w76 = add(w73, w75)
-    w77 = lt(w72, w76)
-    w78 = logic_and(w71, w77)
-    w79 = logic_not(w78)
-    w80 = sub(w20, w3)
-    w81 = mul(theta[21], w80)
-    w82 = if_else_zero(w79, w81)
-    w83 = add(z[0], w82)
+    w11 = mul(w8, add(add(call45[0][0], mul(z[4], add(sub(y[0], y[2]), z[0]))), mul(theta[4], w8)))
+    w12 = logic_not(w3)
+    w13 = ca.SX(1.0)
+    w14 = lt(ca.SX(0.0), theta[34])
+    w15 = add(if_else_zero(w14, div(mul(theta[34], theta[0]), theta[21])), if_else_zero(logic_not(w14), ca.SX(math.inf)))
+    w16 = add(add(w5, mul(theta[5], w1)), div(mul(w1, w11), fmax(add(if_else_zero(w3, w2), if_else_zero(w12, w13)), div(fabs(w11), w15))))
+    w17 = ca.SX(0.5)
+    w18 = mul(mul(w17, theta[0]), add(add(mul(sign(w8), sub(theta[15], theta[16])), theta[15]), theta[16]))
+    w19 = if_else_zero(w12, sub(add(add(add(call45[0][0], mul(theta[0], call10[2][0])), w4), mul(theta[6], w8)), w18))
+    w20 = fmin(fmax(add(if_else_zero(w3, w16), w19), neg(theta[23])), theta[23])
+    w21 = add(if_else_zero(w3, w13), if_else_zero(w12, ca.SX(2.0)))
+    w22 = if_else_zero(logic_not(logic_and(lt(w17, theta[25]), lt(ca.SX(1.999), w21))), mul(theta[21], sub(w8, w1)))
+    w23 = add(z[0], w22)
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w70)),
-        ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(w83, *z[1:6], w76)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w76)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call10[0][0])),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w20)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w3)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w20)),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w23, *z[1:6], w21)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w21)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call10[0][0])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w1)),
     ]
 
 
@@ -893,34 +514,21 @@ def _build_single_link_pd_gravity_step(fns, y, ref, z, theta):
         ca.vertcat(ref[0]),
         ca.vertcat(*z[1:4]),
     ])]
-    w0 = div(call4[0][0], z[4])
-    w1 = add(ref[0], w0)
-    w2 = sub(w1, y[2])
-    w3 = mul(theta[17], w2)
-    w4 = add(call4[0][0], w3)
-    w5 = sub(ref[1], y[3])
-    w6 = mul(theta[18], w5)
-    w7 = add(w4, w6)
-    w8 = neg(theta[23])
-    w9 = fmax(w7, w8)
-    w10 = fmin(w9, theta[23])
-    w11 = sub(ref[1], y[1])
-    w12 = sub(ref[0], y[0])
-    w13 = mul(theta[2], w12)
-    w14 = add(w11, w13)
-    w15 = mul(theta[3], w2)
-    w16 = add(w5, w15)
-    w17 = sub(w14, w16)
-    w18 = mul(theta[21], w17)
-    w19 = add(z[0], w18)
-    w20 = ca.SX(0.0)
+    w0 = add(ref[0], div(call4[0][0], z[4]))
+    w1 = sub(w0, y[2])
+    w2 = sub(ref[1], y[3])
+    w3 = fmin(fmax(add(add(call4[0][0], mul(theta[17], w1)), mul(theta[18], w2)), neg(theta[23])), theta[23])
+    w4 = add(sub(ref[1], y[1]), mul(theta[2], sub(ref[0], y[0])))
+    w5 = add(w2, mul(theta[3], w1))
+    w6 = add(z[0], mul(theta[21], sub(w4, w5)))
+    w7 = ca.SX(0.0)
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w10)),
-        ca.SX(ca.Sparsity(7, 1, [0, 7], [0, 1, 2, 3, 4, 5, 6]), ca.vertcat(w19, *z[1:6], w20)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w20)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w1)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w14)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w16)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w3)),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w6, *z[1:6], w7)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w7)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
     ]
 
 
@@ -970,15 +578,12 @@ def _build_single_link_split_regressor(fns, q, dq):
         ca.vertcat(w0),
         ca.vertcat(w0),
     ])]
-    w4 = sub(call12[0][0], call13[0][0])
-    w5 = sub(call11[0][0], w4)
-    w6 = sub(call12[0][1], call13[0][1])
-    w7 = sub(call11[0][1], w6)
-    w8 = sub(call12[0][2], call13[0][2])
-    w9 = sub(call11[0][2], w8)
+    w4 = sub(call11[0][0], sub(call12[0][0], call13[0][0]))
+    w5 = sub(call11[0][1], sub(call12[0][1], call13[0][1]))
+    w6 = sub(call11[0][2], sub(call12[0][2], call13[0][2]))
     return [
-        ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(w1, w2, w3)),
-        ca.SX(ca.Sparsity(1, 3, [0, 1, 2, 3], [0, 0, 0]), ca.vertcat(w5, w7, w9)),
+        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(w1, w2, w3)),
+        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(w4, w5, w6)),
     ]
 
 
@@ -999,89 +604,42 @@ def _build_single_link_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, 
         v1_0.append(u0)
         v1_5.append(u5)
     w0 = sub(x[3], filters[3])
-    w1 = mul(lam[0], w0)
-    w2 = mul(Ts[0], w1)
-    w3 = add(filters[3], w2)
-    w4 = sub(tau[0], filters[4])
-    w5 = mul(lam[0], w4)
-    w6 = mul(Ts[0], w5)
-    w7 = add(filters[4], w6)
-    w8 = sub(x[2], x[0])
-    w9 = sub(w8, filters[5])
-    w10 = mul(lam[0], w9)
-    w11 = mul(Ts[0], w10)
-    w12 = add(filters[5], w11)
-    w13 = sq(P_scale[0])
-    w14 = sub(v1_0[0], filters[0])
-    w15 = mul(Dm[0], lam[0])
-    w16 = mul(w15, w0)
-    w17 = sub(filters[4], w16)
-    w18 = mul(Bm[0], filters[3])
-    w19 = sub(w17, w18)
-    w20 = mul(w14, P_hat[0])
-    w21 = sub(v1_0[1], filters[1])
-    w22 = mul(w21, P_hat[1])
-    w23 = add(w20, w22)
-    w24 = sub(v1_0[2], filters[2])
-    w25 = mul(w24, P_hat[2])
-    w26 = add(w23, w25)
-    w27 = sub(w19, w26)
-    w28 = mul(w14, w27)
-    w29 = mul(w13, w28)
-    w30 = ca.SX(0.01)
-    w31 = sq(tau_ref[0])
-    w32 = mul(w30, w31)
-    w33 = mul(w14, P_scale[0])
-    w34 = sq(w33)
-    w35 = mul(w21, P_scale[1])
-    w36 = sq(w35)
-    w37 = add(w34, w36)
-    w38 = mul(w24, P_scale[2])
-    w39 = sq(w38)
-    w40 = add(w37, w39)
-    w41 = add(w32, w40)
-    w42 = div(w29, w41)
-    w43 = sq(P_scale[1])
-    w44 = mul(w21, w27)
-    w45 = mul(w43, w44)
-    w46 = div(w45, w41)
-    w47 = sq(P_scale[2])
-    w48 = mul(w24, w27)
-    w49 = mul(w47, w48)
-    w50 = div(w49, w41)
+    w1 = add(filters[3], mul(Ts[0], mul(lam[0], w0)))
+    w2 = add(filters[4], mul(Ts[0], mul(lam[0], sub(tau[0], filters[4]))))
+    w3 = add(filters[5], mul(Ts[0], mul(lam[0], sub(sub(x[2], x[0]), filters[5]))))
+    w4 = sub(v1_0[0], filters[0])
+    w5 = sub(sub(filters[4], mul(mul(Dm[0], lam[0]), w0)), mul(Bm[0], filters[3]))
+    w6 = sub(v1_0[1], filters[1])
+    w7 = sub(v1_0[2], filters[2])
+    w8 = sub(w5, add(add(mul(w4, P_hat[0]), mul(w6, P_hat[1])), mul(w7, P_hat[2])))
+    w9 = add(mul(ca.SX(0.01), sq(tau_ref[0])), add(add(sq(mul(w4, P_scale[0])), sq(mul(w6, P_scale[1]))), sq(mul(w7, P_scale[2]))))
+    w10 = div(mul(sq(P_scale[0]), mul(w4, w8)), w9)
+    w11 = div(mul(sq(P_scale[1]), mul(w6, w8)), w9)
+    w12 = div(mul(sq(P_scale[2]), mul(w7, w8)), w9)
     return [
-        ca.SX(ca.Sparsity(6, 1, [0, 6], [0, 1, 2, 3, 4, 5]), ca.vertcat(*v1_5[0:3], w3, w7, w12)),
-        ca.SX(ca.Sparsity(3, 1, [0, 3], [0, 1, 2]), ca.vertcat(w42, w46, w50)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w19)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(filters[5])),
+        ca.SX(ca.Sparsity.dense(6, 1), ca.vertcat(*v1_5[0:3], w1, w2, w3)),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w10, w11, w12)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(filters[5])),
     ]
 
 
 def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
     """single_link_singular_perturbation_step: 290 SX instructions (generated)."""
-    w0 = inv(theta[2])
-    w1 = inv(theta[0])
-    w2 = add(w0, w1)
-    w3 = mul(z[3], w2)
-    w4 = sqrt(w3)
-    w5 = div(w4, theta[19])
-    w6 = fmin(theta[17], w5)
-    w7 = div(theta[18], theta[4])
-    w8 = fmin(w6, w7)
-    w9 = sub(ref[0], y[0])
-    w10 = mul(w8, w9)
-    w11 = add(ref[1], w10)
-    w12 = sub(ref[1], y[1])
-    w13 = mul(w8, w12)
-    w14 = add(ref[2], w13)
-    w15 = add(w12, w10)
+    w0 = sqrt(mul(z[3], add(inv(theta[2]), inv(theta[0]))))
+    w1 = fmin(fmin(theta[17], div(w0, theta[19])), div(theta[18], theta[4]))
+    w2 = mul(w1, sub(ref[0], y[0]))
+    w3 = add(ref[1], w2)
+    w4 = sub(ref[1], y[1])
+    w5 = add(ref[2], mul(w1, w4))
+    w6 = add(w4, w2)
     call31 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(y[0]),
         ca.vertcat(y[1]),
-        ca.vertcat(w11),
-        ca.vertcat(w14),
+        ca.vertcat(w3),
+        ca.vertcat(w5),
         ca.vertcat(*z[0:3]),
-        ca.vertcat(w15),
+        ca.vertcat(w6),
     ])]
     call34 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
         ca.vertcat(ref[0]),
@@ -1092,46 +650,16 @@ def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
         ca.vertcat(*z[0:3]),
         ca.vertcat(z[3]),
     ])]
-    w16 = sub(call34[2][0], ref[2])
-    w17 = add(w14, w16)
-    w18 = mul(theta[0], w17)
-    w19 = add(call31[0][0], w18)
-    w20 = sub(call34[1][0], ref[1])
-    w21 = add(w11, w20)
-    w22 = mul(theta[1], w21)
-    w23 = add(w19, w22)
-    w24 = add(theta[2], theta[0])
-    w25 = mul(w24, w8)
-    w26 = mul(w25, w15)
-    w27 = add(w23, w26)
-    w28 = twice(theta[20])
-    w29 = mul(w28, theta[0])
-    w30 = mul(w29, w4)
-    w31 = mul(theta[21], theta[0])
-    w32 = div(w31, theta[4])
-    w33 = fmin(w30, w32)
-    w34 = ca.SX(1.0)
-    w35 = mul(w4, theta[4])
-    w36 = div(w35, theta[22])
-    w37 = sq(w36)
-    w38 = sq(w37)
-    w39 = add(w34, w38)
-    w40 = div(w33, w39)
-    w41 = sub(y[3], y[1])
-    w42 = sub(w20, w41)
-    w43 = mul(w40, w42)
-    w44 = add(w27, w43)
-    w45 = neg(theta[5])
-    w46 = fmax(w44, w45)
-    w47 = fmin(w46, theta[5])
-    w48 = sq(theta[9])
-    w49 = mul(theta[23], w48)
-    w50 = div(w49, theta[3])
-    w51 = mul(w50, call31[1][0])
+    w7 = sub(call34[1][0], ref[1])
+    w8 = add(add(call31[0][0], mul(theta[0], add(w5, sub(call34[2][0], ref[2])))), mul(theta[1], add(w3, w7)))
+    w9 = ca.SX(1.0)
+    w10 = div(fmin(mul(mul(twice(theta[20]), theta[0]), w0), div(mul(theta[21], theta[0]), theta[4])), add(w9, sq(sq(div(mul(w0, theta[4]), theta[22])))))
+    w11 = fmax(add(add(w8, mul(mul(add(theta[2], theta[0]), w1), w6)), mul(w10, sub(w7, sub(y[3], y[1])))), neg(theta[5]))
+    w12 = fmin(w11, theta[5])
     call93 = [y.nonzeros() for y in fns["single_link_identification"].call([
         ca.vertcat(*y[0:4]),
         ca.vertcat(*z[4:10]),
-        ca.vertcat(w47),
+        ca.vertcat(w12),
         ca.vertcat(*z[0:3]),
         ca.vertcat(theta[0]),
         ca.vertcat(theta[1]),
@@ -1140,273 +668,99 @@ def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
         ca.vertcat(*theta[9:12]),
         ca.vertcat(theta[3]),
     ])]
-    w52 = mul(theta[24], call93[1][0])
-    w53 = add(w51, w52)
-    w54 = mul(theta[13], w53)
-    w55 = ca.SX(0.0)
-    w56 = lt(w55, w54)
-    w57 = mul(theta[27], theta[9])
-    w58 = add(theta[6], w57)
-    w59 = ca.SX(0.02)
-    w60 = sub(theta[6], w57)
-    w61 = sub(w58, w60)
-    w62 = mul(w59, w61)
-    w63 = sub(w58, w62)
-    w64 = sub(z[0], w63)
-    w65 = div(w64, w62)
-    w66 = fmax(w65, w55)
-    w67 = fmin(w66, w34)
-    w68 = sq(w67)
-    w69 = ca.SX(3.0)
-    w70 = twice(w67)
-    w71 = sub(w69, w70)
-    w72 = mul(w68, w71)
-    w73 = if_else_zero(w56, w72)
-    w74 = logic_not(w56)
-    w75 = add(w60, w62)
-    w76 = sub(w75, z[0])
-    w77 = div(w76, w62)
-    w78 = fmax(w77, w55)
-    w79 = fmin(w78, w34)
-    w80 = sq(w79)
-    w81 = twice(w79)
-    w82 = sub(w69, w81)
-    w83 = mul(w80, w82)
-    w84 = if_else_zero(w74, w83)
-    w85 = add(w73, w84)
-    w86 = sub(w34, w85)
-    w87 = mul(w54, w86)
-    w88 = mul(theta[4], w87)
-    w89 = add(z[0], w88)
-    w90 = fmax(w89, w60)
-    w91 = fmin(w90, w58)
-    w92 = sq(theta[10])
-    w93 = mul(theta[23], w92)
-    w94 = div(w93, theta[3])
-    w95 = mul(w94, call31[1][1])
-    w96 = mul(theta[24], call93[1][1])
-    w97 = add(w95, w96)
-    w98 = mul(theta[14], w97)
-    w99 = lt(w55, w98)
-    w100 = mul(theta[27], theta[10])
-    w101 = add(theta[7], w100)
-    w102 = sub(theta[7], w100)
-    w103 = sub(w101, w102)
-    w104 = mul(w59, w103)
-    w105 = sub(w101, w104)
-    w106 = sub(z[1], w105)
-    w107 = div(w106, w104)
-    w108 = fmax(w107, w55)
-    w109 = fmin(w108, w34)
-    w110 = sq(w109)
-    w111 = twice(w109)
-    w112 = sub(w69, w111)
-    w113 = mul(w110, w112)
-    w114 = if_else_zero(w99, w113)
-    w115 = logic_not(w99)
-    w116 = add(w102, w104)
-    w117 = sub(w116, z[1])
-    w118 = div(w117, w104)
-    w119 = fmax(w118, w55)
-    w120 = fmin(w119, w34)
-    w121 = sq(w120)
-    w122 = twice(w120)
-    w123 = sub(w69, w122)
-    w124 = mul(w121, w123)
-    w125 = if_else_zero(w115, w124)
-    w126 = add(w114, w125)
-    w127 = sub(w34, w126)
-    w128 = mul(w98, w127)
-    w129 = mul(theta[4], w128)
-    w130 = add(z[1], w129)
-    w131 = fmax(w130, w102)
-    w132 = fmin(w131, w101)
-    w133 = sq(theta[11])
-    w134 = mul(theta[23], w133)
-    w135 = div(w134, theta[3])
-    w136 = mul(w135, call31[1][2])
-    w137 = mul(theta[24], call93[1][2])
-    w138 = add(w136, w137)
-    w139 = mul(theta[15], w138)
-    w140 = lt(w55, w139)
-    w141 = mul(theta[27], theta[11])
-    w142 = add(theta[8], w141)
-    w143 = sub(theta[8], w141)
-    w144 = sub(w142, w143)
-    w145 = mul(w59, w144)
-    w146 = sub(w142, w145)
-    w147 = sub(z[2], w146)
-    w148 = div(w147, w145)
-    w149 = fmax(w148, w55)
-    w150 = fmin(w149, w34)
-    w151 = sq(w150)
-    w152 = twice(w150)
-    w153 = sub(w69, w152)
-    w154 = mul(w151, w153)
-    w155 = if_else_zero(w140, w154)
-    w156 = logic_not(w140)
-    w157 = add(w143, w145)
-    w158 = sub(w157, z[2])
-    w159 = div(w158, w145)
-    w160 = fmax(w159, w55)
-    w161 = fmin(w160, w34)
-    w162 = sq(w161)
-    w163 = twice(w161)
-    w164 = sub(w69, w163)
-    w165 = mul(w162, w164)
-    w166 = if_else_zero(w156, w165)
-    w167 = add(w155, w166)
-    w168 = sub(w34, w167)
-    w169 = mul(w139, w168)
-    w170 = mul(theta[4], w169)
-    w171 = add(z[2], w170)
-    w172 = fmax(w171, w143)
-    w173 = fmin(w172, w142)
-    w174 = mul(theta[16], theta[25])
-    w175 = mul(z[3], call93[3][0])
-    w176 = sub(call93[2][0], w175)
-    w177 = mul(call93[3][0], w176)
-    w178 = sq(call93[3][0])
-    w179 = ca.SX(0.01)
-    w180 = mul(w179, theta[3])
-    w181 = div(w180, z[3])
-    w182 = sq(w181)
-    w183 = add(w178, w182)
-    w184 = div(w177, w183)
-    w185 = mul(w174, w184)
-    w186 = lt(w55, w185)
-    w187 = add(w34, theta[27])
-    w188 = mul(theta[12], w187)
-    w189 = ca.SX(0.05)
-    w190 = mul(w189, w188)
-    w191 = sub(w188, w190)
-    w192 = sub(z[3], w191)
-    w193 = div(w192, w190)
-    w194 = fmax(w193, w55)
-    w195 = fmin(w194, w34)
-    w196 = sq(w195)
-    w197 = twice(w195)
-    w198 = sub(w69, w197)
-    w199 = mul(w196, w198)
-    w200 = if_else_zero(w186, w199)
-    w201 = logic_not(w186)
-    w202 = div(theta[12], w187)
-    w203 = mul(w189, w202)
-    w204 = add(w202, w203)
-    w205 = sub(w204, z[3])
-    w206 = div(w205, w203)
-    w207 = fmax(w206, w55)
-    w208 = fmin(w207, w34)
-    w209 = sq(w208)
-    w210 = twice(w208)
-    w211 = sub(w69, w210)
-    w212 = mul(w209, w211)
-    w213 = if_else_zero(w201, w212)
-    w214 = add(w200, w213)
-    w215 = sub(w34, w214)
-    w216 = mul(w185, w215)
-    w217 = mul(theta[4], w216)
-    w218 = add(z[3], w217)
-    w219 = fmax(w218, w202)
-    w220 = fmin(w219, w188)
-    w221 = sub(call34[1][0], y[3])
-    w222 = sub(call34[0][0], y[2])
-    w223 = mul(w8, w222)
-    w224 = add(w221, w223)
+    w13 = add(mul(div(mul(theta[23], sq(theta[9])), theta[3]), call31[1][0]), mul(theta[24], call93[1][0]))
+    w14 = mul(theta[13], w13)
+    w15 = ca.SX(0.0)
+    w16 = lt(w15, w14)
+    w17 = mul(theta[27], theta[9])
+    w18 = add(theta[6], w17)
+    w19 = ca.SX(0.02)
+    w20 = sub(theta[6], w17)
+    w21 = mul(w19, sub(w18, w20))
+    w22 = fmin(fmax(div(sub(z[0], sub(w18, w21)), w21), w15), w9)
+    w23 = ca.SX(3.0)
+    w24 = fmin(fmax(div(sub(add(w20, w21), z[0]), w21), w15), w9)
+    w25 = add(if_else_zero(w16, mul(sq(w22), sub(w23, twice(w22)))), if_else_zero(logic_not(w16), mul(sq(w24), sub(w23, twice(w24)))))
+    w26 = fmin(fmax(add(z[0], mul(theta[4], mul(w14, sub(w9, w25)))), w20), w18)
+    w27 = add(mul(div(mul(theta[23], sq(theta[10])), theta[3]), call31[1][1]), mul(theta[24], call93[1][1]))
+    w28 = mul(theta[14], w27)
+    w29 = lt(w15, w28)
+    w30 = mul(theta[27], theta[10])
+    w31 = add(theta[7], w30)
+    w32 = sub(theta[7], w30)
+    w33 = mul(w19, sub(w31, w32))
+    w34 = fmin(fmax(div(sub(z[1], sub(w31, w33)), w33), w15), w9)
+    w35 = fmin(fmax(div(sub(add(w32, w33), z[1]), w33), w15), w9)
+    w36 = add(if_else_zero(w29, mul(sq(w34), sub(w23, twice(w34)))), if_else_zero(logic_not(w29), mul(sq(w35), sub(w23, twice(w35)))))
+    w37 = fmin(fmax(add(z[1], mul(theta[4], mul(w28, sub(w9, w36)))), w32), w31)
+    w38 = add(mul(div(mul(theta[23], sq(theta[11])), theta[3]), call31[1][2]), mul(theta[24], call93[1][2]))
+    w39 = mul(theta[15], w38)
+    w40 = lt(w15, w39)
+    w41 = mul(theta[27], theta[11])
+    w42 = add(theta[8], w41)
+    w43 = sub(theta[8], w41)
+    w44 = mul(w19, sub(w42, w43))
+    w45 = fmin(fmax(div(sub(z[2], sub(w42, w44)), w44), w15), w9)
+    w46 = fmin(fmax(div(sub(add(w43, w44), z[2]), w44), w15), w9)
+    w47 = add(if_else_zero(w40, mul(sq(w45), sub(w23, twice(w45)))), if_else_zero(logic_not(w40), mul(sq(w46), sub(w23, twice(w46)))))
+    w48 = fmin(fmax(add(z[2], mul(theta[4], mul(w39, sub(w9, w47)))), w43), w42)
+    w49 = div(mul(call93[3][0], sub(call93[2][0], mul(z[3], call93[3][0]))), add(sq(call93[3][0]), sq(div(mul(ca.SX(0.01), theta[3]), z[3]))))
+    w50 = mul(mul(theta[16], theta[25]), w49)
+    w51 = lt(w15, w50)
+    w52 = add(w9, theta[27])
+    w53 = mul(theta[12], w52)
+    w54 = ca.SX(0.05)
+    w55 = mul(w54, w53)
+    w56 = fmin(fmax(div(sub(z[3], sub(w53, w55)), w55), w15), w9)
+    w57 = div(theta[12], w52)
+    w58 = mul(w54, w57)
+    w59 = fmin(fmax(div(sub(add(w57, w58), z[3]), w58), w15), w9)
+    w60 = add(if_else_zero(w51, mul(sq(w56), sub(w23, twice(w56)))), if_else_zero(logic_not(w51), mul(sq(w59), sub(w23, twice(w59)))))
+    w61 = fmin(fmax(add(z[3], mul(theta[4], mul(w50, sub(w9, w60)))), w57), w53)
+    w62 = add(sub(call34[1][0], y[3]), mul(w1, sub(call34[0][0], y[2])))
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w47)),
-        ca.SX(ca.Sparsity(10, 1, [0, 10], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]), ca.vertcat(w91, w132, w173, w220,
-            *call93[0][0:6])),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w55)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(call34[0][0])),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w15)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w224)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w12)),
+        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(w26, w37, w48, w61, *call93[0][0:6])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w15)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call34[0][0])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w62)),
     ]
 
 
 def _build_single_link_backstepping_step(fns, y, ref, z, theta):
     """single_link_backstepping_step: 366 SX instructions (generated)."""
-    w0 = mul(theta[1], y[3])
-    w1 = div(theta[12], theta[2])
-    w2 = sqrt(w1)
-    w3 = mul(theta[18], w2)
-    w4 = fmin(theta[17], w3)
-    w5 = sub(ref[1], y[1])
-    w6 = mul(w4, w5)
-    w7 = add(ref[2], w6)
-    w8 = div(theta[22], theta[4])
-    w9 = sq(w8)
-    w10 = sub(ref[0], y[0])
-    w11 = mul(w4, w10)
-    w12 = add(ref[1], w11)
-    w13 = add(w5, w11)
+    w0 = fmin(theta[17], mul(theta[18], sqrt(div(theta[12], theta[2]))))
+    w1 = sub(ref[1], y[1])
+    w2 = add(ref[2], mul(w0, w1))
+    w3 = div(theta[22], theta[4])
+    w4 = mul(w0, sub(ref[0], y[0]))
+    w5 = add(ref[1], w4)
+    w6 = add(w1, w4)
     call32 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(y[0]),
         ca.vertcat(y[1]),
-        ca.vertcat(w12),
-        ca.vertcat(w7),
+        ca.vertcat(w5),
+        ca.vertcat(w2),
         ca.vertcat(*z[0:3]),
-        ca.vertcat(w13),
+        ca.vertcat(w6),
     ])]
-    w14 = mul(theta[2], w4)
-    w15 = mul(w14, w13)
-    w16 = add(call32[0][0], w15)
-    w17 = mul(z[3], w16)
-    w18 = ca.SX(0.5)
-    w19 = lt(w18, z[7])
-    w20 = if_else_zero(w19, z[5])
-    w21 = logic_not(w19)
-    w22 = if_else_zero(w21, w17)
-    w23 = add(w20, w22)
-    w24 = sub(w17, w23)
-    w25 = mul(w9, w24)
-    w26 = twice(w8)
-    w27 = mul(w26, z[6])
-    w28 = if_else_zero(w19, w27)
-    w29 = sub(w25, w28)
-    w30 = add(w7, w29)
-    w31 = sub(y[3], y[1])
-    w32 = if_else_zero(w19, z[6])
-    w33 = sub(w31, w32)
-    w34 = mul(theta[19], w33)
-    w35 = sub(w30, w34)
-    w36 = mul(theta[0], w35)
-    w37 = add(w0, w36)
-    w38 = mul(z[4], w23)
-    w39 = add(w37, w38)
-    w40 = mul(theta[20], theta[0])
-    w41 = div(w40, theta[4])
-    w42 = ca.SX(1.0)
-    w43 = inv(theta[2])
-    w44 = inv(theta[0])
-    w45 = add(w43, w44)
-    w46 = mul(theta[12], w45)
-    w47 = sqrt(w46)
-    w48 = mul(w47, theta[4])
-    w49 = div(w48, theta[21])
-    w50 = sq(w49)
-    w51 = sq(w50)
-    w52 = add(w42, w51)
-    w53 = div(w41, w52)
-    w54 = add(w12, w32)
-    w55 = sub(y[2], y[0])
-    w56 = sub(w55, w23)
-    w57 = mul(theta[19], w56)
-    w58 = sub(w54, w57)
-    w59 = sub(y[3], w58)
-    w60 = mul(w53, w59)
-    w61 = sub(w39, w60)
-    w62 = neg(theta[5])
-    w63 = fmax(w61, w62)
-    w64 = fmin(w63, theta[5])
-    w65 = sq(theta[9])
-    w66 = mul(theta[23], w65)
-    w67 = div(w66, theta[3])
-    w68 = mul(w67, call32[1][0])
+    w7 = add(call32[0][0], mul(mul(theta[2], w0), w6))
+    w8 = mul(z[3], w7)
+    w9 = lt(ca.SX(0.5), z[7])
+    w10 = add(if_else_zero(w9, z[5]), if_else_zero(logic_not(w9), w8))
+    w11 = sub(mul(sq(w3), sub(w8, w10)), if_else_zero(w9, mul(twice(w3), z[6])))
+    w12 = if_else_zero(w9, z[6])
+    w13 = add(mul(theta[1], y[3]), mul(theta[0], sub(add(w2, w11), mul(theta[19], sub(sub(y[3], y[1]), w12)))))
+    w14 = ca.SX(1.0)
+    w15 = add(w14, sq(sq(div(mul(sqrt(mul(theta[12], add(inv(theta[2]), inv(theta[0])))), theta[4]), theta[21]))))
+    w16 = sub(y[3], sub(add(w5, w12), mul(theta[19], sub(sub(y[2], y[0]), w10))))
+    w17 = fmax(sub(add(w13, mul(z[4], w10)), mul(div(div(mul(theta[20], theta[0]), theta[4]), w15), w16)), neg(theta[5]))
+    w18 = fmin(w17, theta[5])
     call112 = [y.nonzeros() for y in fns["single_link_identification"].call([
         ca.vertcat(*y[0:4]),
         ca.vertcat(*z[8:14]),
-        ca.vertcat(w64),
+        ca.vertcat(w18),
         ca.vertcat(*z[0:3]),
         ca.vertcat(theta[0]),
         ca.vertcat(theta[1]),
@@ -1415,242 +769,78 @@ def _build_single_link_backstepping_step(fns, y, ref, z, theta):
         ca.vertcat(*theta[9:12]),
         ca.vertcat(theta[3]),
     ])]
-    w69 = mul(theta[24], call112[1][0])
-    w70 = add(w68, w69)
-    w71 = mul(theta[13], w70)
-    w72 = ca.SX(0.0)
-    w73 = lt(w72, w71)
-    w74 = mul(theta[26], theta[9])
-    w75 = add(theta[6], w74)
-    w76 = ca.SX(0.02)
-    w77 = sub(theta[6], w74)
-    w78 = sub(w75, w77)
-    w79 = mul(w76, w78)
-    w80 = sub(w75, w79)
-    w81 = sub(z[0], w80)
-    w82 = div(w81, w79)
-    w83 = fmax(w82, w72)
-    w84 = fmin(w83, w42)
-    w85 = sq(w84)
-    w86 = ca.SX(3.0)
-    w87 = twice(w84)
-    w88 = sub(w86, w87)
-    w89 = mul(w85, w88)
-    w90 = if_else_zero(w73, w89)
-    w91 = logic_not(w73)
-    w92 = add(w77, w79)
-    w93 = sub(w92, z[0])
-    w94 = div(w93, w79)
-    w95 = fmax(w94, w72)
-    w96 = fmin(w95, w42)
-    w97 = sq(w96)
-    w98 = twice(w96)
-    w99 = sub(w86, w98)
-    w100 = mul(w97, w99)
-    w101 = if_else_zero(w91, w100)
-    w102 = add(w90, w101)
-    w103 = sub(w42, w102)
-    w104 = mul(w71, w103)
-    w105 = mul(theta[4], w104)
-    w106 = add(z[0], w105)
-    w107 = fmax(w106, w77)
-    w108 = fmin(w107, w75)
-    w109 = sq(theta[10])
-    w110 = mul(theta[23], w109)
-    w111 = div(w110, theta[3])
-    w112 = mul(w111, call32[1][1])
-    w113 = mul(theta[24], call112[1][1])
-    w114 = add(w112, w113)
-    w115 = mul(theta[14], w114)
-    w116 = lt(w72, w115)
-    w117 = mul(theta[26], theta[10])
-    w118 = add(theta[7], w117)
-    w119 = sub(theta[7], w117)
-    w120 = sub(w118, w119)
-    w121 = mul(w76, w120)
-    w122 = sub(w118, w121)
-    w123 = sub(z[1], w122)
-    w124 = div(w123, w121)
-    w125 = fmax(w124, w72)
-    w126 = fmin(w125, w42)
-    w127 = sq(w126)
-    w128 = twice(w126)
-    w129 = sub(w86, w128)
-    w130 = mul(w127, w129)
-    w131 = if_else_zero(w116, w130)
-    w132 = logic_not(w116)
-    w133 = add(w119, w121)
-    w134 = sub(w133, z[1])
-    w135 = div(w134, w121)
-    w136 = fmax(w135, w72)
-    w137 = fmin(w136, w42)
-    w138 = sq(w137)
-    w139 = twice(w137)
-    w140 = sub(w86, w139)
-    w141 = mul(w138, w140)
-    w142 = if_else_zero(w132, w141)
-    w143 = add(w131, w142)
-    w144 = sub(w42, w143)
-    w145 = mul(w115, w144)
-    w146 = mul(theta[4], w145)
-    w147 = add(z[1], w146)
-    w148 = fmax(w147, w119)
-    w149 = fmin(w148, w118)
-    w150 = sq(theta[11])
-    w151 = mul(theta[23], w150)
-    w152 = div(w151, theta[3])
-    w153 = mul(w152, call32[1][2])
-    w154 = mul(theta[24], call112[1][2])
-    w155 = add(w153, w154)
-    w156 = mul(theta[15], w155)
-    w157 = lt(w72, w156)
-    w158 = mul(theta[26], theta[11])
-    w159 = add(theta[8], w158)
-    w160 = sub(theta[8], w158)
-    w161 = sub(w159, w160)
-    w162 = mul(w76, w161)
-    w163 = sub(w159, w162)
-    w164 = sub(z[2], w163)
-    w165 = div(w164, w162)
-    w166 = fmax(w165, w72)
-    w167 = fmin(w166, w42)
-    w168 = sq(w167)
-    w169 = twice(w167)
-    w170 = sub(w86, w169)
-    w171 = mul(w168, w170)
-    w172 = if_else_zero(w157, w171)
-    w173 = logic_not(w157)
-    w174 = add(w160, w162)
-    w175 = sub(w174, z[2])
-    w176 = div(w175, w162)
-    w177 = fmax(w176, w72)
-    w178 = fmin(w177, w42)
-    w179 = sq(w178)
-    w180 = twice(w178)
-    w181 = sub(w86, w180)
-    w182 = mul(w179, w181)
-    w183 = if_else_zero(w173, w182)
-    w184 = add(w172, w183)
-    w185 = sub(w42, w184)
-    w186 = mul(w156, w185)
-    w187 = mul(theta[4], w186)
-    w188 = add(z[2], w187)
-    w189 = fmax(w188, w160)
-    w190 = fmin(w189, w159)
-    w191 = sq(theta[12])
-    w192 = mul(w191, theta[3])
-    w193 = div(theta[23], w192)
-    w194 = mul(w193, w16)
-    w195 = mul(w194, w13)
-    w196 = mul(theta[24], call112[2][0])
-    w197 = mul(z[3], call112[2][0])
-    w198 = sub(call112[3][0], w197)
-    w199 = mul(w196, w198)
-    w200 = sq(call112[2][0])
-    w201 = ca.SX(0.01)
-    w202 = mul(w201, theta[3])
-    w203 = sq(w202)
-    w204 = add(w200, w203)
-    w205 = div(w199, w204)
-    w206 = add(w195, w205)
-    w207 = mul(theta[16], w206)
-    w208 = lt(w72, w207)
-    w209 = add(w42, theta[26])
-    w210 = div(theta[12], w209)
-    w211 = inv(w210)
-    w212 = ca.SX(0.05)
-    w213 = div(w212, w210)
-    w214 = sub(w211, w213)
-    w215 = sub(z[3], w214)
-    w216 = div(w215, w213)
-    w217 = fmax(w216, w72)
-    w218 = fmin(w217, w42)
-    w219 = sq(w218)
-    w220 = twice(w218)
-    w221 = sub(w86, w220)
-    w222 = mul(w219, w221)
-    w223 = if_else_zero(w208, w222)
-    w224 = logic_not(w208)
-    w225 = mul(theta[12], w209)
-    w226 = inv(w225)
-    w227 = div(w212, w225)
-    w228 = add(w226, w227)
-    w229 = sub(w228, z[3])
-    w230 = div(w229, w227)
-    w231 = fmax(w230, w72)
-    w232 = fmin(w231, w42)
-    w233 = sq(w232)
-    w234 = twice(w232)
-    w235 = sub(w86, w234)
-    w236 = mul(w233, w235)
-    w237 = if_else_zero(w224, w236)
-    w238 = add(w223, w237)
-    w239 = sub(w42, w238)
-    w240 = mul(w207, w239)
-    w241 = mul(theta[4], w240)
-    w242 = add(z[3], w241)
-    w243 = fmax(w242, w226)
-    w244 = fmin(w243, w211)
-    w245 = mul(z[4], call112[3][0])
-    w246 = sub(call112[2][0], w245)
-    w247 = mul(call112[3][0], w246)
-    w248 = sq(call112[3][0])
-    w249 = div(w202, z[4])
-    w250 = sq(w249)
-    w251 = add(w248, w250)
-    w252 = div(w247, w251)
-    w253 = mul(theta[24], w252)
-    w254 = mul(theta[23], w191)
-    w255 = div(w254, theta[3])
-    w256 = mul(w255, w23)
-    w257 = mul(w256, w59)
-    w258 = sub(w253, w257)
-    w259 = mul(theta[16], w258)
-    w260 = lt(w72, w259)
-    w261 = mul(w212, w225)
-    w262 = sub(w225, w261)
-    w263 = sub(z[4], w262)
-    w264 = div(w263, w261)
-    w265 = fmax(w264, w72)
-    w266 = fmin(w265, w42)
-    w267 = sq(w266)
-    w268 = twice(w266)
-    w269 = sub(w86, w268)
-    w270 = mul(w267, w269)
-    w271 = if_else_zero(w260, w270)
-    w272 = logic_not(w260)
-    w273 = mul(w212, w210)
-    w274 = add(w210, w273)
-    w275 = sub(w274, z[4])
-    w276 = div(w275, w273)
-    w277 = fmax(w276, w72)
-    w278 = fmin(w277, w42)
-    w279 = sq(w278)
-    w280 = twice(w278)
-    w281 = sub(w86, w280)
-    w282 = mul(w279, w281)
-    w283 = if_else_zero(w272, w282)
-    w284 = add(w271, w283)
-    w285 = sub(w42, w284)
-    w286 = mul(w259, w285)
-    w287 = mul(theta[4], w286)
-    w288 = add(z[4], w287)
-    w289 = fmax(w288, w210)
-    w290 = fmin(w289, w225)
-    w291 = mul(theta[4], z[6])
-    w292 = if_else_zero(w19, w291)
-    w293 = add(w23, w292)
-    w294 = mul(theta[4], w29)
-    w295 = add(w32, w294)
-    w296 = add(y[0], w17)
+    w19 = add(mul(div(mul(theta[23], sq(theta[9])), theta[3]), call32[1][0]), mul(theta[24], call112[1][0]))
+    w20 = mul(theta[13], w19)
+    w21 = ca.SX(0.0)
+    w22 = lt(w21, w20)
+    w23 = mul(theta[26], theta[9])
+    w24 = add(theta[6], w23)
+    w25 = ca.SX(0.02)
+    w26 = sub(theta[6], w23)
+    w27 = mul(w25, sub(w24, w26))
+    w28 = fmin(fmax(div(sub(z[0], sub(w24, w27)), w27), w21), w14)
+    w29 = ca.SX(3.0)
+    w30 = fmin(fmax(div(sub(add(w26, w27), z[0]), w27), w21), w14)
+    w31 = add(if_else_zero(w22, mul(sq(w28), sub(w29, twice(w28)))), if_else_zero(logic_not(w22), mul(sq(w30), sub(w29, twice(w30)))))
+    w32 = fmin(fmax(add(z[0], mul(theta[4], mul(w20, sub(w14, w31)))), w26), w24)
+    w33 = add(mul(div(mul(theta[23], sq(theta[10])), theta[3]), call32[1][1]), mul(theta[24], call112[1][1]))
+    w34 = mul(theta[14], w33)
+    w35 = lt(w21, w34)
+    w36 = mul(theta[26], theta[10])
+    w37 = add(theta[7], w36)
+    w38 = sub(theta[7], w36)
+    w39 = mul(w25, sub(w37, w38))
+    w40 = fmin(fmax(div(sub(z[1], sub(w37, w39)), w39), w21), w14)
+    w41 = fmin(fmax(div(sub(add(w38, w39), z[1]), w39), w21), w14)
+    w42 = add(if_else_zero(w35, mul(sq(w40), sub(w29, twice(w40)))), if_else_zero(logic_not(w35), mul(sq(w41), sub(w29, twice(w41)))))
+    w43 = fmin(fmax(add(z[1], mul(theta[4], mul(w34, sub(w14, w42)))), w38), w37)
+    w44 = add(mul(div(mul(theta[23], sq(theta[11])), theta[3]), call32[1][2]), mul(theta[24], call112[1][2]))
+    w45 = mul(theta[15], w44)
+    w46 = lt(w21, w45)
+    w47 = mul(theta[26], theta[11])
+    w48 = add(theta[8], w47)
+    w49 = sub(theta[8], w47)
+    w50 = mul(w25, sub(w48, w49))
+    w51 = fmin(fmax(div(sub(z[2], sub(w48, w50)), w50), w21), w14)
+    w52 = fmin(fmax(div(sub(add(w49, w50), z[2]), w50), w21), w14)
+    w53 = add(if_else_zero(w46, mul(sq(w51), sub(w29, twice(w51)))), if_else_zero(logic_not(w46), mul(sq(w52), sub(w29, twice(w52)))))
+    w54 = fmin(fmax(add(z[2], mul(theta[4], mul(w45, sub(w14, w53)))), w49), w48)
+    w55 = sq(theta[12])
+    w56 = mul(ca.SX(0.01), theta[3])
+    w57 = div(mul(mul(theta[24], call112[2][0]), sub(call112[3][0], mul(z[3], call112[2][0]))), add(sq(call112[2][0]), sq(w56)))
+    w58 = mul(theta[16], add(mul(mul(div(theta[23], mul(w55, theta[3])), w7), w6), w57))
+    w59 = lt(w21, w58)
+    w60 = add(w14, theta[26])
+    w61 = div(theta[12], w60)
+    w62 = inv(w61)
+    w63 = ca.SX(0.05)
+    w64 = div(w63, w61)
+    w65 = fmin(fmax(div(sub(z[3], sub(w62, w64)), w64), w21), w14)
+    w66 = mul(theta[12], w60)
+    w67 = inv(w66)
+    w68 = div(w63, w66)
+    w69 = fmin(fmax(div(sub(add(w67, w68), z[3]), w68), w21), w14)
+    w70 = add(if_else_zero(w59, mul(sq(w65), sub(w29, twice(w65)))), if_else_zero(logic_not(w59), mul(sq(w69), sub(w29, twice(w69)))))
+    w71 = fmin(fmax(add(z[3], mul(theta[4], mul(w58, sub(w14, w70)))), w67), w62)
+    w72 = div(mul(call112[3][0], sub(call112[2][0], mul(z[4], call112[3][0]))), add(sq(call112[3][0]), sq(div(w56, z[4]))))
+    w73 = mul(theta[16], sub(mul(theta[24], w72), mul(mul(div(mul(theta[23], w55), theta[3]), w10), w16)))
+    w74 = lt(w21, w73)
+    w75 = mul(w63, w66)
+    w76 = fmin(fmax(div(sub(z[4], sub(w66, w75)), w75), w21), w14)
+    w77 = mul(w63, w61)
+    w78 = fmin(fmax(div(sub(add(w61, w77), z[4]), w77), w21), w14)
+    w79 = add(if_else_zero(w74, mul(sq(w76), sub(w29, twice(w76)))), if_else_zero(logic_not(w74), mul(sq(w78), sub(w29, twice(w78)))))
+    w80 = fmin(fmax(add(z[4], mul(theta[4], mul(w73, sub(w14, w79)))), w61), w66)
+    w81 = add(w10, if_else_zero(w9, mul(theta[4], z[6])))
+    w82 = add(w12, mul(theta[4], w11))
+    w83 = add(y[0], w8)
     return [
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w64)),
-        ca.SX(ca.Sparsity(14, 1, [0, 14], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]), ca.vertcat(w108, w149,
-            w190, w244, w290, w293, w295, w42, *call112[0][0:6])),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w72)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w296)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w13)),
-        ca.SX(ca.Sparsity(1, 1, [0, 1], [0]), ca.vertcat(w59)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w18)),
+        ca.SX(ca.Sparsity.dense(14, 1), ca.vertcat(w32, w43, w54, w71, w80, w81, w82, w14, *call112[0][0:6])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w21)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w83)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
     ]
 
 
