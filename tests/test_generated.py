@@ -172,10 +172,11 @@ def test_panda_package_is_light():
 
     Issue 21: inputs and call outputs used in place, Y P and Y^T s one shared sub-Function, the blocks
     repeated entry by entry (the identification filters' n r entries, the estimates' projections) printed
-    as loops and eq 34 from the inverse dynamics (1,100 lines of Newton-Euler): 11,435 lines (was 42,362).
+    as loops and eq 34 from the inverse dynamics (1,100 lines of Newton-Euler): 11,435 lines (was 42,362);
+    a value used once nested in its user: 4,388 lines.
     """
     source = (GENERATED / "panda" / "functions.py").read_text(encoding="utf-8")
-    assert source.count("\n") < 12_000
+    assert source.count("\n") < 5_000
     switching_free = ("singular_perturbation_step", "backstepping_step", "identification", "split_regressor")
     bodies = re.split(r"^def _build_panda_", source, flags=re.M)[1:]
     paper = [b for b in bodies if not b.startswith(switching_free)]

@@ -51,6 +51,23 @@ def test_sub_functions_are_printed_once_before_their_callers_and_round_trip():
     assert "sin(x[0])" in package.steps[0].body and 'fns["g"].call(' in package.steps[3].body
 
 
+def test_a_value_used_once_is_nested_in_its_user_and_the_graph_is_the_same():
+    x = ca.SX.sym("x", 3)
+    shared = ca.sin(x[0]) * x[1]  # used twice: named
+    chain = x[2]
+    for k in range(40):  # a chain of values used once: nested up to the width, then named
+        chain = ca.cos(chain) + k
+    f = ca.Function("f", [x], [ca.vertcat(shared + x[2], shared * (x[0] - x[1]), chain)], ["x"], ["y"])
+    package = SxSourcePrinter().package({"f": f})
+    body = package.steps[0].body
+    assert "w0 = mul(sin(x[0]), x[1])" in body and "mul(w0, sub(x[0], x[1]))" in body
+    assert max(len(line) for line in body.splitlines()) < 120
+    rebuilt = rebuild(package)["f"]
+    assert rebuilt.n_instructions() == f.n_instructions()
+    point = np.array([0.3, -1.2, 0.7])
+    np.testing.assert_allclose(np.array(rebuilt(point)), np.array(f(point)), rtol=1e-14)
+
+
 def test_a_call_of_an_unknown_derivative_is_refused():
     x = ca.SX.sym("x", 2)
     h = ca.Function("fwd1_missing", [x], [2 * x], {"never_inline": True})

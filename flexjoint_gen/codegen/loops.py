@@ -76,6 +76,7 @@ class _Printer:
         self.stored: dict[int, Token] = {}  # statement -> ("x", list, repetition): kept by a loop
         self.names: dict[int, str] = {}  # statement -> its temporary `w<j>`, or its expression if nested
         self.temporaries = 0
+        self.nested: set[int] = set()  # statements whose names are their expressions
         self.loops = 0
 
     def resolved(self, token: Token) -> Token:
@@ -101,16 +102,19 @@ class _Printer:
                         else [head + tail]
                 out.append("])]")
             else:
-                value = f"ca.SX({s.text})" if isinstance(s, Const) else \
-                    f"{s.fn}({', '.join(self.text(a) for a in s.args)})"
+                value = self._value(s, out)
                 if self._nested(i, value):
                     self.names[i] = value
+                    self.nested.add(i)
                 else:
-                    self.names[i] = f"w{self.temporaries}"
-                    self.temporaries += 1
-                    out.append(f"{self.names[i]} = {value}")
+                    out.append(f"{self._named(i)} = {value}")
             i += 1
         return out
+
+    def _named(self, i: int) -> str:
+        self.names[i] = f"w{self.temporaries}"
+        self.temporaries += 1
+        return self.names[i]
 
     def _nested(self, i: int, value: str) -> bool:
         """Whether statement i's value is written into the one operation that uses it, `mul(add(a, b), c)`.
@@ -122,6 +126,21 @@ class _Printer:
         uses = self.uses[i]
         return len(uses) == 1 and uses[0] < len(self.statements) and isinstance(self.statements[uses[0]], Op) \
             and len(value) <= _NESTED_WIDTH
+
+    def _value(self, s: Op | Const, out: list[str]) -> str:
+        """`fn(args)` with its nested operands, the longest named first (a line of their own, in `out`)
+        while it is wider than _NESTED_WIDTH."""
+        if isinstance(s, Const):
+            return f"ca.SX({s.text})"
+        while True:
+            value = f"{s.fn}({', '.join(self.text(a) for a in s.args)})"
+            nested = [a[1] for a in s.args if a[0] == "t" and a[1] in self.nested]
+            if len(value) <= _NESTED_WIDTH or not nested:
+                return value
+            longest = max(nested, key=lambda d: len(self.names[d]))
+            text = self.names[longest]
+            self.nested.discard(longest)
+            out.append(f"{self._named(longest)} = {text}")
 
     # ---------------------------------------------------------------- finding a loop
 

@@ -80,8 +80,8 @@ def _build_planar_2r_bias(fns, q, dq, P):
     w12 = add(mul(w10, w6), mul(P[6], w11))
     w13 = sub(mul(P[5], w11), mul(w10, w8))
     w14 = sub(sub(mul(P[5], w7), mul(P[6], w9)), add(mul(w8, w12), mul(w6, w13)))
-    w15 = mul(ca.SX(0.5), add(mul(w4, sub(mul(w10, w9), mul(w11, w13))), mul(w3, sub(mul(w10, w7), mul(w11, w12)))))
-    w16 = add(sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2)), add(w14, w15))
+    w15 = add(mul(w4, sub(mul(w10, w9), mul(w11, w13))), mul(w3, sub(mul(w10, w7), mul(w11, w12))))
+    w16 = add(sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2)), add(w14, mul(ca.SX(0.5), w15)))
     return [
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w16, w14)),
     ]
@@ -112,10 +112,11 @@ def _build_planar_2r_gravity(fns, q, P):
     w2 = ca.SX(9.81)
     w3 = mul(w2, cos(q[0]))
     w4 = mul(w2, sin(q[0]))
-    w5 = sub(mul(add(add(P[1], ca.SX(-0.75)), add(sub(mul(w0, P[5]), mul(w1, P[6])), ca.SX(0.75))), w3), mul(add(P[2], add(mul(w1, P[5]), mul(w0, P[6]))), w4))
-    w6 = sub(mul(P[5], sub(mul(w0, w3), mul(w1, w4))), mul(P[6], add(mul(w0, w4), mul(w1, w3))))
+    w5 = mul(add(add(P[1], ca.SX(-0.75)), add(sub(mul(w0, P[5]), mul(w1, P[6])), ca.SX(0.75))), w3)
+    w6 = sub(w5, mul(add(P[2], add(mul(w1, P[5]), mul(w0, P[6]))), w4))
+    w7 = sub(mul(P[5], sub(mul(w0, w3), mul(w1, w4))), mul(P[6], add(mul(w0, w4), mul(w1, w3))))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w6)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w6, w7)),
     ]
 
 
@@ -139,14 +140,14 @@ def _build_planar_2r_regressor(fns, q, dq, dq_ref, ddq_ref):
     w15 = mul(w7, dq[0])
     w16 = mul(w15, w10)
     w17 = add(dq_ref[0], dq_ref[1])
-    w18 = add(add(add(sub(sub(mul(w6, w8), mul(dq[1], w11)), mul(w3, w10)), w13), mul(mul(w14, w16), w17)), w13)
-    w19 = add(w18, mul(mul(w7, w16), w17))
+    w18 = add(add(sub(sub(mul(w6, w8), mul(dq[1], w11)), mul(w3, w10)), w13), mul(mul(w14, w16), w17))
+    w19 = add(add(w18, w13), mul(mul(w7, w16), w17))
     w20 = mul(w12, w17)
     w21 = add(w19, mul(w7, sub(mul(w5, w6), mul(w20, w10))))
     w22 = mul(w9, w6)
     w23 = mul(mul(w7, mul(w15, w6)), w17)
-    w24 = sub(mul(mul(w7, w22), w12), add(add(add(add(mul(dq[1], w22), mul(w3, w6)), mul(w10, w8)), w23), mul(mul(w14, w22), w12)))
-    w25 = add(w24, w23)
+    w24 = add(add(add(add(mul(dq[1], w22), mul(w3, w6)), mul(w10, w8)), w23), mul(mul(w14, w22), w12))
+    w25 = add(sub(mul(mul(w7, w22), w12), w24), w23)
     w26 = sub(w25, mul(w7, add(mul(w20, w6), mul(w5, w10))))
     return [
         ca.SX(ca.Sparsity.dense(2, 8), ca.vertcat(ddq_ref[0], w0, w2, w0, w4, w0, dq_ref[0], w0, w5, w5, w21, w19,
@@ -178,25 +179,28 @@ def _build_planar_2r_plant(fns, x, tau, P, K, Dm, Bm):
     w19 = add(w18, mul(P[7], x[3]))
     w20 = sub(add(mul(w13, w17), mul(w7, w16)), w19)
     w21 = sub(w9, mul(P[5], w3))
-    w22 = add(mul(w2, sub(sub(sub(mul(w4, w8), mul(w11, w14)), mul(w15, w16)), mul(w10, w20))), mul(w12, add(sub(sub(mul(w21, w8), mul(w4, w14)), mul(w15, w17)), mul(w3, w20))))
-    w23 = mul(w2, w4)
-    w24 = mul(w12, w4)
-    w25 = ca.SX(9.81)
-    w26 = mul(w25, sin(x[0]))
-    w27 = mul(sub(mul(w1, add(mul(sub(mul(w12, w11), w23), w2), mul(sub(w24, mul(w2, w21)), w12))), P[2]), w26)
-    w28 = add(mul(add(mul(w2, w11), w24), w2), mul(add(w23, mul(w12, w21)), w12))
-    w29 = mul(w25, cos(x[0]))
-    w30 = add(add(add(w0, mul(P[3], x[2])), sub(mul(w1, w22), w19)), add(w27, mul(add(add(w1, sub(P[1], ca.SX(1.25))), mul(w1, w28)), w29)))
-    w31 = sub(add(ca.SX(0.16666666666666666), sub(P[0], ca.SX(0.5416666666666666))), mul(ca.SX(-0.25), w28))
-    w32 = div(w30, w31)
-    w33 = neg(w32)
-    w34 = add(w29, mul(w5, w32))
-    w35 = sub(mul(P[5], add(sub(mul(w12, w34), mul(w2, w26)), w8)), mul(P[6], sub(add(mul(w12, w26), mul(w2, w34)), w14)))
-    w36 = div(sub(w20, sub(w35, mul(P[4], w32))), P[4])
-    w37 = div(add(sub(tau[0], mul(Bm[0], x[6])), w0), Dm[0])
-    w38 = div(add(sub(tau[1], mul(Bm[1], x[7])), w18), Dm[1])
+    w22 = mul(w2, sub(sub(sub(mul(w4, w8), mul(w11, w14)), mul(w15, w16)), mul(w10, w20)))
+    w23 = add(w22, mul(w12, add(sub(sub(mul(w21, w8), mul(w4, w14)), mul(w15, w17)), mul(w3, w20))))
+    w24 = mul(w2, w4)
+    w25 = mul(w12, w4)
+    w26 = ca.SX(9.81)
+    w27 = mul(w26, sin(x[0]))
+    w28 = sub(mul(w1, add(mul(sub(mul(w12, w11), w24), w2), mul(sub(w25, mul(w2, w21)), w12))), P[2])
+    w29 = add(mul(add(mul(w2, w11), w25), w2), mul(add(w24, mul(w12, w21)), w12))
+    w30 = mul(w26, cos(x[0]))
+    w31 = add(mul(w28, w27), mul(add(add(w1, sub(P[1], ca.SX(1.25))), mul(w1, w29)), w30))
+    w32 = add(ca.SX(0.16666666666666666), sub(P[0], ca.SX(0.5416666666666666)))
+    w33 = add(add(add(w0, mul(P[3], x[2])), sub(mul(w1, w23), w19)), w31)
+    w34 = div(w33, sub(w32, mul(ca.SX(-0.25), w29)))
+    w35 = neg(w34)
+    w36 = add(w30, mul(w5, w34))
+    w37 = mul(P[6], sub(add(mul(w12, w27), mul(w2, w36)), w14))
+    w38 = sub(w20, sub(sub(mul(P[5], add(sub(mul(w12, w36), mul(w2, w27)), w8)), w37), mul(P[4], w34)))
+    w39 = div(w38, P[4])
+    w40 = div(add(sub(tau[0], mul(Bm[0], x[6])), w0), Dm[0])
+    w41 = div(add(sub(tau[1], mul(Bm[1], x[7])), w18), Dm[1])
     return [
-        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(x[2], x[3], w33, w36, x[6], x[7], w37, w38)),
+        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(x[2], x[3], w35, w39, x[6], x[7], w40, w41)),
     ]
 
 
@@ -220,12 +224,13 @@ def _build_planar_2r_inverse_dynamics(fns, q, dq, ddq, P):
     w15 = add(mul(w13, w9), mul(P[6], w14))
     w16 = sub(mul(P[5], w14), mul(w13, w11))
     w17 = sub(add(mul(P[4], w3), sub(mul(P[5], w10), mul(P[6], w12))), add(mul(w11, w15), mul(w9, w16)))
-    w18 = add(mul(w7, sub(sub(mul(w13, w12), mul(P[6], w3)), mul(w14, w16))), mul(w4, sub(add(mul(w13, w10), mul(P[5], w3)), mul(w14, w15))))
-    w19 = add(add(mul(add(P[0], ca.SX(-0.375)), ddq[0]), sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2))), add(w17, mul(ca.SX(0.5), w18)))
-    w20 = add(w19, mul(P[3], dq[0]))
-    w21 = add(w17, mul(P[7], dq[1]))
+    w18 = mul(w7, sub(sub(mul(w13, w12), mul(P[6], w3)), mul(w14, w16)))
+    w19 = mul(ca.SX(0.5), add(w18, mul(w4, sub(add(mul(w13, w10), mul(P[5], w3)), mul(w14, w15)))))
+    w20 = add(mul(add(P[0], ca.SX(-0.375)), ddq[0]), sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2)))
+    w21 = add(add(w20, add(w17, w19)), mul(P[3], dq[0]))
+    w22 = add(w17, mul(P[7], dq[1]))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w20, w21)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w21, w22)),
     ]
 
 
@@ -327,7 +332,7 @@ def _build_planar_2r_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat
         ca.vertcat(Kl_hat[0], Kl_hat[1]),
     ])]
     w0 = sub(call21[1][0], x[6])
-    w1 = add(add(mul(Dm[0], add(call21[2][0], mul(kv2[0], w0))), mul(Bm[0], x[6])), mul(Km_hat[0], sub(sub(x[4], x[0]), xi[0])))
+    w1 = add(mul(Dm[0], add(call21[2][0], mul(kv2[0], w0))), mul(Bm[0], x[6]))
     w2 = add(w0, mul(kv2[0], sub(call21[0][0], x[4])))
     w3 = sub(dqd[0], x[2])
     w4 = mul(kv1[0], sub(qd[0], x[0]))
@@ -347,17 +352,21 @@ def _build_planar_2r_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat
         ca.vertcat(*P_hat[0:8]),
         ca.vertcat(w5, w12),
     ])]
-    w13 = add(mul(w5, add(add(call64[0][0], mul(Kl_hat[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w5))), mul(w12, add(add(call64[0][1], mul(Kl_hat[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w12))))
-    w14 = sub(call21[1][1], x[7])
-    w15 = add(w14, mul(kv2[1], sub(call21[0][1], x[5])))
-    w16 = fmax(add(sq(w2), sq(w15)), div(fabs(w13), ca.SX(math.inf)))
-    w17 = add(add(w1, mul(kd2[0], w2)), div(mul(w2, w13), w16))
-    w18 = add(add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w14))), mul(Bm[1], x[7])), mul(Km_hat[1], sub(sub(x[5], x[1]), xi[1])))
-    w19 = add(add(w18, mul(kd2[1], w15)), div(mul(w15, w13), w16))
+    w13 = mul(w12, add(add(call64[0][1], mul(Kl_hat[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w12)))
+    w14 = mul(w5, add(add(call64[0][0], mul(Kl_hat[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w5)))
+    w15 = add(w14, w13)
+    w16 = sub(call21[1][1], x[7])
+    w17 = add(w16, mul(kv2[1], sub(call21[0][1], x[5])))
+    w18 = fmax(add(sq(w2), sq(w17)), div(fabs(w15), ca.SX(math.inf)))
+    w19 = add(add(w1, mul(Km_hat[0], sub(sub(x[4], x[0]), xi[0]))), mul(kd2[0], w2))
+    w20 = add(w19, div(mul(w2, w15), w18))
+    w21 = add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w16))), mul(Bm[1], x[7]))
+    w22 = add(add(w21, mul(Km_hat[1], sub(sub(x[5], x[1]), xi[1]))), mul(kd2[1], w17))
+    w23 = add(w22, div(mul(w17, w15), w18))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w17, w19)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w20, w23)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w12)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w2, w15)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w2, w17)),
     ]
 
 
@@ -402,10 +411,12 @@ def _build_planar_2r_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_
         ca.vertcat(*P_hat[0:8]),
         ca.vertcat(Kl_hat[0], Kl_hat[1]),
     ])]
-    w22 = neg(mul(Gamma[10], mul(w18, add(sub(call82[1][0], x[6]), mul(kv2[0], sub(call82[0][0], x[4]))))))
-    w23 = neg(mul(Gamma[11], mul(w20, add(sub(call82[1][1], x[7]), mul(kv2[1], sub(call82[0][1], x[5]))))))
+    w22 = mul(Gamma[10], mul(w18, add(sub(call82[1][0], x[6]), mul(kv2[0], sub(call82[0][0], x[4])))))
+    w23 = neg(w22)
+    w24 = mul(Gamma[11], mul(w20, add(sub(call82[1][1], x[7]), mul(kv2[1], sub(call82[0][1], x[5])))))
+    w25 = neg(w24)
     return [
-        ca.SX(ca.Sparsity.dense(12, 1), ca.vertcat(w10, w11, w12, w13, w14, w15, w16, w17, w19, w21, w22, w23)),
+        ca.SX(ca.Sparsity.dense(12, 1), ca.vertcat(w10, w11, w12, w13, w14, w15, w16, w17, w19, w21, w23, w25)),
     ]
 
 
@@ -439,14 +450,18 @@ def _build_planar_2r_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(Kl_hat[0], Kl_hat[1]),
     ])]
     w10 = ca.SX(0.5)
-    w11 = sub(add(add(add(call34[0][0], mul(Dm[0], call42[2][0])), mul(Bm[0], x[6])), mul(kD[0], w8)), mul(mul(w10, Dm[0]), add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])))
-    w12 = sub(add(add(add(call34[0][1], mul(Dm[1], call42[2][1])), mul(Bm[1], x[7])), mul(kD[1], w9)), mul(mul(w10, Dm[1]), add(add(mul(sign(w9), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1])))
-    w13 = add(sub(call42[1][0], x[6]), mul(kv2[0], sub(call42[0][0], x[4])))
-    w14 = add(sub(call42[1][1], x[7]), mul(kv2[1], sub(call42[0][1], x[5])))
+    w11 = mul(mul(w10, Dm[0]), add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w12 = add(add(add(call34[0][0], mul(Dm[0], call42[2][0])), mul(Bm[0], x[6])), mul(kD[0], w8))
+    w13 = sub(w12, w11)
+    w14 = mul(mul(w10, Dm[1]), add(add(mul(sign(w9), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
+    w15 = add(add(add(call34[0][1], mul(Dm[1], call42[2][1])), mul(Bm[1], x[7])), mul(kD[1], w9))
+    w16 = sub(w15, w14)
+    w17 = add(sub(call42[1][0], x[6]), mul(kv2[0], sub(call42[0][0], x[4])))
+    w18 = add(sub(call42[1][1], x[7]), mul(kv2[1], sub(call42[0][1], x[5])))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w11, w12)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w13, w16)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w8, w9)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w13, w14)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w17, w18)),
     ]
 
 
@@ -501,7 +516,7 @@ def _build_planar_2r_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K, 
     w4 = add(sq(w1), sq(w3))
     w5 = lt(eps[0], w4)
     w6 = mul(Bm[0], x[6])
-    w7 = add(add(mul(Dm[0], add(call21[2][0], mul(kv2[0], w0))), w6), mul(K[0], sub(sub(x[4], x[0]), xi[0])))
+    w7 = add(mul(Dm[0], add(call21[2][0], mul(kv2[0], w0))), w6)
     w8 = sub(dqd[0], x[2])
     w9 = mul(kv1[0], sub(qd[0], x[0]))
     w10 = add(w8, w9)
@@ -520,18 +535,24 @@ def _build_planar_2r_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K, 
         ca.vertcat(*P[0:8]),
         ca.vertcat(w10, w17),
     ])]
-    w18 = add(mul(w10, add(add(call75[0][0], mul(K[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w10))), mul(w17, add(add(call75[0][1], mul(K[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w17))))
-    w19 = logic_not(w5)
-    w20 = fmax(add(if_else_zero(w5, w4), if_else_zero(w19, ca.SX(1.0))), div(fabs(w18), ca.SX(math.inf)))
-    w21 = ca.SX(0.5)
-    w22 = sub(add(add(add(call75[0][0], mul(Dm[0], call21[2][0])), w6), mul(kD[0], w10)), mul(mul(w21, Dm[0]), add(add(mul(sign(w10), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])))
-    w23 = add(if_else_zero(w5, add(add(w7, mul(kd2[0], w1)), div(mul(w1, w18), w20))), if_else_zero(w19, w22))
-    w24 = mul(Bm[1], x[7])
-    w25 = add(add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w2))), w24), mul(K[1], sub(sub(x[5], x[1]), xi[1])))
-    w26 = sub(add(add(add(call75[0][1], mul(Dm[1], call21[2][1])), w24), mul(kD[1], w17)), mul(mul(w21, Dm[1]), add(add(mul(sign(w17), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1])))
-    w27 = add(if_else_zero(w5, add(add(w25, mul(kd2[1], w3)), div(mul(w3, w18), w20))), if_else_zero(w19, w26))
+    w18 = mul(w10, add(add(call75[0][0], mul(K[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w10)))
+    w19 = mul(w17, add(add(call75[0][1], mul(K[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w17)))
+    w20 = add(w18, w19)
+    w21 = logic_not(w5)
+    w22 = fmax(add(if_else_zero(w5, w4), if_else_zero(w21, ca.SX(1.0))), div(fabs(w20), ca.SX(math.inf)))
+    w23 = add(add(w7, mul(K[0], sub(sub(x[4], x[0]), xi[0]))), mul(kd2[0], w1))
+    w24 = ca.SX(0.5)
+    w25 = mul(mul(w24, Dm[0]), add(add(mul(sign(w10), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w26 = sub(add(add(add(call75[0][0], mul(Dm[0], call21[2][0])), w6), mul(kD[0], w10)), w25)
+    w27 = add(if_else_zero(w5, add(w23, div(mul(w1, w20), w22))), if_else_zero(w21, w26))
+    w28 = mul(Bm[1], x[7])
+    w29 = add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w2))), w28)
+    w30 = add(add(w29, mul(K[1], sub(sub(x[5], x[1]), xi[1]))), mul(kd2[1], w3))
+    w31 = mul(mul(w24, Dm[1]), add(add(mul(sign(w17), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
+    w32 = sub(add(add(add(call75[0][1], mul(Dm[1], call21[2][1])), w28), mul(kD[1], w17)), w31)
+    w33 = add(if_else_zero(w5, add(w30, div(mul(w3, w20), w22))), if_else_zero(w21, w32))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w23, w27)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w27, w33)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w17)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w1, w3)),
     ]
@@ -559,11 +580,11 @@ def _build_planar_2r_adaptive_step(fns, y, ref, z, theta):
     w8 = add(sq(w5), sq(w7))
     w9 = lt(add(if_else_zero(w3, theta[43]), if_else_zero(logic_not(w3), theta[42])), w8)
     w10 = ca.SX(0.0)
-    w11 = if_else_zero(w1, fmin(fmax(div(sub(w8, theta[42]), fmax(sub(theta[43], theta[42]), ca.SX(1e-300))), w10), w2))
+    w11 = fmin(fmax(div(sub(w8, theta[42]), fmax(sub(theta[43], theta[42]), ca.SX(1e-300))), w10), w2)
     w12 = logic_not(w1)
-    w13 = add(w11, if_else_zero(w12, w2))
+    w13 = add(if_else_zero(w1, w11), if_else_zero(w12, w2))
     w14 = mul(theta[2], y[6])
-    w15 = add(add(mul(theta[0], add(call35[2][0], mul(theta[6], w4))), w14), mul(z[12], sub(sub(y[4], y[0]), z[0])))
+    w15 = add(mul(theta[0], add(call35[2][0], mul(theta[6], w4))), w14)
     w16 = sub(ref[2], y[2])
     w17 = mul(theta[4], sub(ref[0], y[0]))
     w18 = add(w16, w17)
@@ -584,52 +605,63 @@ def _build_planar_2r_adaptive_step(fns, y, ref, z, theta):
     ])]
     w26 = add(sub(y[0], y[4]), z[0])
     w27 = add(sub(y[1], y[5]), z[1])
-    w28 = add(mul(w18, add(add(call102[0][0], mul(z[10], w26)), mul(theta[8], w18))), mul(w25, add(add(call102[0][1], mul(z[11], w27)), mul(theta[9], w25))))
-    w29 = logic_not(w9)
-    w30 = lt(w10, theta[70])
-    w31 = add(if_else_zero(w30, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44])), if_else_zero(logic_not(w30), ca.SX(math.inf)))
-    w32 = fmax(add(if_else_zero(w9, w8), if_else_zero(w29, w2)), div(fabs(w28), w31))
-    w33 = add(add(w15, mul(theta[10], w5)), div(mul(w5, w28), w32))
-    w34 = if_else_zero(w9, w13)
-    w35 = sub(w2, w34)
-    w36 = ca.SX(0.5)
-    w37 = mul(mul(w36, theta[0]), add(add(mul(sign(w18), sub(theta[34], theta[36])), theta[34]), theta[36]))
-    w38 = sub(add(add(add(call102[0][0], mul(theta[0], call35[2][0])), w14), mul(theta[12], w18)), w37)
-    w39 = add(if_else_zero(w1, add(if_else_zero(w9, mul(w13, w33)), mul(w35, w38))), if_else_zero(w12, add(if_else_zero(w9, w33), if_else_zero(w29, w38))))
-    w40 = fmin(fmax(w39, neg(theta[47])), theta[47])
-    w41 = mul(theta[3], y[7])
-    w42 = add(add(mul(theta[1], add(call35[2][1], mul(theta[7], w6))), w41), mul(z[13], sub(sub(y[5], y[1]), z[1])))
-    w43 = add(add(w42, mul(theta[11], w7)), div(mul(w7, w28), w32))
-    w44 = mul(mul(w36, theta[1]), add(add(mul(sign(w25), sub(theta[35], theta[37])), theta[35]), theta[37]))
-    w45 = sub(add(add(add(call102[0][1], mul(theta[1], call35[2][1])), w41), mul(theta[13], w25)), w44)
-    w46 = add(if_else_zero(w1, add(if_else_zero(w9, mul(w13, w43)), mul(w35, w45))), if_else_zero(w12, add(if_else_zero(w9, w43), if_else_zero(w29, w45))))
-    w47 = fmin(fmax(w46, neg(theta[48])), theta[48])
-    w48 = add(if_else_zero(w1, sub(w0, w34)), if_else_zero(w12, add(if_else_zero(w9, w2), if_else_zero(w29, w0))))
-    w49 = logic_not(logic_and(lt(w36, theta[50]), lt(ca.SX(1.999), w48)))
-    w50 = add(z[0], if_else_zero(w49, mul(theta[44], sub(w18, w5))))
-    w51 = add(z[1], if_else_zero(w49, mul(theta[44], sub(w25, w7))))
-    w52 = lt(w10, theta[51])
-    w53 = mul(theta[14], call102[1][0])
-    w54 = mul(theta[26], call102[1][0])
-    w55 = add(if_else_zero(w1, add(if_else_zero(w9, mul(w13, w53)), mul(w35, w54))), if_else_zero(w12, add(if_else_zero(w9, w53), if_else_zero(w29, w54))))
-    w56 = add(z[2], mul(theta[44], sub(w55, mul(mul(theta[71], lt(w10, theta[14])), sub(z[2], theta[52])))))
-    w57 = mul(theta[51], theta[60])
-    w58 = logic_not(w52)
+    w28 = mul(w18, add(add(call102[0][0], mul(z[10], w26)), mul(theta[8], w18)))
+    w29 = add(w28, mul(w25, add(add(call102[0][1], mul(z[11], w27)), mul(theta[9], w25))))
+    w30 = logic_not(w9)
+    w31 = lt(w10, theta[70])
+    w32 = if_else_zero(w31, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44]))
+    w33 = div(fabs(w29), add(w32, if_else_zero(logic_not(w31), ca.SX(math.inf))))
+    w34 = fmax(add(if_else_zero(w9, w8), if_else_zero(w30, w2)), w33)
+    w35 = add(add(w15, mul(z[12], sub(sub(y[4], y[0]), z[0]))), mul(theta[10], w5))
+    w36 = add(w35, div(mul(w5, w29), w34))
+    w37 = if_else_zero(w9, w13)
+    w38 = sub(w2, w37)
+    w39 = ca.SX(0.5)
+    w40 = add(add(mul(sign(w18), sub(theta[34], theta[36])), theta[34]), theta[36])
+    w41 = add(add(add(call102[0][0], mul(theta[0], call35[2][0])), w14), mul(theta[12], w18))
+    w42 = sub(w41, mul(mul(w39, theta[0]), w40))
+    w43 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w36)), mul(w38, w42)))
+    w44 = add(w43, if_else_zero(w12, add(if_else_zero(w9, w36), if_else_zero(w30, w42))))
+    w45 = fmin(fmax(w44, neg(theta[47])), theta[47])
+    w46 = mul(theta[3], y[7])
+    w47 = add(mul(theta[1], add(call35[2][1], mul(theta[7], w6))), w46)
+    w48 = add(add(w47, mul(z[13], sub(sub(y[5], y[1]), z[1]))), mul(theta[11], w7))
+    w49 = add(w48, div(mul(w7, w29), w34))
+    w50 = add(add(mul(sign(w25), sub(theta[35], theta[37])), theta[35]), theta[37])
+    w51 = add(add(add(call102[0][1], mul(theta[1], call35[2][1])), w46), mul(theta[13], w25))
+    w52 = sub(w51, mul(mul(w39, theta[1]), w50))
+    w53 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w49)), mul(w38, w52)))
+    w54 = add(w53, if_else_zero(w12, add(if_else_zero(w9, w49), if_else_zero(w30, w52))))
+    w55 = fmin(fmax(w54, neg(theta[48])), theta[48])
+    w56 = if_else_zero(w12, add(if_else_zero(w9, w2), if_else_zero(w30, w0)))
+    w57 = add(if_else_zero(w1, sub(w0, w37)), w56)
+    w58 = logic_not(logic_and(lt(w39, theta[50]), lt(ca.SX(1.999), w57)))
+    w59 = add(z[0], if_else_zero(w58, mul(theta[44], sub(w18, w5))))
+    w60 = add(z[1], if_else_zero(w58, mul(theta[44], sub(w25, w7))))
+    w61 = lt(w10, theta[51])
+    w62 = mul(theta[14], call102[1][0])
+    w63 = mul(theta[26], call102[1][0])
+    w64 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w62)), mul(w38, w63)))
+    w65 = add(w64, if_else_zero(w12, add(if_else_zero(w9, w62), if_else_zero(w30, w63))))
+    w66 = mul(theta[44], sub(w65, mul(mul(theta[71], lt(w10, theta[14])), sub(z[2], theta[52]))))
+    w67 = add(z[2], w66)
+    w68 = mul(theta[51], theta[60])
+    w69 = logic_not(w61)
     v1_1, v1_20, v1_26 = [], [], []
-    u20 = w56
-    u26 = if_else_zero(w52, fmin(fmax(w56, sub(theta[52], w57)), add(theta[52], w57)))
+    u20 = w67
+    u26 = if_else_zero(w61, fmin(fmax(w67, sub(theta[52], w68)), add(theta[52], w68)))
     for k in range(7):
-        u0 = if_else_zero(w58, u20)
+        u0 = if_else_zero(w69, u20)
         u1 = add(u26, u0)
         u2 = mul(theta[15 + k], call102[1][1 + k])
         u3 = mul(w13, u2)
         u4 = if_else_zero(w9, u3)
         u5 = mul(theta[27 + k], call102[1][1 + k])
-        u6 = mul(w35, u5)
+        u6 = mul(w38, u5)
         u7 = add(u4, u6)
         u8 = if_else_zero(w1, u7)
         u9 = if_else_zero(w9, u2)
-        u10 = if_else_zero(w29, u5)
+        u10 = if_else_zero(w30, u5)
         u11 = add(u9, u10)
         u12 = if_else_zero(w12, u11)
         u13 = add(u8, u12)
@@ -645,36 +677,40 @@ def _build_planar_2r_adaptive_step(fns, y, ref, z, theta):
         u23 = fmax(u20, u22)
         u24 = add(theta[53 + k], u21)
         u25 = fmin(u23, u24)
-        u26 = if_else_zero(w52, u25)
+        u26 = if_else_zero(w61, u25)
         v1_1.append(u1)
         v1_20.append(u20)
         v1_26.append(u26)
-    w59 = add(v1_26[6], if_else_zero(w58, v1_20[6]))
-    w60 = mul(theta[22], mul(w26, w18))
-    w61 = sub(add(if_else_zero(w1, if_else_zero(w9, mul(w13, w60))), if_else_zero(w12, if_else_zero(w9, w60))), mul(mul(theta[71], lt(w10, theta[22])), sub(z[10], theta[68])))
-    w62 = add(z[10], mul(theta[44], w61))
-    w63 = add(w2, theta[51])
-    w64 = add(if_else_zero(w52, fmax(theta[45], div(theta[68], w63))), if_else_zero(w58, theta[45]))
-    w65 = mul(theta[68], w63)
-    w66 = add(if_else_zero(w52, fmin(fmax(w62, w64), w65)), if_else_zero(w58, fmax(w62, theta[45])))
-    w67 = mul(theta[23], mul(w27, w25))
-    w68 = sub(add(if_else_zero(w1, if_else_zero(w9, mul(w13, w67))), if_else_zero(w12, if_else_zero(w9, w67))), mul(mul(theta[71], lt(w10, theta[23])), sub(z[11], theta[69])))
-    w69 = add(z[11], mul(theta[44], w68))
-    w70 = add(if_else_zero(w52, fmax(theta[46], div(theta[69], w63))), if_else_zero(w58, theta[46]))
-    w71 = mul(theta[69], w63)
-    w72 = add(if_else_zero(w52, fmin(fmax(w69, w70), w71)), if_else_zero(w58, fmax(w69, theta[46])))
-    w73 = mul(theta[24], mul(w26, w5))
-    w74 = add(if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w73)))), if_else_zero(w12, if_else_zero(w9, neg(w73))))
-    w75 = add(z[12], mul(theta[44], sub(w74, mul(mul(theta[71], lt(w10, theta[24])), sub(z[12], theta[68])))))
-    w76 = add(if_else_zero(w52, fmin(fmax(w75, w64), w65)), if_else_zero(w58, fmax(w75, theta[45])))
-    w77 = mul(theta[25], mul(w27, w7))
-    w78 = add(if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w77)))), if_else_zero(w12, if_else_zero(w9, neg(w77))))
-    w79 = add(z[13], mul(theta[44], sub(w78, mul(mul(theta[71], lt(w10, theta[25])), sub(z[13], theta[69])))))
-    w80 = add(if_else_zero(w52, fmin(fmax(w79, w70), w71)), if_else_zero(w58, fmax(w79, theta[46])))
+    w70 = add(v1_26[6], if_else_zero(w69, v1_20[6]))
+    w71 = mul(theta[22], mul(w26, w18))
+    w72 = add(if_else_zero(w1, if_else_zero(w9, mul(w13, w71))), if_else_zero(w12, if_else_zero(w9, w71)))
+    w73 = mul(theta[44], sub(w72, mul(mul(theta[71], lt(w10, theta[22])), sub(z[10], theta[68]))))
+    w74 = add(z[10], w73)
+    w75 = add(w2, theta[51])
+    w76 = add(if_else_zero(w61, fmax(theta[45], div(theta[68], w75))), if_else_zero(w69, theta[45]))
+    w77 = mul(theta[68], w75)
+    w78 = add(if_else_zero(w61, fmin(fmax(w74, w76), w77)), if_else_zero(w69, fmax(w74, theta[45])))
+    w79 = mul(theta[23], mul(w27, w25))
+    w80 = add(if_else_zero(w1, if_else_zero(w9, mul(w13, w79))), if_else_zero(w12, if_else_zero(w9, w79)))
+    w81 = mul(theta[44], sub(w80, mul(mul(theta[71], lt(w10, theta[23])), sub(z[11], theta[69]))))
+    w82 = add(z[11], w81)
+    w83 = add(if_else_zero(w61, fmax(theta[46], div(theta[69], w75))), if_else_zero(w69, theta[46]))
+    w84 = mul(theta[69], w75)
+    w85 = add(if_else_zero(w61, fmin(fmax(w82, w83), w84)), if_else_zero(w69, fmax(w82, theta[46])))
+    w86 = mul(theta[24], mul(w26, w5))
+    w87 = if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w86))))
+    w88 = mul(mul(theta[71], lt(w10, theta[24])), sub(z[12], theta[68]))
+    w89 = add(z[12], mul(theta[44], sub(add(w87, if_else_zero(w12, if_else_zero(w9, neg(w86)))), w88)))
+    w90 = add(if_else_zero(w61, fmin(fmax(w89, w76), w77)), if_else_zero(w69, fmax(w89, theta[45])))
+    w91 = mul(theta[25], mul(w27, w7))
+    w92 = if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w91))))
+    w93 = mul(mul(theta[71], lt(w10, theta[25])), sub(z[13], theta[69]))
+    w94 = add(z[13], mul(theta[44], sub(add(w92, if_else_zero(w12, if_else_zero(w9, neg(w91)))), w93)))
+    w95 = add(if_else_zero(w61, fmin(fmax(w94, w83), w84)), if_else_zero(w69, fmax(w94, theta[46])))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w40, w47)),
-        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w50, w51, *v1_1[0:7], w59, w66, w72, w76, w80, w48)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w48)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w45, w55)),
+        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w59, w60, *v1_1[0:7], w70, w78, w85, w90, w95, w57)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w57)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(call35[0][0], call35[0][1])),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w18, w25)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w7)),
@@ -699,7 +735,7 @@ def _build_planar_2r_known_step(fns, y, ref, z, theta):
     w4 = add(sq(w1), sq(w3))
     w5 = lt(theta[42], w4)
     w6 = mul(theta[2], y[6])
-    w7 = add(add(mul(theta[0], add(call21[2][0], mul(theta[6], w0))), w6), mul(z[10], sub(sub(y[4], y[0]), z[0])))
+    w7 = add(mul(theta[0], add(call21[2][0], mul(theta[6], w0))), w6)
     w8 = sub(ref[2], y[2])
     w9 = mul(theta[4], sub(ref[0], y[0]))
     w10 = add(w8, w9)
@@ -718,31 +754,38 @@ def _build_planar_2r_known_step(fns, y, ref, z, theta):
         ca.vertcat(*z[2:10]),
         ca.vertcat(w10, w17),
     ])]
-    w18 = add(mul(w10, add(add(call75[0][0], mul(z[10], add(sub(y[0], y[4]), z[0]))), mul(theta[8], w10))), mul(w17, add(add(call75[0][1], mul(z[11], add(sub(y[1], y[5]), z[1]))), mul(theta[9], w17))))
-    w19 = logic_not(w5)
-    w20 = ca.SX(1.0)
-    w21 = lt(ca.SX(0.0), theta[70])
-    w22 = add(if_else_zero(w21, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44])), if_else_zero(logic_not(w21), ca.SX(math.inf)))
-    w23 = fmax(add(if_else_zero(w5, w4), if_else_zero(w19, w20)), div(fabs(w18), w22))
-    w24 = ca.SX(0.5)
-    w25 = mul(mul(w24, theta[0]), add(add(mul(sign(w10), sub(theta[34], theta[36])), theta[34]), theta[36]))
-    w26 = if_else_zero(w19, sub(add(add(add(call75[0][0], mul(theta[0], call21[2][0])), w6), mul(theta[12], w10)), w25))
-    w27 = fmax(add(if_else_zero(w5, add(add(w7, mul(theta[10], w1)), div(mul(w1, w18), w23))), w26), neg(theta[47]))
-    w28 = fmin(w27, theta[47])
-    w29 = mul(theta[3], y[7])
-    w30 = add(add(mul(theta[1], add(call21[2][1], mul(theta[7], w2))), w29), mul(z[11], sub(sub(y[5], y[1]), z[1])))
-    w31 = mul(mul(w24, theta[1]), add(add(mul(sign(w17), sub(theta[35], theta[37])), theta[35]), theta[37]))
-    w32 = if_else_zero(w19, sub(add(add(add(call75[0][1], mul(theta[1], call21[2][1])), w29), mul(theta[13], w17)), w31))
-    w33 = fmax(add(if_else_zero(w5, add(add(w30, mul(theta[11], w3)), div(mul(w3, w18), w23))), w32), neg(theta[48]))
-    w34 = fmin(w33, theta[48])
-    w35 = add(if_else_zero(w5, w20), if_else_zero(w19, ca.SX(2.0)))
-    w36 = logic_not(logic_and(lt(w24, theta[50]), lt(ca.SX(1.999), w35)))
-    w37 = add(z[0], if_else_zero(w36, mul(theta[44], sub(w10, w1))))
-    w38 = add(z[1], if_else_zero(w36, mul(theta[44], sub(w17, w3))))
+    w18 = mul(w10, add(add(call75[0][0], mul(z[10], add(sub(y[0], y[4]), z[0]))), mul(theta[8], w10)))
+    w19 = mul(w17, add(add(call75[0][1], mul(z[11], add(sub(y[1], y[5]), z[1]))), mul(theta[9], w17)))
+    w20 = add(w18, w19)
+    w21 = logic_not(w5)
+    w22 = ca.SX(1.0)
+    w23 = lt(ca.SX(0.0), theta[70])
+    w24 = if_else_zero(w23, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44]))
+    w25 = div(fabs(w20), add(w24, if_else_zero(logic_not(w23), ca.SX(math.inf))))
+    w26 = fmax(add(if_else_zero(w5, w4), if_else_zero(w21, w22)), w25)
+    w27 = add(add(w7, mul(z[10], sub(sub(y[4], y[0]), z[0]))), mul(theta[10], w1))
+    w28 = ca.SX(0.5)
+    w29 = add(add(mul(sign(w10), sub(theta[34], theta[36])), theta[34]), theta[36])
+    w30 = add(add(add(call75[0][0], mul(theta[0], call21[2][0])), w6), mul(theta[12], w10))
+    w31 = if_else_zero(w21, sub(w30, mul(mul(w28, theta[0]), w29)))
+    w32 = fmax(add(if_else_zero(w5, add(w27, div(mul(w1, w20), w26))), w31), neg(theta[47]))
+    w33 = fmin(w32, theta[47])
+    w34 = mul(theta[3], y[7])
+    w35 = add(mul(theta[1], add(call21[2][1], mul(theta[7], w2))), w34)
+    w36 = add(add(w35, mul(z[11], sub(sub(y[5], y[1]), z[1]))), mul(theta[11], w3))
+    w37 = add(add(mul(sign(w17), sub(theta[35], theta[37])), theta[35]), theta[37])
+    w38 = add(add(add(call75[0][1], mul(theta[1], call21[2][1])), w34), mul(theta[13], w17))
+    w39 = if_else_zero(w21, sub(w38, mul(mul(w28, theta[1]), w37)))
+    w40 = fmax(add(if_else_zero(w5, add(w36, div(mul(w3, w20), w26))), w39), neg(theta[48]))
+    w41 = fmin(w40, theta[48])
+    w42 = add(if_else_zero(w5, w22), if_else_zero(w21, ca.SX(2.0)))
+    w43 = logic_not(logic_and(lt(w28, theta[50]), lt(ca.SX(1.999), w42)))
+    w44 = add(z[0], if_else_zero(w43, mul(theta[44], sub(w10, w1))))
+    w45 = add(z[1], if_else_zero(w43, mul(theta[44], sub(w17, w3))))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w28, w34)),
-        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w37, w38, *z[2:14], w35)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w35)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w33, w41)),
+        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w44, w45, *z[2:14], w42)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w42)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(call21[0][0], call21[0][1])),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w17)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w1, w3)),
@@ -758,25 +801,27 @@ def _build_planar_2r_pd_gravity_step(fns, y, ref, z, theta):
     w0 = add(ref[0], div(call10[0][0], z[10]))
     w1 = sub(w0, y[4])
     w2 = sub(ref[2], y[6])
-    w3 = fmin(fmax(add(add(call10[0][0], mul(theta[38], w1)), mul(theta[40], w2)), neg(theta[47])), theta[47])
-    w4 = add(ref[1], div(call10[0][1], z[11]))
-    w5 = sub(w4, y[5])
-    w6 = sub(ref[3], y[7])
-    w7 = fmin(fmax(add(add(call10[0][1], mul(theta[39], w5)), mul(theta[41], w6)), neg(theta[48])), theta[48])
-    w8 = add(sub(ref[2], y[2]), mul(theta[4], sub(ref[0], y[0])))
-    w9 = add(w2, mul(theta[6], w1))
-    w10 = add(z[0], mul(theta[44], sub(w8, w9)))
-    w11 = add(sub(ref[3], y[3]), mul(theta[5], sub(ref[1], y[1])))
-    w12 = add(w6, mul(theta[7], w5))
-    w13 = add(z[1], mul(theta[44], sub(w11, w12)))
-    w14 = ca.SX(0.0)
+    w3 = fmax(add(add(call10[0][0], mul(theta[38], w1)), mul(theta[40], w2)), neg(theta[47]))
+    w4 = fmin(w3, theta[47])
+    w5 = add(ref[1], div(call10[0][1], z[11]))
+    w6 = sub(w5, y[5])
+    w7 = sub(ref[3], y[7])
+    w8 = fmax(add(add(call10[0][1], mul(theta[39], w6)), mul(theta[41], w7)), neg(theta[48]))
+    w9 = fmin(w8, theta[48])
+    w10 = add(sub(ref[2], y[2]), mul(theta[4], sub(ref[0], y[0])))
+    w11 = add(w2, mul(theta[6], w1))
+    w12 = add(z[0], mul(theta[44], sub(w10, w11)))
+    w13 = add(sub(ref[3], y[3]), mul(theta[5], sub(ref[1], y[1])))
+    w14 = add(w7, mul(theta[7], w6))
+    w15 = add(z[1], mul(theta[44], sub(w13, w14)))
+    w16 = ca.SX(0.0)
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w3, w7)),
-        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w10, w13, *z[2:14], w14)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w14)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w0, w4)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w8, w11)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w9, w12)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w4, w9)),
+        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w12, w15, *z[2:14], w16)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w0, w5)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w13)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w11, w14)),
     ]
 
 
@@ -952,22 +997,24 @@ def _build_planar_2r_singular_perturbation_step(fns, y, ref, z, theta):
         ca.vertcat(z[8], z[9]),
     ])]
     w15 = sub(call64[1][0], ref[2])
-    w16 = add(add(call59[0][0], mul(theta[0], add(w10, sub(call64[2][0], ref[4])))), mul(theta[2], add(w4, w15)))
+    w16 = add(call59[0][0], mul(theta[0], add(w10, sub(call64[2][0], ref[4]))))
     w17 = twice(theta[42])
     w18 = ca.SX(1.0)
-    w19 = div(fmin(mul(mul(w17, theta[0]), w0), div(mul(theta[43], theta[0]), theta[8])), add(w18, sq(sq(div(mul(w0, theta[8]), theta[44])))))
-    w20 = fmax(add(add(w16, mul(mul(add(theta[4], theta[0]), w2), w13)), mul(w19, sub(w15, sub(y[6], y[2])))), neg(theta[9]))
-    w21 = fmin(w20, theta[9])
-    w22 = sub(call64[1][1], ref[3])
-    w23 = add(add(call59[0][1], mul(theta[1], add(w12, sub(call64[2][1], ref[5])))), mul(theta[3], add(w8, w22)))
-    w24 = div(fmin(mul(mul(w17, theta[1]), w5), div(mul(theta[43], theta[1]), theta[8])), add(w18, sq(sq(div(mul(w5, theta[8]), theta[44])))))
-    w25 = fmax(add(add(w23, mul(mul(add(theta[5], theta[1]), w6), w14)), mul(w24, sub(w22, sub(y[7], y[3])))), neg(theta[10]))
-    w26 = fmin(w25, theta[10])
-    w27 = fmax(theta[6], theta[7])
+    w19 = fmin(mul(mul(w17, theta[0]), w0), div(mul(theta[43], theta[0]), theta[8]))
+    w20 = mul(div(w19, add(w18, sq(sq(div(mul(w0, theta[8]), theta[44]))))), sub(w15, sub(y[6], y[2])))
+    w21 = add(add(add(w16, mul(theta[2], add(w4, w15))), mul(mul(add(theta[4], theta[0]), w2), w13)), w20)
+    w22 = fmin(fmax(w21, neg(theta[9])), theta[9])
+    w23 = sub(call64[1][1], ref[3])
+    w24 = add(call59[0][1], mul(theta[1], add(w12, sub(call64[2][1], ref[5]))))
+    w25 = fmin(mul(mul(w17, theta[1]), w5), div(mul(theta[43], theta[1]), theta[8]))
+    w26 = mul(div(w25, add(w18, sq(sq(div(mul(w5, theta[8]), theta[44]))))), sub(w23, sub(y[7], y[3])))
+    w27 = add(add(add(w24, mul(theta[3], add(w8, w23))), mul(mul(add(theta[5], theta[1]), w6), w14)), w26)
+    w28 = fmin(fmax(w27, neg(theta[10])), theta[10])
+    w29 = fmax(theta[6], theta[7])
     call181 = [y.nonzeros() for y in fns["planar_2r_identification"].call([
         ca.vertcat(*y[0:8]),
         ca.vertcat(*z[10:32]),
-        ca.vertcat(w21, w26),
+        ca.vertcat(w22, w28),
         ca.vertcat(*z[0:8]),
         ca.vertcat(theta[0], theta[1]),
         ca.vertcat(theta[2], theta[3]),
@@ -976,38 +1023,39 @@ def _build_planar_2r_singular_perturbation_step(fns, y, ref, z, theta):
         ca.vertcat(*theta[19:27]),
         ca.vertcat(theta[6], theta[7]),
     ])]
-    w28 = mul(theta[29], add(mul(div(mul(theta[45], sq(theta[19])), w27), call59[1][0]), mul(theta[46], call181[1][0])))
-    w29 = ca.SX(0.0)
-    w30 = lt(w29, w28)
-    w31 = mul(theta[49], theta[19])
-    w32 = add(theta[11], w31)
-    w33 = ca.SX(0.02)
-    w34 = sub(theta[11], w31)
-    w35 = mul(w33, sub(w32, w34))
-    w36 = fmin(fmax(div(sub(z[0], sub(w32, w35)), w35), w29), w18)
-    w37 = ca.SX(3.0)
+    w30 = add(mul(div(mul(theta[45], sq(theta[19])), w29), call59[1][0]), mul(theta[46], call181[1][0]))
+    w31 = mul(theta[29], w30)
+    w32 = ca.SX(0.0)
+    w33 = lt(w32, w31)
+    w34 = mul(theta[49], theta[19])
+    w35 = add(theta[11], w34)
+    w36 = ca.SX(0.02)
+    w37 = sub(theta[11], w34)
+    w38 = mul(w36, sub(w35, w37))
+    w39 = fmin(fmax(div(sub(z[0], sub(w35, w38)), w38), w32), w18)
+    w40 = ca.SX(3.0)
     v1_21, v1_28, v1_29, v1_31, v1_32, v1_34, v1_39, v1_40 = [], [], [], [], [], [], [], []
-    u28 = w28
-    u29 = w30
-    u31 = w32
-    u32 = w34
-    u34 = w35
-    u39 = w36
-    u40 = sq(w36)
+    u28 = w31
+    u29 = w33
+    u31 = w35
+    u32 = w37
+    u34 = w38
+    u39 = w39
+    u40 = sq(w39)
     for k in range(7):
         u0 = twice(u39)
-        u1 = sub(w37, u0)
+        u1 = sub(w40, u0)
         u2 = mul(u40, u1)
         u3 = if_else_zero(u29, u2)
         u4 = logic_not(u29)
         u5 = add(u32, u34)
         u6 = sub(u5, z[k])
         u7 = div(u6, u34)
-        u8 = fmax(u7, w29)
+        u8 = fmax(u7, w32)
         u9 = fmin(u8, w18)
         u10 = sq(u9)
         u11 = twice(u9)
-        u12 = sub(w37, u11)
+        u12 = sub(w40, u11)
         u13 = mul(u10, u12)
         u14 = if_else_zero(u4, u13)
         u15 = add(u3, u14)
@@ -1019,21 +1067,21 @@ def _build_planar_2r_singular_perturbation_step(fns, y, ref, z, theta):
         u21 = fmin(u20, u31)
         u22 = sq(theta[20 + k])
         u23 = mul(theta[45], u22)
-        u24 = div(u23, w27)
+        u24 = div(u23, w29)
         u25 = mul(u24, call59[1][1 + k])
         u26 = mul(theta[46], call181[1][1 + k])
         u27 = add(u25, u26)
         u28 = mul(theta[30 + k], u27)
-        u29 = lt(w29, u28)
+        u29 = lt(w32, u28)
         u30 = mul(theta[49], theta[20 + k])
         u31 = add(theta[12 + k], u30)
         u32 = sub(theta[12 + k], u30)
         u33 = sub(u31, u32)
-        u34 = mul(w33, u33)
+        u34 = mul(w36, u33)
         u35 = sub(u31, u34)
         u36 = sub(z[1 + k], u35)
         u37 = div(u36, u34)
-        u38 = fmax(u37, w29)
+        u38 = fmax(u37, w32)
         u39 = fmin(u38, w18)
         u40 = sq(u39)
         v1_21.append(u21)
@@ -1044,43 +1092,48 @@ def _build_planar_2r_singular_perturbation_step(fns, y, ref, z, theta):
         v1_34.append(u34)
         v1_39.append(u39)
         v1_40.append(u40)
-    w38 = fmin(fmax(div(sub(add(v1_32[6], v1_34[6]), z[7]), v1_34[6]), w29), w18)
-    w39 = add(if_else_zero(v1_29[6], mul(v1_40[6], sub(w37, twice(v1_39[6])))), if_else_zero(logic_not(v1_29[6]), mul(sq(w38), sub(w37, twice(w38)))))
-    w40 = fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], sub(w18, w39)))), v1_32[6]), v1_31[6])
-    w41 = ca.SX(0.01)
-    w42 = div(mul(call181[3][0], sub(call181[2][0], mul(z[8], call181[3][0]))), add(sq(call181[3][0]), sq(div(mul(w41, theta[6]), z[8]))))
-    w43 = mul(mul(theta[37], theta[47]), w42)
-    w44 = lt(w29, w43)
-    w45 = add(w18, theta[49])
-    w46 = mul(theta[27], w45)
-    w47 = ca.SX(0.05)
-    w48 = mul(w47, w46)
-    w49 = fmin(fmax(div(sub(z[8], sub(w46, w48)), w48), w29), w18)
-    w50 = div(theta[27], w45)
-    w51 = mul(w47, w50)
-    w52 = fmin(fmax(div(sub(add(w50, w51), z[8]), w51), w29), w18)
-    w53 = add(if_else_zero(w44, mul(sq(w49), sub(w37, twice(w49)))), if_else_zero(logic_not(w44), mul(sq(w52), sub(w37, twice(w52)))))
-    w54 = fmin(fmax(add(z[8], mul(theta[8], mul(w43, sub(w18, w53)))), w50), w46)
-    w55 = div(mul(call181[3][1], sub(call181[2][1], mul(z[9], call181[3][1]))), add(sq(call181[3][1]), sq(div(mul(w41, theta[7]), z[9]))))
-    w56 = mul(mul(theta[38], theta[47]), w55)
-    w57 = lt(w29, w56)
-    w58 = mul(theta[28], w45)
-    w59 = mul(w47, w58)
-    w60 = fmin(fmax(div(sub(z[9], sub(w58, w59)), w59), w29), w18)
-    w61 = div(theta[28], w45)
-    w62 = mul(w47, w61)
-    w63 = fmin(fmax(div(sub(add(w61, w62), z[9]), w62), w29), w18)
-    w64 = add(if_else_zero(w57, mul(sq(w60), sub(w37, twice(w60)))), if_else_zero(logic_not(w57), mul(sq(w63), sub(w37, twice(w63)))))
-    w65 = fmin(fmax(add(z[9], mul(theta[8], mul(w56, sub(w18, w64)))), w61), w58)
-    w66 = add(sub(call64[1][0], y[6]), mul(w2, sub(call64[0][0], y[4])))
-    w67 = add(sub(call64[1][1], y[7]), mul(w6, sub(call64[0][1], y[5])))
+    w41 = fmin(fmax(div(sub(add(v1_32[6], v1_34[6]), z[7]), v1_34[6]), w32), w18)
+    w42 = if_else_zero(logic_not(v1_29[6]), mul(sq(w41), sub(w40, twice(w41))))
+    w43 = sub(w18, add(if_else_zero(v1_29[6], mul(v1_40[6], sub(w40, twice(v1_39[6])))), w42))
+    w44 = fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], w43))), v1_32[6]), v1_31[6])
+    w45 = ca.SX(0.01)
+    w46 = mul(call181[3][0], sub(call181[2][0], mul(z[8], call181[3][0])))
+    w47 = div(w46, add(sq(call181[3][0]), sq(div(mul(w45, theta[6]), z[8]))))
+    w48 = mul(mul(theta[37], theta[47]), w47)
+    w49 = lt(w32, w48)
+    w50 = add(w18, theta[49])
+    w51 = mul(theta[27], w50)
+    w52 = ca.SX(0.05)
+    w53 = mul(w52, w51)
+    w54 = fmin(fmax(div(sub(z[8], sub(w51, w53)), w53), w32), w18)
+    w55 = div(theta[27], w50)
+    w56 = mul(w52, w55)
+    w57 = fmin(fmax(div(sub(add(w55, w56), z[8]), w56), w32), w18)
+    w58 = if_else_zero(logic_not(w49), mul(sq(w57), sub(w40, twice(w57))))
+    w59 = mul(w48, sub(w18, add(if_else_zero(w49, mul(sq(w54), sub(w40, twice(w54)))), w58)))
+    w60 = fmin(fmax(add(z[8], mul(theta[8], w59)), w55), w51)
+    w61 = mul(call181[3][1], sub(call181[2][1], mul(z[9], call181[3][1])))
+    w62 = div(w61, add(sq(call181[3][1]), sq(div(mul(w45, theta[7]), z[9]))))
+    w63 = mul(mul(theta[38], theta[47]), w62)
+    w64 = lt(w32, w63)
+    w65 = mul(theta[28], w50)
+    w66 = mul(w52, w65)
+    w67 = fmin(fmax(div(sub(z[9], sub(w65, w66)), w66), w32), w18)
+    w68 = div(theta[28], w50)
+    w69 = mul(w52, w68)
+    w70 = fmin(fmax(div(sub(add(w68, w69), z[9]), w69), w32), w18)
+    w71 = if_else_zero(logic_not(w64), mul(sq(w70), sub(w40, twice(w70))))
+    w72 = mul(w63, sub(w18, add(if_else_zero(w64, mul(sq(w67), sub(w40, twice(w67)))), w71)))
+    w73 = fmin(fmax(add(z[9], mul(theta[8], w72)), w68), w65)
+    w74 = add(sub(call64[1][0], y[6]), mul(w2, sub(call64[0][0], y[4])))
+    w75 = add(sub(call64[1][1], y[7]), mul(w6, sub(call64[0][1], y[5])))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w21, w26)),
-        ca.SX(ca.Sparsity.dense(32, 1), ca.vertcat(*v1_21[0:7], w40, w54, w65, *call181[0][0:22])),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w29)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w22, w28)),
+        ca.SX(ca.Sparsity.dense(32, 1), ca.vertcat(*v1_21[0:7], w44, w60, w73, *call181[0][0:22])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w32)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(call64[0][0], call64[0][1])),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w13, w14)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w66, w67)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w74, w75)),
     ]
 
 
@@ -1116,27 +1169,29 @@ def _build_planar_2r_backstepping_step(fns, y, ref, z, theta):
     w19 = twice(w3)
     w20 = sub(mul(w4, sub(w15, w18)), if_else_zero(w16, mul(w19, z[14])))
     w21 = if_else_zero(w16, z[14])
-    w22 = add(mul(theta[2], y[6]), mul(theta[0], sub(add(w2, w20), mul(theta[41], sub(sub(y[6], y[2]), w21)))))
+    w22 = mul(theta[0], sub(add(w2, w20), mul(theta[41], sub(sub(y[6], y[2]), w21))))
     w23 = ca.SX(1.0)
-    w24 = add(w23, sq(sq(div(mul(sqrt(mul(theta[27], add(inv(theta[4]), inv(theta[0])))), theta[8]), theta[43]))))
+    w24 = sq(sq(div(mul(sqrt(mul(theta[27], add(inv(theta[4]), inv(theta[0])))), theta[8]), theta[43])))
     w25 = sub(y[6], sub(add(w6, w21), mul(theta[41], sub(sub(y[4], y[0]), w18))))
-    w26 = fmax(sub(add(w22, mul(z[10], w18)), mul(div(div(mul(theta[42], theta[0]), theta[8]), w24), w25)), neg(theta[9]))
-    w27 = fmin(w26, theta[9])
-    w28 = add(call55[0][1], mul(mul(theta[5], w7), w13))
-    w29 = mul(z[9], w28)
-    w30 = add(if_else_zero(w16, z[13]), if_else_zero(w17, w29))
-    w31 = sub(mul(w4, sub(w29, w30)), if_else_zero(w16, mul(w19, z[15])))
-    w32 = if_else_zero(w16, z[15])
-    w33 = add(mul(theta[3], y[7]), mul(theta[1], sub(add(w11, w31), mul(theta[41], sub(sub(y[7], y[3]), w32)))))
-    w34 = add(w23, sq(sq(div(mul(sqrt(mul(theta[28], add(inv(theta[5]), inv(theta[1])))), theta[8]), theta[43]))))
-    w35 = sub(y[7], sub(add(w9, w32), mul(theta[41], sub(sub(y[5], y[1]), w30))))
-    w36 = fmax(sub(add(w33, mul(z[11], w30)), mul(div(div(mul(theta[42], theta[1]), theta[8]), w34), w35)), neg(theta[10]))
-    w37 = fmin(w36, theta[10])
-    w38 = fmax(theta[6], theta[7])
+    w26 = mul(div(div(mul(theta[42], theta[0]), theta[8]), add(w23, w24)), w25)
+    w27 = fmax(sub(add(add(mul(theta[2], y[6]), w22), mul(z[10], w18)), w26), neg(theta[9]))
+    w28 = fmin(w27, theta[9])
+    w29 = add(call55[0][1], mul(mul(theta[5], w7), w13))
+    w30 = mul(z[9], w29)
+    w31 = add(if_else_zero(w16, z[13]), if_else_zero(w17, w30))
+    w32 = sub(mul(w4, sub(w30, w31)), if_else_zero(w16, mul(w19, z[15])))
+    w33 = if_else_zero(w16, z[15])
+    w34 = mul(theta[1], sub(add(w11, w32), mul(theta[41], sub(sub(y[7], y[3]), w33))))
+    w35 = sq(sq(div(mul(sqrt(mul(theta[28], add(inv(theta[5]), inv(theta[1])))), theta[8]), theta[43])))
+    w36 = sub(y[7], sub(add(w9, w33), mul(theta[41], sub(sub(y[5], y[1]), w31))))
+    w37 = mul(div(div(mul(theta[42], theta[1]), theta[8]), add(w23, w35)), w36)
+    w38 = fmax(sub(add(add(mul(theta[3], y[7]), w34), mul(z[11], w31)), w37), neg(theta[10]))
+    w39 = fmin(w38, theta[10])
+    w40 = fmax(theta[6], theta[7])
     call215 = [y.nonzeros() for y in fns["planar_2r_identification"].call([
         ca.vertcat(*y[0:8]),
         ca.vertcat(*z[17:39]),
-        ca.vertcat(w27, w37),
+        ca.vertcat(w28, w39),
         ca.vertcat(*z[0:8]),
         ca.vertcat(theta[0], theta[1]),
         ca.vertcat(theta[2], theta[3]),
@@ -1145,38 +1200,39 @@ def _build_planar_2r_backstepping_step(fns, y, ref, z, theta):
         ca.vertcat(*theta[19:27]),
         ca.vertcat(theta[6], theta[7]),
     ])]
-    w39 = mul(theta[29], add(mul(div(mul(theta[45], sq(theta[19])), w38), call55[1][0]), mul(theta[46], call215[1][0])))
-    w40 = ca.SX(0.0)
-    w41 = lt(w40, w39)
-    w42 = mul(theta[48], theta[19])
-    w43 = add(theta[11], w42)
-    w44 = ca.SX(0.02)
-    w45 = sub(theta[11], w42)
-    w46 = mul(w44, sub(w43, w45))
-    w47 = fmin(fmax(div(sub(z[0], sub(w43, w46)), w46), w40), w23)
-    w48 = ca.SX(3.0)
+    w41 = add(mul(div(mul(theta[45], sq(theta[19])), w40), call55[1][0]), mul(theta[46], call215[1][0]))
+    w42 = mul(theta[29], w41)
+    w43 = ca.SX(0.0)
+    w44 = lt(w43, w42)
+    w45 = mul(theta[48], theta[19])
+    w46 = add(theta[11], w45)
+    w47 = ca.SX(0.02)
+    w48 = sub(theta[11], w45)
+    w49 = mul(w47, sub(w46, w48))
+    w50 = fmin(fmax(div(sub(z[0], sub(w46, w49)), w49), w43), w23)
+    w51 = ca.SX(3.0)
     v1_21, v1_28, v1_29, v1_31, v1_32, v1_34, v1_39, v1_40 = [], [], [], [], [], [], [], []
-    u28 = w39
-    u29 = w41
-    u31 = w43
-    u32 = w45
-    u34 = w46
-    u39 = w47
-    u40 = sq(w47)
+    u28 = w42
+    u29 = w44
+    u31 = w46
+    u32 = w48
+    u34 = w49
+    u39 = w50
+    u40 = sq(w50)
     for k in range(7):
         u0 = twice(u39)
-        u1 = sub(w48, u0)
+        u1 = sub(w51, u0)
         u2 = mul(u40, u1)
         u3 = if_else_zero(u29, u2)
         u4 = logic_not(u29)
         u5 = add(u32, u34)
         u6 = sub(u5, z[k])
         u7 = div(u6, u34)
-        u8 = fmax(u7, w40)
+        u8 = fmax(u7, w43)
         u9 = fmin(u8, w23)
         u10 = sq(u9)
         u11 = twice(u9)
-        u12 = sub(w48, u11)
+        u12 = sub(w51, u11)
         u13 = mul(u10, u12)
         u14 = if_else_zero(u4, u13)
         u15 = add(u3, u14)
@@ -1188,21 +1244,21 @@ def _build_planar_2r_backstepping_step(fns, y, ref, z, theta):
         u21 = fmin(u20, u31)
         u22 = sq(theta[20 + k])
         u23 = mul(theta[45], u22)
-        u24 = div(u23, w38)
+        u24 = div(u23, w40)
         u25 = mul(u24, call55[1][1 + k])
         u26 = mul(theta[46], call215[1][1 + k])
         u27 = add(u25, u26)
         u28 = mul(theta[30 + k], u27)
-        u29 = lt(w40, u28)
+        u29 = lt(w43, u28)
         u30 = mul(theta[48], theta[20 + k])
         u31 = add(theta[12 + k], u30)
         u32 = sub(theta[12 + k], u30)
         u33 = sub(u31, u32)
-        u34 = mul(w44, u33)
+        u34 = mul(w47, u33)
         u35 = sub(u31, u34)
         u36 = sub(z[1 + k], u35)
         u37 = div(u36, u34)
-        u38 = fmax(u37, w40)
+        u38 = fmax(u37, w43)
         u39 = fmin(u38, w23)
         u40 = sq(u39)
         v1_21.append(u21)
@@ -1213,74 +1269,83 @@ def _build_planar_2r_backstepping_step(fns, y, ref, z, theta):
         v1_34.append(u34)
         v1_39.append(u39)
         v1_40.append(u40)
-    w49 = fmin(fmax(div(sub(add(v1_32[6], v1_34[6]), z[7]), v1_34[6]), w40), w23)
-    w50 = add(if_else_zero(v1_29[6], mul(v1_40[6], sub(w48, twice(v1_39[6])))), if_else_zero(logic_not(v1_29[6]), mul(sq(w49), sub(w48, twice(w49)))))
-    w51 = fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], sub(w23, w50)))), v1_32[6]), v1_31[6])
-    w52 = sq(theta[27])
-    w53 = ca.SX(0.01)
-    w54 = mul(w53, theta[6])
-    w55 = div(mul(mul(theta[46], call215[2][0]), sub(call215[3][0], mul(z[8], call215[2][0]))), add(sq(call215[2][0]), sq(w54)))
-    w56 = mul(theta[37], add(mul(mul(div(theta[45], mul(w52, theta[6])), w14), w12), w55))
-    w57 = lt(w40, w56)
-    w58 = add(w23, theta[48])
-    w59 = div(theta[27], w58)
-    w60 = inv(w59)
-    w61 = ca.SX(0.05)
-    w62 = div(w61, w59)
-    w63 = fmin(fmax(div(sub(z[8], sub(w60, w62)), w62), w40), w23)
-    w64 = mul(theta[27], w58)
+    w52 = fmin(fmax(div(sub(add(v1_32[6], v1_34[6]), z[7]), v1_34[6]), w43), w23)
+    w53 = if_else_zero(logic_not(v1_29[6]), mul(sq(w52), sub(w51, twice(w52))))
+    w54 = sub(w23, add(if_else_zero(v1_29[6], mul(v1_40[6], sub(w51, twice(v1_39[6])))), w53))
+    w55 = fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], w54))), v1_32[6]), v1_31[6])
+    w56 = sq(theta[27])
+    w57 = ca.SX(0.01)
+    w58 = mul(w57, theta[6])
+    w59 = mul(mul(theta[46], call215[2][0]), sub(call215[3][0], mul(z[8], call215[2][0])))
+    w60 = mul(mul(div(theta[45], mul(w56, theta[6])), w14), w12)
+    w61 = mul(theta[37], add(w60, div(w59, add(sq(call215[2][0]), sq(w58)))))
+    w62 = lt(w43, w61)
+    w63 = add(w23, theta[48])
+    w64 = div(theta[27], w63)
     w65 = inv(w64)
-    w66 = div(w61, w64)
-    w67 = fmin(fmax(div(sub(add(w65, w66), z[8]), w66), w40), w23)
-    w68 = add(if_else_zero(w57, mul(sq(w63), sub(w48, twice(w63)))), if_else_zero(logic_not(w57), mul(sq(w67), sub(w48, twice(w67)))))
-    w69 = fmin(fmax(add(z[8], mul(theta[8], mul(w56, sub(w23, w68)))), w65), w60)
-    w70 = sq(theta[28])
-    w71 = mul(w53, theta[7])
-    w72 = div(mul(mul(theta[46], call215[2][1]), sub(call215[3][1], mul(z[9], call215[2][1]))), add(sq(call215[2][1]), sq(w71)))
-    w73 = mul(theta[38], add(mul(mul(div(theta[45], mul(w70, theta[7])), w28), w13), w72))
-    w74 = lt(w40, w73)
-    w75 = div(theta[28], w58)
-    w76 = inv(w75)
-    w77 = div(w61, w75)
-    w78 = fmin(fmax(div(sub(z[9], sub(w76, w77)), w77), w40), w23)
-    w79 = mul(theta[28], w58)
-    w80 = inv(w79)
-    w81 = div(w61, w79)
-    w82 = fmin(fmax(div(sub(add(w80, w81), z[9]), w81), w40), w23)
-    w83 = add(if_else_zero(w74, mul(sq(w78), sub(w48, twice(w78)))), if_else_zero(logic_not(w74), mul(sq(w82), sub(w48, twice(w82)))))
-    w84 = fmin(fmax(add(z[9], mul(theta[8], mul(w73, sub(w23, w83)))), w80), w76)
-    w85 = div(mul(call215[3][0], sub(call215[2][0], mul(z[10], call215[3][0]))), add(sq(call215[3][0]), sq(div(w54, z[10]))))
-    w86 = mul(theta[37], sub(mul(theta[46], w85), mul(mul(div(mul(theta[45], w52), theta[6]), w18), w25)))
-    w87 = lt(w40, w86)
-    w88 = mul(w61, w64)
-    w89 = fmin(fmax(div(sub(z[10], sub(w64, w88)), w88), w40), w23)
-    w90 = mul(w61, w59)
-    w91 = fmin(fmax(div(sub(add(w59, w90), z[10]), w90), w40), w23)
-    w92 = add(if_else_zero(w87, mul(sq(w89), sub(w48, twice(w89)))), if_else_zero(logic_not(w87), mul(sq(w91), sub(w48, twice(w91)))))
-    w93 = fmin(fmax(add(z[10], mul(theta[8], mul(w86, sub(w23, w92)))), w59), w64)
-    w94 = div(mul(call215[3][1], sub(call215[2][1], mul(z[11], call215[3][1]))), add(sq(call215[3][1]), sq(div(w71, z[11]))))
-    w95 = mul(theta[38], sub(mul(theta[46], w94), mul(mul(div(mul(theta[45], w70), theta[7]), w30), w35)))
-    w96 = lt(w40, w95)
-    w97 = mul(w61, w79)
-    w98 = fmin(fmax(div(sub(z[11], sub(w79, w97)), w97), w40), w23)
-    w99 = mul(w61, w75)
-    w100 = fmin(fmax(div(sub(add(w75, w99), z[11]), w99), w40), w23)
-    w101 = add(if_else_zero(w96, mul(sq(w98), sub(w48, twice(w98)))), if_else_zero(logic_not(w96), mul(sq(w100), sub(w48, twice(w100)))))
-    w102 = fmin(fmax(add(z[11], mul(theta[8], mul(w95, sub(w23, w101)))), w75), w79)
-    w103 = add(w18, if_else_zero(w16, mul(theta[8], z[14])))
-    w104 = add(w30, if_else_zero(w16, mul(theta[8], z[15])))
-    w105 = add(w21, mul(theta[8], w20))
-    w106 = add(w32, mul(theta[8], w31))
-    w107 = add(y[0], w15)
-    w108 = add(y[1], w29)
+    w66 = ca.SX(0.05)
+    w67 = div(w66, w64)
+    w68 = fmin(fmax(div(sub(z[8], sub(w65, w67)), w67), w43), w23)
+    w69 = mul(theta[27], w63)
+    w70 = inv(w69)
+    w71 = div(w66, w69)
+    w72 = fmin(fmax(div(sub(add(w70, w71), z[8]), w71), w43), w23)
+    w73 = if_else_zero(logic_not(w62), mul(sq(w72), sub(w51, twice(w72))))
+    w74 = mul(w61, sub(w23, add(if_else_zero(w62, mul(sq(w68), sub(w51, twice(w68)))), w73)))
+    w75 = fmin(fmax(add(z[8], mul(theta[8], w74)), w70), w65)
+    w76 = sq(theta[28])
+    w77 = mul(w57, theta[7])
+    w78 = mul(mul(theta[46], call215[2][1]), sub(call215[3][1], mul(z[9], call215[2][1])))
+    w79 = mul(mul(div(theta[45], mul(w76, theta[7])), w29), w13)
+    w80 = mul(theta[38], add(w79, div(w78, add(sq(call215[2][1]), sq(w77)))))
+    w81 = lt(w43, w80)
+    w82 = div(theta[28], w63)
+    w83 = inv(w82)
+    w84 = div(w66, w82)
+    w85 = fmin(fmax(div(sub(z[9], sub(w83, w84)), w84), w43), w23)
+    w86 = mul(theta[28], w63)
+    w87 = inv(w86)
+    w88 = div(w66, w86)
+    w89 = fmin(fmax(div(sub(add(w87, w88), z[9]), w88), w43), w23)
+    w90 = if_else_zero(logic_not(w81), mul(sq(w89), sub(w51, twice(w89))))
+    w91 = mul(w80, sub(w23, add(if_else_zero(w81, mul(sq(w85), sub(w51, twice(w85)))), w90)))
+    w92 = fmin(fmax(add(z[9], mul(theta[8], w91)), w87), w83)
+    w93 = mul(call215[3][0], sub(call215[2][0], mul(z[10], call215[3][0])))
+    w94 = mul(theta[46], div(w93, add(sq(call215[3][0]), sq(div(w58, z[10])))))
+    w95 = mul(theta[37], sub(w94, mul(mul(div(mul(theta[45], w56), theta[6]), w18), w25)))
+    w96 = lt(w43, w95)
+    w97 = mul(w66, w69)
+    w98 = fmin(fmax(div(sub(z[10], sub(w69, w97)), w97), w43), w23)
+    w99 = mul(w66, w64)
+    w100 = fmin(fmax(div(sub(add(w64, w99), z[10]), w99), w43), w23)
+    w101 = if_else_zero(logic_not(w96), mul(sq(w100), sub(w51, twice(w100))))
+    w102 = mul(w95, sub(w23, add(if_else_zero(w96, mul(sq(w98), sub(w51, twice(w98)))), w101)))
+    w103 = fmin(fmax(add(z[10], mul(theta[8], w102)), w64), w69)
+    w104 = mul(call215[3][1], sub(call215[2][1], mul(z[11], call215[3][1])))
+    w105 = mul(theta[46], div(w104, add(sq(call215[3][1]), sq(div(w77, z[11])))))
+    w106 = mul(theta[38], sub(w105, mul(mul(div(mul(theta[45], w76), theta[7]), w31), w36)))
+    w107 = lt(w43, w106)
+    w108 = mul(w66, w86)
+    w109 = fmin(fmax(div(sub(z[11], sub(w86, w108)), w108), w43), w23)
+    w110 = mul(w66, w82)
+    w111 = fmin(fmax(div(sub(add(w82, w110), z[11]), w110), w43), w23)
+    w112 = if_else_zero(logic_not(w107), mul(sq(w111), sub(w51, twice(w111))))
+    w113 = mul(w106, sub(w23, add(if_else_zero(w107, mul(sq(w109), sub(w51, twice(w109)))), w112)))
+    w114 = fmin(fmax(add(z[11], mul(theta[8], w113)), w82), w86)
+    w115 = add(w18, if_else_zero(w16, mul(theta[8], z[14])))
+    w116 = add(w31, if_else_zero(w16, mul(theta[8], z[15])))
+    w117 = add(w21, mul(theta[8], w20))
+    w118 = add(w33, mul(theta[8], w32))
+    w119 = add(y[0], w15)
+    w120 = add(y[1], w30)
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w27, w37)),
-        ca.SX(ca.Sparsity.dense(39, 1), ca.vertcat(*v1_21[0:7], w51, w69, w84, w93, w102, w103, w104, w105, w106,
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w28, w39)),
+        ca.SX(ca.Sparsity.dense(39, 1), ca.vertcat(*v1_21[0:7], w55, w75, w92, w103, w114, w115, w116, w117, w118,
             w23, *call215[0][0:22])),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w40)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w107, w108)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w43)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w119, w120)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w12, w13)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w25, w35)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w25, w36)),
     ]
 
 

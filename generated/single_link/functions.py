@@ -201,7 +201,7 @@ def _build_single_link_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
         ca.vertcat(Kl_hat[0]),
     ])]
     w0 = sub(call10[1][0], x[3])
-    w1 = add(add(mul(Dm[0], add(call10[2][0], mul(kv2[0], w0))), mul(Bm[0], x[3])), mul(Km_hat[0], sub(sub(x[2], x[0]), xi[0])))
+    w1 = add(mul(Dm[0], add(call10[2][0], mul(kv2[0], w0))), mul(Bm[0], x[3]))
     w2 = add(w0, mul(kv2[0], sub(call10[0][0], x[2])))
     w3 = sub(dqd[0], x[1])
     w4 = mul(kv1[0], sub(qd[0], x[0]))
@@ -217,9 +217,10 @@ def _build_single_link_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
         ca.vertcat(w5),
     ])]
     w8 = mul(w5, add(add(call43[0][0], mul(Kl_hat[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w5)))
-    w9 = add(add(w1, mul(kd2[0], w2)), div(mul(w2, w8), fmax(sq(w2), div(fabs(w8), ca.SX(math.inf)))))
+    w9 = add(add(w1, mul(Km_hat[0], sub(sub(x[2], x[0]), xi[0]))), mul(kd2[0], w2))
+    w10 = add(w9, div(mul(w2, w8), fmax(sq(w2), div(fabs(w8), ca.SX(math.inf)))))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w9)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w10)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
     ]
@@ -284,13 +285,14 @@ def _build_single_link_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, 
         ca.vertcat(*P_hat[0:3]),
         ca.vertcat(Kl_hat[0]),
     ])]
-    w5 = mul(mul(ca.SX(0.5), Dm[0]), add(add(mul(sign(w4), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
-    w6 = sub(add(add(add(call16[0][0], mul(Dm[0], call21[2][0])), mul(Bm[0], x[3])), mul(kD[0], w4)), w5)
-    w7 = add(sub(call21[1][0], x[3]), mul(kv2[0], sub(call21[0][0], x[2])))
+    w5 = add(add(mul(sign(w4), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])
+    w6 = add(add(add(call16[0][0], mul(Dm[0], call21[2][0])), mul(Bm[0], x[3])), mul(kD[0], w4))
+    w7 = sub(w6, mul(mul(ca.SX(0.5), Dm[0]), w5))
+    w8 = add(sub(call21[1][0], x[3]), mul(kv2[0], sub(call21[0][0], x[2])))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w7)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
     ]
 
 
@@ -333,7 +335,7 @@ def _build_single_link_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K
     w2 = sq(w1)
     w3 = lt(eps[0], w2)
     w4 = mul(Bm[0], x[3])
-    w5 = add(add(mul(Dm[0], add(call10[2][0], mul(kv2[0], w0))), w4), mul(K[0], sub(sub(x[2], x[0]), xi[0])))
+    w5 = add(mul(Dm[0], add(call10[2][0], mul(kv2[0], w0))), w4)
     w6 = sub(dqd[0], x[1])
     w7 = mul(kv1[0], sub(qd[0], x[0]))
     w8 = add(w6, w7)
@@ -349,12 +351,14 @@ def _build_single_link_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K
     ])]
     w11 = mul(w8, add(add(call45[0][0], mul(K[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w8)))
     w12 = logic_not(w3)
-    w13 = div(mul(w1, w11), fmax(add(if_else_zero(w3, w2), if_else_zero(w12, ca.SX(1.0))), div(fabs(w11), ca.SX(math.inf))))
-    w14 = mul(mul(ca.SX(0.5), Dm[0]), add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
-    w15 = if_else_zero(w12, sub(add(add(add(call45[0][0], mul(Dm[0], call10[2][0])), w4), mul(kD[0], w8)), w14))
-    w16 = add(if_else_zero(w3, add(add(w5, mul(kd2[0], w1)), w13)), w15)
+    w13 = fmax(add(if_else_zero(w3, w2), if_else_zero(w12, ca.SX(1.0))), div(fabs(w11), ca.SX(math.inf)))
+    w14 = add(add(w5, mul(K[0], sub(sub(x[2], x[0]), xi[0]))), mul(kd2[0], w1))
+    w15 = add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])
+    w16 = add(add(add(call45[0][0], mul(Dm[0], call10[2][0])), w4), mul(kD[0], w8))
+    w17 = if_else_zero(w12, sub(w16, mul(mul(ca.SX(0.5), Dm[0]), w15)))
+    w18 = add(if_else_zero(w3, add(w14, div(mul(w1, w11), w13))), w17)
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w18)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w1)),
     ]
@@ -380,11 +384,11 @@ def _build_single_link_adaptive_step(fns, y, ref, z, theta):
     w6 = sq(w5)
     w7 = lt(add(if_else_zero(w3, theta[20]), if_else_zero(logic_not(w3), theta[19])), w6)
     w8 = ca.SX(0.0)
-    w9 = if_else_zero(w1, fmin(fmax(div(sub(w6, theta[19]), fmax(sub(theta[20], theta[19]), ca.SX(1e-300))), w8), w2))
+    w9 = fmin(fmax(div(sub(w6, theta[19]), fmax(sub(theta[20], theta[19]), ca.SX(1e-300))), w8), w2)
     w10 = logic_not(w1)
-    w11 = add(w9, if_else_zero(w10, w2))
+    w11 = add(if_else_zero(w1, w9), if_else_zero(w10, w2))
     w12 = mul(theta[1], y[3])
-    w13 = add(add(mul(theta[0], add(call24[2][0], mul(theta[3], w4))), w12), mul(z[5], sub(sub(y[2], y[0]), z[0])))
+    w13 = add(mul(theta[0], add(call24[2][0], mul(theta[3], w4))), w12)
     w14 = sub(ref[1], y[1])
     w15 = mul(theta[2], sub(ref[0], y[0]))
     w16 = add(w14, w15)
@@ -402,53 +406,66 @@ def _build_single_link_adaptive_step(fns, y, ref, z, theta):
     w20 = mul(w16, add(add(call72[0][0], mul(z[4], w19)), mul(theta[4], w16)))
     w21 = logic_not(w7)
     w22 = lt(w8, theta[34])
-    w23 = add(if_else_zero(w22, div(mul(theta[34], theta[0]), theta[21])), if_else_zero(logic_not(w22), ca.SX(math.inf)))
-    w24 = add(add(w13, mul(theta[5], w5)), div(mul(w5, w20), fmax(add(if_else_zero(w7, w6), if_else_zero(w21, w2)), div(fabs(w20), w23))))
-    w25 = if_else_zero(w7, w11)
-    w26 = sub(w2, w25)
-    w27 = ca.SX(0.5)
-    w28 = mul(mul(w27, theta[0]), add(add(mul(sign(w16), sub(theta[15], theta[16])), theta[15]), theta[16]))
-    w29 = sub(add(add(add(call72[0][0], mul(theta[0], call24[2][0])), w12), mul(theta[6], w16)), w28)
-    w30 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w24)), mul(w26, w29))), if_else_zero(w10, add(if_else_zero(w7, w24), if_else_zero(w21, w29))))
-    w31 = fmin(fmax(w30, neg(theta[23])), theta[23])
-    w32 = add(if_else_zero(w1, sub(w0, w25)), if_else_zero(w10, add(if_else_zero(w7, w2), if_else_zero(w21, w0))))
-    w33 = if_else_zero(logic_not(logic_and(lt(w27, theta[25]), lt(ca.SX(1.999), w32))), mul(theta[21], sub(w16, w5)))
-    w34 = add(z[0], w33)
-    w35 = lt(w8, theta[26])
-    w36 = mul(theta[7], call72[1][0])
-    w37 = mul(theta[12], call72[1][0])
-    w38 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w36)), mul(w26, w37))), if_else_zero(w10, add(if_else_zero(w7, w36), if_else_zero(w21, w37))))
-    w39 = add(z[1], mul(theta[21], sub(w38, mul(mul(theta[35], lt(w8, theta[7])), sub(z[1], theta[27])))))
-    w40 = mul(theta[26], theta[30])
-    w41 = logic_not(w35)
-    w42 = add(if_else_zero(w35, fmin(fmax(w39, sub(theta[27], w40)), add(theta[27], w40))), if_else_zero(w41, w39))
-    w43 = mul(theta[8], call72[1][1])
-    w44 = mul(theta[13], call72[1][1])
-    w45 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w43)), mul(w26, w44))), if_else_zero(w10, add(if_else_zero(w7, w43), if_else_zero(w21, w44))))
-    w46 = add(z[2], mul(theta[21], sub(w45, mul(mul(theta[35], lt(w8, theta[8])), sub(z[2], theta[28])))))
-    w47 = mul(theta[26], theta[31])
-    w48 = add(if_else_zero(w35, fmin(fmax(w46, sub(theta[28], w47)), add(theta[28], w47))), if_else_zero(w41, w46))
-    w49 = mul(theta[9], call72[1][2])
-    w50 = mul(theta[14], call72[1][2])
-    w51 = add(if_else_zero(w1, add(if_else_zero(w7, mul(w11, w49)), mul(w26, w50))), if_else_zero(w10, add(if_else_zero(w7, w49), if_else_zero(w21, w50))))
-    w52 = add(z[3], mul(theta[21], sub(w51, mul(mul(theta[35], lt(w8, theta[9])), sub(z[3], theta[29])))))
-    w53 = mul(theta[26], theta[32])
-    w54 = add(if_else_zero(w35, fmin(fmax(w52, sub(theta[29], w53)), add(theta[29], w53))), if_else_zero(w41, w52))
-    w55 = mul(theta[10], mul(w19, w16))
-    w56 = sub(add(if_else_zero(w1, if_else_zero(w7, mul(w11, w55))), if_else_zero(w10, if_else_zero(w7, w55))), mul(mul(theta[35], lt(w8, theta[10])), sub(z[4], theta[33])))
-    w57 = add(z[4], mul(theta[21], w56))
-    w58 = add(w2, theta[26])
-    w59 = add(if_else_zero(w35, fmax(theta[22], div(theta[33], w58))), if_else_zero(w41, theta[22]))
-    w60 = mul(theta[33], w58)
-    w61 = add(if_else_zero(w35, fmin(fmax(w57, w59), w60)), if_else_zero(w41, fmax(w57, theta[22])))
-    w62 = mul(theta[11], mul(w19, w5))
-    w63 = add(if_else_zero(w1, if_else_zero(w7, neg(mul(w11, w62)))), if_else_zero(w10, if_else_zero(w7, neg(w62))))
-    w64 = add(z[5], mul(theta[21], sub(w63, mul(mul(theta[35], lt(w8, theta[11])), sub(z[5], theta[33])))))
-    w65 = add(if_else_zero(w35, fmin(fmax(w64, w59), w60)), if_else_zero(w41, fmax(w64, theta[22])))
+    w23 = if_else_zero(w22, div(mul(theta[34], theta[0]), theta[21]))
+    w24 = div(fabs(w20), add(w23, if_else_zero(logic_not(w22), ca.SX(math.inf))))
+    w25 = div(mul(w5, w20), fmax(add(if_else_zero(w7, w6), if_else_zero(w21, w2)), w24))
+    w26 = add(add(add(w13, mul(z[5], sub(sub(y[2], y[0]), z[0]))), mul(theta[5], w5)), w25)
+    w27 = if_else_zero(w7, w11)
+    w28 = sub(w2, w27)
+    w29 = ca.SX(0.5)
+    w30 = add(add(mul(sign(w16), sub(theta[15], theta[16])), theta[15]), theta[16])
+    w31 = add(add(add(call72[0][0], mul(theta[0], call24[2][0])), w12), mul(theta[6], w16))
+    w32 = sub(w31, mul(mul(w29, theta[0]), w30))
+    w33 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w26)), mul(w28, w32)))
+    w34 = add(w33, if_else_zero(w10, add(if_else_zero(w7, w26), if_else_zero(w21, w32))))
+    w35 = fmin(fmax(w34, neg(theta[23])), theta[23])
+    w36 = if_else_zero(w10, add(if_else_zero(w7, w2), if_else_zero(w21, w0)))
+    w37 = add(if_else_zero(w1, sub(w0, w27)), w36)
+    w38 = logic_not(logic_and(lt(w29, theta[25]), lt(ca.SX(1.999), w37)))
+    w39 = add(z[0], if_else_zero(w38, mul(theta[21], sub(w16, w5))))
+    w40 = lt(w8, theta[26])
+    w41 = mul(theta[7], call72[1][0])
+    w42 = mul(theta[12], call72[1][0])
+    w43 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w41)), mul(w28, w42)))
+    w44 = add(w43, if_else_zero(w10, add(if_else_zero(w7, w41), if_else_zero(w21, w42))))
+    w45 = add(z[1], mul(theta[21], sub(w44, mul(mul(theta[35], lt(w8, theta[7])), sub(z[1], theta[27])))))
+    w46 = mul(theta[26], theta[30])
+    w47 = logic_not(w40)
+    w48 = if_else_zero(w40, fmin(fmax(w45, sub(theta[27], w46)), add(theta[27], w46)))
+    w49 = add(w48, if_else_zero(w47, w45))
+    w50 = mul(theta[8], call72[1][1])
+    w51 = mul(theta[13], call72[1][1])
+    w52 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w50)), mul(w28, w51)))
+    w53 = add(w52, if_else_zero(w10, add(if_else_zero(w7, w50), if_else_zero(w21, w51))))
+    w54 = add(z[2], mul(theta[21], sub(w53, mul(mul(theta[35], lt(w8, theta[8])), sub(z[2], theta[28])))))
+    w55 = mul(theta[26], theta[31])
+    w56 = if_else_zero(w40, fmin(fmax(w54, sub(theta[28], w55)), add(theta[28], w55)))
+    w57 = add(w56, if_else_zero(w47, w54))
+    w58 = mul(theta[9], call72[1][2])
+    w59 = mul(theta[14], call72[1][2])
+    w60 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w58)), mul(w28, w59)))
+    w61 = add(w60, if_else_zero(w10, add(if_else_zero(w7, w58), if_else_zero(w21, w59))))
+    w62 = add(z[3], mul(theta[21], sub(w61, mul(mul(theta[35], lt(w8, theta[9])), sub(z[3], theta[29])))))
+    w63 = mul(theta[26], theta[32])
+    w64 = if_else_zero(w40, fmin(fmax(w62, sub(theta[29], w63)), add(theta[29], w63)))
+    w65 = add(w64, if_else_zero(w47, w62))
+    w66 = mul(theta[10], mul(w19, w16))
+    w67 = add(if_else_zero(w1, if_else_zero(w7, mul(w11, w66))), if_else_zero(w10, if_else_zero(w7, w66)))
+    w68 = mul(theta[21], sub(w67, mul(mul(theta[35], lt(w8, theta[10])), sub(z[4], theta[33]))))
+    w69 = add(z[4], w68)
+    w70 = add(w2, theta[26])
+    w71 = add(if_else_zero(w40, fmax(theta[22], div(theta[33], w70))), if_else_zero(w47, theta[22]))
+    w72 = mul(theta[33], w70)
+    w73 = add(if_else_zero(w40, fmin(fmax(w69, w71), w72)), if_else_zero(w47, fmax(w69, theta[22])))
+    w74 = mul(theta[11], mul(w19, w5))
+    w75 = if_else_zero(w1, if_else_zero(w7, neg(mul(w11, w74))))
+    w76 = mul(mul(theta[35], lt(w8, theta[11])), sub(z[5], theta[33]))
+    w77 = add(z[5], mul(theta[21], sub(add(w75, if_else_zero(w10, if_else_zero(w7, neg(w74)))), w76)))
+    w78 = add(if_else_zero(w40, fmin(fmax(w77, w71), w72)), if_else_zero(w47, fmax(w77, theta[22])))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w31)),
-        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w34, w42, w48, w54, w61, w65, w32)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w32)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w35)),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w39, w49, w57, w65, w73, w78, w37)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w37)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call24[0][0])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
@@ -471,7 +488,7 @@ def _build_single_link_known_step(fns, y, ref, z, theta):
     w2 = sq(w1)
     w3 = lt(theta[19], w2)
     w4 = mul(theta[1], y[3])
-    w5 = add(add(mul(theta[0], add(call10[2][0], mul(theta[3], w0))), w4), mul(z[4], sub(sub(y[2], y[0]), z[0])))
+    w5 = add(mul(theta[0], add(call10[2][0], mul(theta[3], w0))), w4)
     w6 = sub(ref[1], y[1])
     w7 = mul(theta[2], sub(ref[0], y[0]))
     w8 = add(w6, w7)
@@ -489,19 +506,22 @@ def _build_single_link_known_step(fns, y, ref, z, theta):
     w12 = logic_not(w3)
     w13 = ca.SX(1.0)
     w14 = lt(ca.SX(0.0), theta[34])
-    w15 = add(if_else_zero(w14, div(mul(theta[34], theta[0]), theta[21])), if_else_zero(logic_not(w14), ca.SX(math.inf)))
-    w16 = add(add(w5, mul(theta[5], w1)), div(mul(w1, w11), fmax(add(if_else_zero(w3, w2), if_else_zero(w12, w13)), div(fabs(w11), w15))))
-    w17 = ca.SX(0.5)
-    w18 = mul(mul(w17, theta[0]), add(add(mul(sign(w8), sub(theta[15], theta[16])), theta[15]), theta[16]))
-    w19 = if_else_zero(w12, sub(add(add(add(call45[0][0], mul(theta[0], call10[2][0])), w4), mul(theta[6], w8)), w18))
-    w20 = fmin(fmax(add(if_else_zero(w3, w16), w19), neg(theta[23])), theta[23])
-    w21 = add(if_else_zero(w3, w13), if_else_zero(w12, ca.SX(2.0)))
-    w22 = if_else_zero(logic_not(logic_and(lt(w17, theta[25]), lt(ca.SX(1.999), w21))), mul(theta[21], sub(w8, w1)))
-    w23 = add(z[0], w22)
+    w15 = if_else_zero(w14, div(mul(theta[34], theta[0]), theta[21]))
+    w16 = div(fabs(w11), add(w15, if_else_zero(logic_not(w14), ca.SX(math.inf))))
+    w17 = div(mul(w1, w11), fmax(add(if_else_zero(w3, w2), if_else_zero(w12, w13)), w16))
+    w18 = add(add(add(w5, mul(z[4], sub(sub(y[2], y[0]), z[0]))), mul(theta[5], w1)), w17)
+    w19 = ca.SX(0.5)
+    w20 = add(add(mul(sign(w8), sub(theta[15], theta[16])), theta[15]), theta[16])
+    w21 = add(add(add(call45[0][0], mul(theta[0], call10[2][0])), w4), mul(theta[6], w8))
+    w22 = add(if_else_zero(w3, w18), if_else_zero(w12, sub(w21, mul(mul(w19, theta[0]), w20))))
+    w23 = fmin(fmax(w22, neg(theta[23])), theta[23])
+    w24 = add(if_else_zero(w3, w13), if_else_zero(w12, ca.SX(2.0)))
+    w25 = logic_not(logic_and(lt(w19, theta[25]), lt(ca.SX(1.999), w24)))
+    w26 = add(z[0], if_else_zero(w25, mul(theta[21], sub(w8, w1))))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w20)),
-        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w23, *z[1:6], w21)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w21)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w23)),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w26, *z[1:6], w24)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w24)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call10[0][0])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w1)),
@@ -517,18 +537,19 @@ def _build_single_link_pd_gravity_step(fns, y, ref, z, theta):
     w0 = add(ref[0], div(call4[0][0], z[4]))
     w1 = sub(w0, y[2])
     w2 = sub(ref[1], y[3])
-    w3 = fmin(fmax(add(add(call4[0][0], mul(theta[17], w1)), mul(theta[18], w2)), neg(theta[23])), theta[23])
-    w4 = add(sub(ref[1], y[1]), mul(theta[2], sub(ref[0], y[0])))
-    w5 = add(w2, mul(theta[3], w1))
-    w6 = add(z[0], mul(theta[21], sub(w4, w5)))
-    w7 = ca.SX(0.0)
+    w3 = fmax(add(add(call4[0][0], mul(theta[17], w1)), mul(theta[18], w2)), neg(theta[23]))
+    w4 = fmin(w3, theta[23])
+    w5 = add(sub(ref[1], y[1]), mul(theta[2], sub(ref[0], y[0])))
+    w6 = add(w2, mul(theta[3], w1))
+    w7 = add(z[0], mul(theta[21], sub(w5, w6)))
+    w8 = ca.SX(0.0)
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w3)),
-        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w6, *z[1:6], w7)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w7)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w7, *z[1:6], w8)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
     ]
 
 
@@ -612,13 +633,14 @@ def _build_single_link_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, 
     w6 = sub(v1_0[1], filters[1])
     w7 = sub(v1_0[2], filters[2])
     w8 = sub(w5, add(add(mul(w4, P_hat[0]), mul(w6, P_hat[1])), mul(w7, P_hat[2])))
-    w9 = add(mul(ca.SX(0.01), sq(tau_ref[0])), add(add(sq(mul(w4, P_scale[0])), sq(mul(w6, P_scale[1]))), sq(mul(w7, P_scale[2]))))
-    w10 = div(mul(sq(P_scale[0]), mul(w4, w8)), w9)
-    w11 = div(mul(sq(P_scale[1]), mul(w6, w8)), w9)
-    w12 = div(mul(sq(P_scale[2]), mul(w7, w8)), w9)
+    w9 = add(add(sq(mul(w4, P_scale[0])), sq(mul(w6, P_scale[1]))), sq(mul(w7, P_scale[2])))
+    w10 = add(mul(ca.SX(0.01), sq(tau_ref[0])), w9)
+    w11 = div(mul(sq(P_scale[0]), mul(w4, w8)), w10)
+    w12 = div(mul(sq(P_scale[1]), mul(w6, w8)), w10)
+    w13 = div(mul(sq(P_scale[2]), mul(w7, w8)), w10)
     return [
         ca.SX(ca.Sparsity.dense(6, 1), ca.vertcat(*v1_5[0:3], w1, w2, w3)),
-        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w10, w11, w12)),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w11, w12, w13)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(filters[5])),
     ]
@@ -651,15 +673,16 @@ def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
         ca.vertcat(z[3]),
     ])]
     w7 = sub(call34[1][0], ref[1])
-    w8 = add(add(call31[0][0], mul(theta[0], add(w5, sub(call34[2][0], ref[2])))), mul(theta[1], add(w3, w7)))
+    w8 = add(call31[0][0], mul(theta[0], add(w5, sub(call34[2][0], ref[2]))))
     w9 = ca.SX(1.0)
-    w10 = div(fmin(mul(mul(twice(theta[20]), theta[0]), w0), div(mul(theta[21], theta[0]), theta[4])), add(w9, sq(sq(div(mul(w0, theta[4]), theta[22])))))
-    w11 = fmax(add(add(w8, mul(mul(add(theta[2], theta[0]), w1), w6)), mul(w10, sub(w7, sub(y[3], y[1])))), neg(theta[5]))
-    w12 = fmin(w11, theta[5])
+    w10 = fmin(mul(mul(twice(theta[20]), theta[0]), w0), div(mul(theta[21], theta[0]), theta[4]))
+    w11 = mul(div(w10, add(w9, sq(sq(div(mul(w0, theta[4]), theta[22]))))), sub(w7, sub(y[3], y[1])))
+    w12 = add(add(add(w8, mul(theta[1], add(w3, w7))), mul(mul(add(theta[2], theta[0]), w1), w6)), w11)
+    w13 = fmin(fmax(w12, neg(theta[5])), theta[5])
     call93 = [y.nonzeros() for y in fns["single_link_identification"].call([
         ca.vertcat(*y[0:4]),
         ca.vertcat(*z[4:10]),
-        ca.vertcat(w12),
+        ca.vertcat(w13),
         ca.vertcat(*z[0:3]),
         ca.vertcat(theta[0]),
         ca.vertcat(theta[1]),
@@ -668,63 +691,68 @@ def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
         ca.vertcat(*theta[9:12]),
         ca.vertcat(theta[3]),
     ])]
-    w13 = add(mul(div(mul(theta[23], sq(theta[9])), theta[3]), call31[1][0]), mul(theta[24], call93[1][0]))
-    w14 = mul(theta[13], w13)
-    w15 = ca.SX(0.0)
-    w16 = lt(w15, w14)
-    w17 = mul(theta[27], theta[9])
-    w18 = add(theta[6], w17)
-    w19 = ca.SX(0.02)
-    w20 = sub(theta[6], w17)
-    w21 = mul(w19, sub(w18, w20))
-    w22 = fmin(fmax(div(sub(z[0], sub(w18, w21)), w21), w15), w9)
-    w23 = ca.SX(3.0)
-    w24 = fmin(fmax(div(sub(add(w20, w21), z[0]), w21), w15), w9)
-    w25 = add(if_else_zero(w16, mul(sq(w22), sub(w23, twice(w22)))), if_else_zero(logic_not(w16), mul(sq(w24), sub(w23, twice(w24)))))
-    w26 = fmin(fmax(add(z[0], mul(theta[4], mul(w14, sub(w9, w25)))), w20), w18)
-    w27 = add(mul(div(mul(theta[23], sq(theta[10])), theta[3]), call31[1][1]), mul(theta[24], call93[1][1]))
-    w28 = mul(theta[14], w27)
-    w29 = lt(w15, w28)
-    w30 = mul(theta[27], theta[10])
-    w31 = add(theta[7], w30)
-    w32 = sub(theta[7], w30)
-    w33 = mul(w19, sub(w31, w32))
-    w34 = fmin(fmax(div(sub(z[1], sub(w31, w33)), w33), w15), w9)
-    w35 = fmin(fmax(div(sub(add(w32, w33), z[1]), w33), w15), w9)
-    w36 = add(if_else_zero(w29, mul(sq(w34), sub(w23, twice(w34)))), if_else_zero(logic_not(w29), mul(sq(w35), sub(w23, twice(w35)))))
-    w37 = fmin(fmax(add(z[1], mul(theta[4], mul(w28, sub(w9, w36)))), w32), w31)
-    w38 = add(mul(div(mul(theta[23], sq(theta[11])), theta[3]), call31[1][2]), mul(theta[24], call93[1][2]))
-    w39 = mul(theta[15], w38)
-    w40 = lt(w15, w39)
-    w41 = mul(theta[27], theta[11])
-    w42 = add(theta[8], w41)
-    w43 = sub(theta[8], w41)
-    w44 = mul(w19, sub(w42, w43))
-    w45 = fmin(fmax(div(sub(z[2], sub(w42, w44)), w44), w15), w9)
-    w46 = fmin(fmax(div(sub(add(w43, w44), z[2]), w44), w15), w9)
-    w47 = add(if_else_zero(w40, mul(sq(w45), sub(w23, twice(w45)))), if_else_zero(logic_not(w40), mul(sq(w46), sub(w23, twice(w46)))))
-    w48 = fmin(fmax(add(z[2], mul(theta[4], mul(w39, sub(w9, w47)))), w43), w42)
-    w49 = div(mul(call93[3][0], sub(call93[2][0], mul(z[3], call93[3][0]))), add(sq(call93[3][0]), sq(div(mul(ca.SX(0.01), theta[3]), z[3]))))
-    w50 = mul(mul(theta[16], theta[25]), w49)
-    w51 = lt(w15, w50)
-    w52 = add(w9, theta[27])
-    w53 = mul(theta[12], w52)
-    w54 = ca.SX(0.05)
-    w55 = mul(w54, w53)
-    w56 = fmin(fmax(div(sub(z[3], sub(w53, w55)), w55), w15), w9)
-    w57 = div(theta[12], w52)
-    w58 = mul(w54, w57)
-    w59 = fmin(fmax(div(sub(add(w57, w58), z[3]), w58), w15), w9)
-    w60 = add(if_else_zero(w51, mul(sq(w56), sub(w23, twice(w56)))), if_else_zero(logic_not(w51), mul(sq(w59), sub(w23, twice(w59)))))
-    w61 = fmin(fmax(add(z[3], mul(theta[4], mul(w50, sub(w9, w60)))), w57), w53)
-    w62 = add(sub(call34[1][0], y[3]), mul(w1, sub(call34[0][0], y[2])))
+    w14 = mul(div(mul(theta[23], sq(theta[9])), theta[3]), call31[1][0])
+    w15 = mul(theta[13], add(w14, mul(theta[24], call93[1][0])))
+    w16 = ca.SX(0.0)
+    w17 = lt(w16, w15)
+    w18 = mul(theta[27], theta[9])
+    w19 = add(theta[6], w18)
+    w20 = ca.SX(0.02)
+    w21 = sub(theta[6], w18)
+    w22 = mul(w20, sub(w19, w21))
+    w23 = fmin(fmax(div(sub(z[0], sub(w19, w22)), w22), w16), w9)
+    w24 = ca.SX(3.0)
+    w25 = fmin(fmax(div(sub(add(w21, w22), z[0]), w22), w16), w9)
+    w26 = if_else_zero(logic_not(w17), mul(sq(w25), sub(w24, twice(w25))))
+    w27 = mul(w15, sub(w9, add(if_else_zero(w17, mul(sq(w23), sub(w24, twice(w23)))), w26)))
+    w28 = fmin(fmax(add(z[0], mul(theta[4], w27)), w21), w19)
+    w29 = mul(div(mul(theta[23], sq(theta[10])), theta[3]), call31[1][1])
+    w30 = mul(theta[14], add(w29, mul(theta[24], call93[1][1])))
+    w31 = lt(w16, w30)
+    w32 = mul(theta[27], theta[10])
+    w33 = add(theta[7], w32)
+    w34 = sub(theta[7], w32)
+    w35 = mul(w20, sub(w33, w34))
+    w36 = fmin(fmax(div(sub(z[1], sub(w33, w35)), w35), w16), w9)
+    w37 = fmin(fmax(div(sub(add(w34, w35), z[1]), w35), w16), w9)
+    w38 = if_else_zero(logic_not(w31), mul(sq(w37), sub(w24, twice(w37))))
+    w39 = mul(w30, sub(w9, add(if_else_zero(w31, mul(sq(w36), sub(w24, twice(w36)))), w38)))
+    w40 = fmin(fmax(add(z[1], mul(theta[4], w39)), w34), w33)
+    w41 = mul(div(mul(theta[23], sq(theta[11])), theta[3]), call31[1][2])
+    w42 = mul(theta[15], add(w41, mul(theta[24], call93[1][2])))
+    w43 = lt(w16, w42)
+    w44 = mul(theta[27], theta[11])
+    w45 = add(theta[8], w44)
+    w46 = sub(theta[8], w44)
+    w47 = mul(w20, sub(w45, w46))
+    w48 = fmin(fmax(div(sub(z[2], sub(w45, w47)), w47), w16), w9)
+    w49 = fmin(fmax(div(sub(add(w46, w47), z[2]), w47), w16), w9)
+    w50 = if_else_zero(logic_not(w43), mul(sq(w49), sub(w24, twice(w49))))
+    w51 = mul(w42, sub(w9, add(if_else_zero(w43, mul(sq(w48), sub(w24, twice(w48)))), w50)))
+    w52 = fmin(fmax(add(z[2], mul(theta[4], w51)), w46), w45)
+    w53 = add(sq(call93[3][0]), sq(div(mul(ca.SX(0.01), theta[3]), z[3])))
+    w54 = div(mul(call93[3][0], sub(call93[2][0], mul(z[3], call93[3][0]))), w53)
+    w55 = mul(mul(theta[16], theta[25]), w54)
+    w56 = lt(w16, w55)
+    w57 = add(w9, theta[27])
+    w58 = mul(theta[12], w57)
+    w59 = ca.SX(0.05)
+    w60 = mul(w59, w58)
+    w61 = fmin(fmax(div(sub(z[3], sub(w58, w60)), w60), w16), w9)
+    w62 = div(theta[12], w57)
+    w63 = mul(w59, w62)
+    w64 = fmin(fmax(div(sub(add(w62, w63), z[3]), w63), w16), w9)
+    w65 = if_else_zero(logic_not(w56), mul(sq(w64), sub(w24, twice(w64))))
+    w66 = mul(w55, sub(w9, add(if_else_zero(w56, mul(sq(w61), sub(w24, twice(w61)))), w65)))
+    w67 = fmin(fmax(add(z[3], mul(theta[4], w66)), w62), w58)
+    w68 = add(sub(call34[1][0], y[3]), mul(w1, sub(call34[0][0], y[2])))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w12)),
-        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(w26, w37, w48, w61, *call93[0][0:6])),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w15)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w13)),
+        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(w28, w40, w52, w67, *call93[0][0:6])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call34[0][0])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w62)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w68)),
     ]
 
 
@@ -751,16 +779,17 @@ def _build_single_link_backstepping_step(fns, y, ref, z, theta):
     w10 = add(if_else_zero(w9, z[5]), if_else_zero(logic_not(w9), w8))
     w11 = sub(mul(sq(w3), sub(w8, w10)), if_else_zero(w9, mul(twice(w3), z[6])))
     w12 = if_else_zero(w9, z[6])
-    w13 = add(mul(theta[1], y[3]), mul(theta[0], sub(add(w2, w11), mul(theta[19], sub(sub(y[3], y[1]), w12)))))
+    w13 = mul(theta[0], sub(add(w2, w11), mul(theta[19], sub(sub(y[3], y[1]), w12))))
     w14 = ca.SX(1.0)
-    w15 = add(w14, sq(sq(div(mul(sqrt(mul(theta[12], add(inv(theta[2]), inv(theta[0])))), theta[4]), theta[21]))))
+    w15 = sq(sq(div(mul(sqrt(mul(theta[12], add(inv(theta[2]), inv(theta[0])))), theta[4]), theta[21])))
     w16 = sub(y[3], sub(add(w5, w12), mul(theta[19], sub(sub(y[2], y[0]), w10))))
-    w17 = fmax(sub(add(w13, mul(z[4], w10)), mul(div(div(mul(theta[20], theta[0]), theta[4]), w15), w16)), neg(theta[5]))
-    w18 = fmin(w17, theta[5])
+    w17 = mul(div(div(mul(theta[20], theta[0]), theta[4]), add(w14, w15)), w16)
+    w18 = fmax(sub(add(add(mul(theta[1], y[3]), w13), mul(z[4], w10)), w17), neg(theta[5]))
+    w19 = fmin(w18, theta[5])
     call112 = [y.nonzeros() for y in fns["single_link_identification"].call([
         ca.vertcat(*y[0:4]),
         ca.vertcat(*z[8:14]),
-        ca.vertcat(w18),
+        ca.vertcat(w19),
         ca.vertcat(*z[0:3]),
         ca.vertcat(theta[0]),
         ca.vertcat(theta[1]),
@@ -769,76 +798,83 @@ def _build_single_link_backstepping_step(fns, y, ref, z, theta):
         ca.vertcat(*theta[9:12]),
         ca.vertcat(theta[3]),
     ])]
-    w19 = add(mul(div(mul(theta[23], sq(theta[9])), theta[3]), call32[1][0]), mul(theta[24], call112[1][0]))
-    w20 = mul(theta[13], w19)
-    w21 = ca.SX(0.0)
-    w22 = lt(w21, w20)
-    w23 = mul(theta[26], theta[9])
-    w24 = add(theta[6], w23)
-    w25 = ca.SX(0.02)
-    w26 = sub(theta[6], w23)
-    w27 = mul(w25, sub(w24, w26))
-    w28 = fmin(fmax(div(sub(z[0], sub(w24, w27)), w27), w21), w14)
-    w29 = ca.SX(3.0)
-    w30 = fmin(fmax(div(sub(add(w26, w27), z[0]), w27), w21), w14)
-    w31 = add(if_else_zero(w22, mul(sq(w28), sub(w29, twice(w28)))), if_else_zero(logic_not(w22), mul(sq(w30), sub(w29, twice(w30)))))
-    w32 = fmin(fmax(add(z[0], mul(theta[4], mul(w20, sub(w14, w31)))), w26), w24)
-    w33 = add(mul(div(mul(theta[23], sq(theta[10])), theta[3]), call32[1][1]), mul(theta[24], call112[1][1]))
-    w34 = mul(theta[14], w33)
-    w35 = lt(w21, w34)
-    w36 = mul(theta[26], theta[10])
-    w37 = add(theta[7], w36)
-    w38 = sub(theta[7], w36)
-    w39 = mul(w25, sub(w37, w38))
-    w40 = fmin(fmax(div(sub(z[1], sub(w37, w39)), w39), w21), w14)
-    w41 = fmin(fmax(div(sub(add(w38, w39), z[1]), w39), w21), w14)
-    w42 = add(if_else_zero(w35, mul(sq(w40), sub(w29, twice(w40)))), if_else_zero(logic_not(w35), mul(sq(w41), sub(w29, twice(w41)))))
-    w43 = fmin(fmax(add(z[1], mul(theta[4], mul(w34, sub(w14, w42)))), w38), w37)
-    w44 = add(mul(div(mul(theta[23], sq(theta[11])), theta[3]), call32[1][2]), mul(theta[24], call112[1][2]))
-    w45 = mul(theta[15], w44)
-    w46 = lt(w21, w45)
-    w47 = mul(theta[26], theta[11])
-    w48 = add(theta[8], w47)
-    w49 = sub(theta[8], w47)
-    w50 = mul(w25, sub(w48, w49))
-    w51 = fmin(fmax(div(sub(z[2], sub(w48, w50)), w50), w21), w14)
-    w52 = fmin(fmax(div(sub(add(w49, w50), z[2]), w50), w21), w14)
-    w53 = add(if_else_zero(w46, mul(sq(w51), sub(w29, twice(w51)))), if_else_zero(logic_not(w46), mul(sq(w52), sub(w29, twice(w52)))))
-    w54 = fmin(fmax(add(z[2], mul(theta[4], mul(w45, sub(w14, w53)))), w49), w48)
-    w55 = sq(theta[12])
-    w56 = mul(ca.SX(0.01), theta[3])
-    w57 = div(mul(mul(theta[24], call112[2][0]), sub(call112[3][0], mul(z[3], call112[2][0]))), add(sq(call112[2][0]), sq(w56)))
-    w58 = mul(theta[16], add(mul(mul(div(theta[23], mul(w55, theta[3])), w7), w6), w57))
-    w59 = lt(w21, w58)
-    w60 = add(w14, theta[26])
-    w61 = div(theta[12], w60)
-    w62 = inv(w61)
-    w63 = ca.SX(0.05)
-    w64 = div(w63, w61)
-    w65 = fmin(fmax(div(sub(z[3], sub(w62, w64)), w64), w21), w14)
-    w66 = mul(theta[12], w60)
+    w20 = mul(div(mul(theta[23], sq(theta[9])), theta[3]), call32[1][0])
+    w21 = mul(theta[13], add(w20, mul(theta[24], call112[1][0])))
+    w22 = ca.SX(0.0)
+    w23 = lt(w22, w21)
+    w24 = mul(theta[26], theta[9])
+    w25 = add(theta[6], w24)
+    w26 = ca.SX(0.02)
+    w27 = sub(theta[6], w24)
+    w28 = mul(w26, sub(w25, w27))
+    w29 = fmin(fmax(div(sub(z[0], sub(w25, w28)), w28), w22), w14)
+    w30 = ca.SX(3.0)
+    w31 = fmin(fmax(div(sub(add(w27, w28), z[0]), w28), w22), w14)
+    w32 = if_else_zero(logic_not(w23), mul(sq(w31), sub(w30, twice(w31))))
+    w33 = mul(w21, sub(w14, add(if_else_zero(w23, mul(sq(w29), sub(w30, twice(w29)))), w32)))
+    w34 = fmin(fmax(add(z[0], mul(theta[4], w33)), w27), w25)
+    w35 = mul(div(mul(theta[23], sq(theta[10])), theta[3]), call32[1][1])
+    w36 = mul(theta[14], add(w35, mul(theta[24], call112[1][1])))
+    w37 = lt(w22, w36)
+    w38 = mul(theta[26], theta[10])
+    w39 = add(theta[7], w38)
+    w40 = sub(theta[7], w38)
+    w41 = mul(w26, sub(w39, w40))
+    w42 = fmin(fmax(div(sub(z[1], sub(w39, w41)), w41), w22), w14)
+    w43 = fmin(fmax(div(sub(add(w40, w41), z[1]), w41), w22), w14)
+    w44 = if_else_zero(logic_not(w37), mul(sq(w43), sub(w30, twice(w43))))
+    w45 = mul(w36, sub(w14, add(if_else_zero(w37, mul(sq(w42), sub(w30, twice(w42)))), w44)))
+    w46 = fmin(fmax(add(z[1], mul(theta[4], w45)), w40), w39)
+    w47 = mul(div(mul(theta[23], sq(theta[11])), theta[3]), call32[1][2])
+    w48 = mul(theta[15], add(w47, mul(theta[24], call112[1][2])))
+    w49 = lt(w22, w48)
+    w50 = mul(theta[26], theta[11])
+    w51 = add(theta[8], w50)
+    w52 = sub(theta[8], w50)
+    w53 = mul(w26, sub(w51, w52))
+    w54 = fmin(fmax(div(sub(z[2], sub(w51, w53)), w53), w22), w14)
+    w55 = fmin(fmax(div(sub(add(w52, w53), z[2]), w53), w22), w14)
+    w56 = if_else_zero(logic_not(w49), mul(sq(w55), sub(w30, twice(w55))))
+    w57 = mul(w48, sub(w14, add(if_else_zero(w49, mul(sq(w54), sub(w30, twice(w54)))), w56)))
+    w58 = fmin(fmax(add(z[2], mul(theta[4], w57)), w52), w51)
+    w59 = sq(theta[12])
+    w60 = mul(ca.SX(0.01), theta[3])
+    w61 = mul(mul(theta[24], call112[2][0]), sub(call112[3][0], mul(z[3], call112[2][0])))
+    w62 = mul(mul(div(theta[23], mul(w59, theta[3])), w7), w6)
+    w63 = mul(theta[16], add(w62, div(w61, add(sq(call112[2][0]), sq(w60)))))
+    w64 = lt(w22, w63)
+    w65 = add(w14, theta[26])
+    w66 = div(theta[12], w65)
     w67 = inv(w66)
-    w68 = div(w63, w66)
-    w69 = fmin(fmax(div(sub(add(w67, w68), z[3]), w68), w21), w14)
-    w70 = add(if_else_zero(w59, mul(sq(w65), sub(w29, twice(w65)))), if_else_zero(logic_not(w59), mul(sq(w69), sub(w29, twice(w69)))))
-    w71 = fmin(fmax(add(z[3], mul(theta[4], mul(w58, sub(w14, w70)))), w67), w62)
-    w72 = div(mul(call112[3][0], sub(call112[2][0], mul(z[4], call112[3][0]))), add(sq(call112[3][0]), sq(div(w56, z[4]))))
-    w73 = mul(theta[16], sub(mul(theta[24], w72), mul(mul(div(mul(theta[23], w55), theta[3]), w10), w16)))
-    w74 = lt(w21, w73)
-    w75 = mul(w63, w66)
-    w76 = fmin(fmax(div(sub(z[4], sub(w66, w75)), w75), w21), w14)
-    w77 = mul(w63, w61)
-    w78 = fmin(fmax(div(sub(add(w61, w77), z[4]), w77), w21), w14)
-    w79 = add(if_else_zero(w74, mul(sq(w76), sub(w29, twice(w76)))), if_else_zero(logic_not(w74), mul(sq(w78), sub(w29, twice(w78)))))
-    w80 = fmin(fmax(add(z[4], mul(theta[4], mul(w73, sub(w14, w79)))), w61), w66)
-    w81 = add(w10, if_else_zero(w9, mul(theta[4], z[6])))
-    w82 = add(w12, mul(theta[4], w11))
-    w83 = add(y[0], w8)
+    w68 = ca.SX(0.05)
+    w69 = div(w68, w66)
+    w70 = fmin(fmax(div(sub(z[3], sub(w67, w69)), w69), w22), w14)
+    w71 = mul(theta[12], w65)
+    w72 = inv(w71)
+    w73 = div(w68, w71)
+    w74 = fmin(fmax(div(sub(add(w72, w73), z[3]), w73), w22), w14)
+    w75 = if_else_zero(logic_not(w64), mul(sq(w74), sub(w30, twice(w74))))
+    w76 = mul(w63, sub(w14, add(if_else_zero(w64, mul(sq(w70), sub(w30, twice(w70)))), w75)))
+    w77 = fmin(fmax(add(z[3], mul(theta[4], w76)), w72), w67)
+    w78 = mul(call112[3][0], sub(call112[2][0], mul(z[4], call112[3][0])))
+    w79 = mul(theta[24], div(w78, add(sq(call112[3][0]), sq(div(w60, z[4])))))
+    w80 = mul(theta[16], sub(w79, mul(mul(div(mul(theta[23], w59), theta[3]), w10), w16)))
+    w81 = lt(w22, w80)
+    w82 = mul(w68, w71)
+    w83 = fmin(fmax(div(sub(z[4], sub(w71, w82)), w82), w22), w14)
+    w84 = mul(w68, w66)
+    w85 = fmin(fmax(div(sub(add(w66, w84), z[4]), w84), w22), w14)
+    w86 = if_else_zero(logic_not(w81), mul(sq(w85), sub(w30, twice(w85))))
+    w87 = mul(w80, sub(w14, add(if_else_zero(w81, mul(sq(w83), sub(w30, twice(w83)))), w86)))
+    w88 = fmin(fmax(add(z[4], mul(theta[4], w87)), w66), w71)
+    w89 = add(w10, if_else_zero(w9, mul(theta[4], z[6])))
+    w90 = add(w12, mul(theta[4], w11))
+    w91 = add(y[0], w8)
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w18)),
-        ca.SX(ca.Sparsity.dense(14, 1), ca.vertcat(w32, w43, w54, w71, w80, w81, w82, w14, *call112[0][0:6])),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w21)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w83)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w19)),
+        ca.SX(ca.Sparsity.dense(14, 1), ca.vertcat(w34, w46, w58, w77, w88, w89, w90, w14, *call112[0][0:6])),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w22)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w91)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
     ]
