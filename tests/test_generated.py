@@ -173,7 +173,7 @@ def test_panda_package_is_light():
     Issue 21: inputs and call outputs used in place, Y P and Y^T s one shared sub-Function, the blocks
     repeated entry by entry (the identification filters' n r entries, the estimates' projections) printed
     as loops and eq 34 from the inverse dynamics (1,100 lines of Newton-Euler): 11,435 lines (was 42,362);
-    a value used once nested in its user: 4,388 lines.
+    a value used once nested in its user: 4,274 lines.
     """
     source = (GENERATED / "panda" / "functions.py").read_text(encoding="utf-8")
     assert source.count("\n") < 5_000

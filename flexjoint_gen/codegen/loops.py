@@ -120,12 +120,11 @@ class _Printer:
         """Whether statement i's value is written into the one operation that uses it, `mul(add(a, b), c)`.
 
         Fewer lines compile faster (Python's compiler takes about 20 us a statement, most of a package's
-        import).  Only a value with one use, by a straight-line operation or as the value before a loop,
-        qualifies (a loop's operand used once is only that): it is still built once, in the same graph.
+        import).  Only a value with one use, by a straight-line operation, a call, an output or as the value
+        before a loop, qualifies (a loop's operand used once is only that): it is still built once, in the
+        same graph.
         """
-        uses = self.uses[i]
-        return len(uses) == 1 and uses[0] < len(self.statements) and isinstance(self.statements[uses[0]], Op) \
-            and len(value) <= _NESTED_WIDTH
+        return len(self.uses[i]) == 1 and len(value) <= _NESTED_WIDTH
 
     def _value(self, s: Op | Const, out: list[str]) -> str:
         """`fn(args)` with its nested operands, the longest named first (a line of their own, in `out`)

@@ -57,14 +57,14 @@ def _build_gantry_pppr_inertia(fns, q, P):
     """gantry_pppr_inertia: 40 SX instructions (generated)."""
     w0 = add(add(P[4], ca.SX(-1.0)), ca.SX(1.0))
     w1 = add(P[2], w0)
-    w2 = add(P[0], w1)
-    w3 = ca.SX(0.0)
-    w4 = cos(q[3])
-    w5 = sin(q[3])
-    w6 = neg(add(mul(w4, P[8]), mul(w5, P[7])))
-    w7 = neg(sub(mul(w4, P[7]), mul(w5, P[8])))
+    w2 = ca.SX(0.0)
+    w3 = cos(q[3])
+    w4 = sin(q[3])
+    w5 = neg(add(mul(w3, P[8]), mul(w4, P[7])))
+    w6 = neg(sub(mul(w3, P[7]), mul(w4, P[8])))
     return [
-        ca.SX(ca.Sparsity.dense(4, 4), ca.vertcat(w2, w3, w3, w6, w3, w1, w3, w7, w3, w3, w0, w3, w6, w7, w3, P[6])),
+        ca.SX(ca.Sparsity.dense(4, 4), ca.vertcat(add(P[0], w1), w2, w2, w5, w2, w1, w2, w6, w2, w2, w0, w2, w5,
+            w6, w2, P[6])),
     ]
 
 
@@ -80,13 +80,11 @@ def _build_gantry_pppr_bias(fns, q, dq, P):
     w7 = sub(w6, mul(P[8], dq[3]))
     w8 = mul(w6, dq[3])
     w9 = sub(mul(dq[3], w7), w8)
-    w10 = neg(add(mul(w0, w5), mul(w1, w9)))
-    w11 = neg(sub(mul(w0, w9), mul(w1, w5)))
-    w12 = ca.SX(9.81)
-    w13 = add(mul(w12, add(P[4], ca.SX(-1.0))), w12)
-    w14 = add(sub(mul(P[8], w3), mul(P[7], w8)), add(mul(w2, w7), mul(w6, w4)))
+    w10 = ca.SX(9.81)
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w10, w11, w13, w14)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(neg(add(mul(w0, w5), mul(w1, w9))),
+            neg(sub(mul(w0, w9), mul(w1, w5))), add(mul(w10, add(P[4], ca.SX(-1.0))), w10),
+            add(sub(mul(P[8], w3), mul(P[7], w8)), add(mul(w2, w7), mul(w6, w4))))),
     ]
 
 
@@ -112,42 +110,38 @@ def _build_gantry_pppr_coriolis(fns, q, dq, P):
 def _build_gantry_pppr_gravity(fns, q, P):
     """gantry_pppr_gravity: 12 SX instructions (generated)."""
     w0 = ca.SX(0.0)
-    w1 = mul(ca.SX(9.81), add(add(P[4], ca.SX(-1.0)), ca.SX(1.0)))
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w0, w0, w1, w0)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w0, w0,
+            mul(ca.SX(9.81), add(add(P[4], ca.SX(-1.0)), ca.SX(1.0))), w0)),
     ]
 
 
 def _build_gantry_pppr_regressor(fns, q, dq, dq_ref, ddq_ref):
     """gantry_pppr_regressor: 110 SX instructions (generated)."""
     w0 = ca.SX(0.0)
-    w1 = add(ca.SX(9.81), ddq_ref[2])
-    w2 = cos(q[3])
-    w3 = mul(dq[3], dq_ref[3])
-    w4 = sin(q[3])
-    w5 = add(mul(w2, w3), mul(ddq_ref[3], w4))
-    w6 = neg(w5)
-    w7 = mul(ddq_ref[3], w2)
-    w8 = mul(w3, w4)
-    w9 = neg(sub(w7, w8))
-    w10 = ca.SX(0.5)
-    w11 = mul(w10, dq[3])
-    w12 = sub(mul(dq_ref[0], w2), mul(dq_ref[1], w4))
-    w13 = mul(w11, w12)
-    w14 = ca.SX(-0.5)
-    w15 = sub(mul(dq[0], w2), mul(dq[1], w4))
-    w16 = sub(w13, add(add(mul(ddq_ref[0], w4), mul(ddq_ref[1], w2)), mul(dq[3], w12)))
-    w17 = mul(w10, dq_ref[3])
-    w18 = add(add(add(w16, mul(mul(w14, dq_ref[3]), w15)), w13), mul(w17, w15))
-    w19 = sub(w8, w7)
-    w20 = add(mul(dq_ref[0], w4), mul(dq_ref[1], w2))
-    w21 = mul(w17, add(mul(dq[0], w4), mul(dq[1], w2)))
-    w22 = sub(sub(sub(mul(ddq_ref[0], w2), mul(dq[3], w20)), mul(ddq_ref[1], w4)), w21)
-    w23 = neg(add(add(sub(w22, mul(mul(w14, dq[3]), w20)), mul(w11, w20)), w21))
+    w1 = cos(q[3])
+    w2 = mul(dq[3], dq_ref[3])
+    w3 = sin(q[3])
+    w4 = add(mul(w1, w2), mul(ddq_ref[3], w3))
+    w5 = mul(ddq_ref[3], w1)
+    w6 = mul(w2, w3)
+    w7 = ca.SX(0.5)
+    w8 = mul(w7, dq[3])
+    w9 = sub(mul(dq_ref[0], w1), mul(dq_ref[1], w3))
+    w10 = mul(w8, w9)
+    w11 = ca.SX(-0.5)
+    w12 = sub(mul(dq[0], w1), mul(dq[1], w3))
+    w13 = sub(w10, add(add(mul(ddq_ref[0], w3), mul(ddq_ref[1], w1)), mul(dq[3], w9)))
+    w14 = mul(w7, dq_ref[3])
+    w15 = add(mul(dq_ref[0], w3), mul(dq_ref[1], w1))
+    w16 = mul(w14, add(mul(dq[0], w3), mul(dq[1], w1)))
+    w17 = sub(sub(sub(mul(ddq_ref[0], w1), mul(dq[3], w15)), mul(ddq_ref[1], w3)), w16)
     return [
         ca.SX(ca.Sparsity.dense(4, 10), ca.vertcat(ddq_ref[0], w0, w0, w0, dq_ref[0], w0, w0, w0, ddq_ref[0],
-            ddq_ref[1], w0, w0, w0, dq_ref[1], w0, w0, ddq_ref[0], ddq_ref[1], w1, w0, w0, w0, dq_ref[2], w0, w0,
-            w0, w0, ddq_ref[3], w6, w9, w0, w18, w19, w5, w0, w23, w0, w0, w0, dq_ref[3])),
+            ddq_ref[1], w0, w0, w0, dq_ref[1], w0, w0, ddq_ref[0], ddq_ref[1], add(ca.SX(9.81), ddq_ref[2]), w0,
+            w0, w0, dq_ref[2], w0, w0, w0, w0, ddq_ref[3], neg(w4), neg(sub(w5, w6)), w0,
+            add(add(add(w13, mul(mul(w11, dq_ref[3]), w12)), w10), mul(w14, w12)), sub(w6, w5), w4, w0,
+            neg(add(add(sub(w17, mul(mul(w11, dq[3]), w15)), mul(w8, w15)), w16)), w0, w0, w0, dq_ref[3])),
     ]
 
 
@@ -187,15 +181,15 @@ def _build_gantry_pppr_plant(fns, x, tau, P, K, Dm, Bm):
     w31 = div(add(w27, mul(w22, w30)), w24)
     w32 = mul(K[2], sub(x[2], x[10]))
     w33 = add(w23, w4)
-    w34 = neg(div(add(add(w32, mul(P[5], x[6])), mul(ca.SX(9.81), w33)), w33))
-    w35 = mul(P[7], add(add(mul(w1, w30), mul(w0, w31)), w11))
-    w36 = div(sub(add(mul(P[8], sub(sub(mul(w0, w30), mul(w1, w31)), w7)), w35), w14), P[6])
-    w37 = div(add(sub(tau[0], mul(Bm[0], x[12])), w28), Dm[0])
-    w38 = div(add(sub(tau[1], mul(Bm[1], x[13])), w26), Dm[1])
-    w39 = div(add(sub(tau[2], mul(Bm[2], x[14])), w32), Dm[2])
-    w40 = div(add(sub(tau[3], mul(Bm[3], x[15])), w12), Dm[3])
+    w34 = mul(P[7], add(add(mul(w1, w30), mul(w0, w31)), w11))
     return [
-        ca.SX(ca.Sparsity.dense(16, 1), ca.vertcat(*x[4:8], w30, w31, w34, w36, *x[12:16], w37, w38, w39, w40)),
+        ca.SX(ca.Sparsity.dense(16, 1), ca.vertcat(*x[4:8], w30, w31,
+            neg(div(add(add(w32, mul(P[5], x[6])), mul(ca.SX(9.81), w33)), w33)),
+            div(sub(add(mul(P[8], sub(sub(mul(w0, w30), mul(w1, w31)), w7)), w34), w14), P[6]), *x[12:16],
+            div(add(sub(tau[0], mul(Bm[0], x[12])), w28), Dm[0]),
+            div(add(sub(tau[1], mul(Bm[1], x[13])), w26), Dm[1]),
+            div(add(sub(tau[2], mul(Bm[2], x[14])), w32), Dm[2]),
+            div(add(sub(tau[3], mul(Bm[3], x[15])), w12), Dm[3]))),
     ]
 
 
@@ -213,15 +207,12 @@ def _build_gantry_pppr_inverse_dynamics(fns, q, dq, ddq, P):
     w9 = sub(w7, mul(P[8], dq[3]))
     w10 = add(sub(mul(P[7], ddq[3]), w8), mul(dq[3], w9))
     w11 = add(mul(P[2], ddq[0]), add(mul(w0, ddq[0]), sub(mul(w1, w6), mul(w2, w10))))
-    w12 = add(add(mul(P[0], ddq[0]), w11), mul(P[1], dq[0]))
-    w13 = sub(mul(P[2], ddq[1]), sub(add(mul(w2, w6), mul(w1, w10)), mul(w0, ddq[1])))
-    w14 = add(w13, mul(P[3], dq[1]))
-    w15 = add(ca.SX(9.81), ddq[2])
-    w16 = add(add(mul(w0, w15), w15), mul(P[5], dq[2]))
-    w17 = add(sub(mul(P[6], ddq[3]), add(mul(P[8], w4), mul(P[7], w8))), add(mul(w3, w9), mul(w7, w5)))
-    w18 = add(w17, mul(P[9], dq[3]))
+    w12 = sub(mul(P[2], ddq[1]), sub(add(mul(w2, w6), mul(w1, w10)), mul(w0, ddq[1])))
+    w13 = add(ca.SX(9.81), ddq[2])
+    w14 = add(sub(mul(P[6], ddq[3]), add(mul(P[8], w4), mul(P[7], w8))), add(mul(w3, w9), mul(w7, w5)))
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w12, w14, w16, w18)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(add(add(mul(P[0], ddq[0]), w11), mul(P[1], dq[0])),
+            add(w12, mul(P[3], dq[1])), add(add(mul(w0, w13), w13), mul(P[5], dq[2])), add(w14, mul(P[9], dq[3])))),
     ]
 
 
@@ -233,11 +224,7 @@ def _build_gantry_pppr_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(*ddqd[0:4]),
         ca.vertcat(*P_hat[0:10]),
     ])]
-    w0 = add(div(call22[0][0], Kl_hat[0]), qd[0])
-    w1 = add(div(call22[0][1], Kl_hat[1]), qd[1])
-    w2 = add(div(call22[0][2], Kl_hat[2]), qd[2])
-    w3 = add(div(call22[0][3], Kl_hat[3]), qd[3])
-    w4 = ca.SX(0.0)
+    w0 = ca.SX(0.0)
     call44 = [y.nonzeros() for y in fns["fwd1_gantry_pppr_inverse_dynamics"].call([
         ca.vertcat(*qd[0:4]),
         ca.vertcat(*dqd[0:4]),
@@ -247,12 +234,8 @@ def _build_gantry_pppr_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(*dqd[0:4]),
         ca.vertcat(*ddqd[0:4]),
         ca.vertcat(*d3qd[0:4]),
-        ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0, w0, w0),
     ])]
-    w5 = add(div(call44[0][0], Kl_hat[0]), dqd[0])
-    w6 = add(div(call44[0][1], Kl_hat[1]), dqd[1])
-    w7 = add(div(call44[0][2], Kl_hat[2]), dqd[2])
-    w8 = add(div(call44[0][3], Kl_hat[3]), dqd[3])
     call61 = [y.nonzeros() for y in fns["fwd1_fwd1_gantry_pppr_inverse_dynamics"].call([
         ca.vertcat(*qd[0:4]),
         ca.vertcat(*dqd[0:4]),
@@ -262,26 +245,28 @@ def _build_gantry_pppr_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(*dqd[0:4]),
         ca.vertcat(*ddqd[0:4]),
         ca.vertcat(*d3qd[0:4]),
-        ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0, w0, w0),
         ca.SX(4, 1),
         ca.vertcat(*dqd[0:4]),
         ca.vertcat(*ddqd[0:4]),
         ca.vertcat(*d3qd[0:4]),
-        ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0, w0, w0),
         ca.SX(4, 1),
         ca.vertcat(*ddqd[0:4]),
         ca.vertcat(*d3qd[0:4]),
         ca.vertcat(*d4qd[0:4]),
-        ca.vertcat(w4, w4, w4, w4, w4, w4, w4, w4, w4, w4),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0, w0, w0),
     ])]
-    w9 = add(div(call61[0][0], Kl_hat[0]), ddqd[0])
-    w10 = add(div(call61[0][1], Kl_hat[1]), ddqd[1])
-    w11 = add(div(call61[0][2], Kl_hat[2]), ddqd[2])
-    w12 = add(div(call61[0][3], Kl_hat[3]), ddqd[3])
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w0, w1, w2, w3)),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w5, w6, w7, w8)),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w9, w10, w11, w12)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(add(div(call22[0][0], Kl_hat[0]), qd[0]),
+            add(div(call22[0][1], Kl_hat[1]), qd[1]), add(div(call22[0][2], Kl_hat[2]), qd[2]),
+            add(div(call22[0][3], Kl_hat[3]), qd[3]))),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(add(div(call44[0][0], Kl_hat[0]), dqd[0]),
+            add(div(call44[0][1], Kl_hat[1]), dqd[1]), add(div(call44[0][2], Kl_hat[2]), dqd[2]),
+            add(div(call44[0][3], Kl_hat[3]), dqd[3]))),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(add(div(call61[0][0], Kl_hat[0]), ddqd[0]),
+            add(div(call61[0][1], Kl_hat[1]), ddqd[1]), add(div(call61[0][2], Kl_hat[2]), ddqd[2]),
+            add(div(call61[0][3], Kl_hat[3]), ddqd[3]))),
     ]
 
 
@@ -348,36 +333,29 @@ def _build_gantry_pppr_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
     w3 = sub(dqd[0], x[4])
     w4 = mul(kv1[0], sub(qd[0], x[0]))
     w5 = add(w3, w4)
-    w6 = add(dqd[0], w4)
-    w7 = mul(kv1[1], sub(qd[1], x[1]))
-    w8 = add(dqd[1], w7)
-    w9 = mul(kv1[2], sub(qd[2], x[2]))
-    w10 = add(dqd[2], w9)
-    w11 = mul(kv1[3], sub(qd[3], x[3]))
-    w12 = add(dqd[3], w11)
-    w13 = add(ddqd[0], mul(kv1[0], w3))
-    w14 = sub(dqd[1], x[5])
-    w15 = add(ddqd[1], mul(kv1[1], w14))
-    w16 = sub(dqd[2], x[6])
-    w17 = add(ddqd[2], mul(kv1[2], w16))
-    w18 = sub(dqd[3], x[7])
-    w19 = add(ddqd[3], mul(kv1[3], w18))
-    w20 = add(w14, w7)
-    w21 = add(w16, w9)
-    w22 = add(w18, w11)
+    w6 = mul(kv1[1], sub(qd[1], x[1]))
+    w7 = mul(kv1[2], sub(qd[2], x[2]))
+    w8 = mul(kv1[3], sub(qd[3], x[3]))
+    w9 = sub(dqd[1], x[5])
+    w10 = sub(dqd[2], x[6])
+    w11 = sub(dqd[3], x[7])
+    w12 = add(w9, w6)
+    w13 = add(w10, w7)
+    w14 = add(w11, w8)
     call98 = [y.nonzeros() for y in fns["gantry_pppr_ybar_products"].call([
         ca.vertcat(*x[0:4]),
         ca.vertcat(*x[4:8]),
-        ca.vertcat(w6, w8, w10, w12),
-        ca.vertcat(w13, w15, w17, w19),
+        ca.vertcat(add(dqd[0], w4), add(dqd[1], w6), add(dqd[2], w7), add(dqd[3], w8)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w3)), add(ddqd[1], mul(kv1[1], w9)), add(ddqd[2], mul(kv1[2], w10)),
+            add(ddqd[3], mul(kv1[3], w11))),
         ca.vertcat(*P_hat[0:10]),
-        ca.vertcat(w5, w20, w21, w22),
+        ca.vertcat(w5, w12, w13, w14),
     ])]
-    w23 = mul(w20, add(add(call98[0][1], mul(Kl_hat[1], add(sub(x[1], x[9]), xi[1]))), mul(kd1[1], w20)))
-    w24 = mul(w5, add(add(call98[0][0], mul(Kl_hat[0], add(sub(x[0], x[8]), xi[0]))), mul(kd1[0], w5)))
-    w25 = mul(w21, add(add(call98[0][2], mul(Kl_hat[2], add(sub(x[2], x[10]), xi[2]))), mul(kd1[2], w21)))
-    w26 = mul(w22, add(add(call98[0][3], mul(Kl_hat[3], add(sub(x[3], x[11]), xi[3]))), mul(kd1[3], w22)))
-    w27 = add(add(add(w24, w23), w25), w26)
+    w15 = mul(w12, add(add(call98[0][1], mul(Kl_hat[1], add(sub(x[1], x[9]), xi[1]))), mul(kd1[1], w12)))
+    w16 = mul(w5, add(add(call98[0][0], mul(Kl_hat[0], add(sub(x[0], x[8]), xi[0]))), mul(kd1[0], w5)))
+    w17 = mul(w13, add(add(call98[0][2], mul(Kl_hat[2], add(sub(x[2], x[10]), xi[2]))), mul(kd1[2], w13)))
+    w18 = mul(w14, add(add(call98[0][3], mul(Kl_hat[3], add(sub(x[3], x[11]), xi[3]))), mul(kd1[3], w14)))
+    w19 = add(add(add(w16, w15), w17), w18)
     v1_0, v1_3, v1_5 = [], [], []
     u5 = sq(w2)
     for k in range(3):
@@ -390,12 +368,12 @@ def _build_gantry_pppr_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
         v1_0.append(u0)
         v1_3.append(u3)
         v1_5.append(u5)
-    w28 = fmax(v1_5[2], div(fabs(w27), ca.SX(math.inf)))
+    w20 = fmax(v1_5[2], div(fabs(w19), ca.SX(math.inf)))
     v2_1, v2_12, v2_13 = [], [], []
     u12 = add(add(w1, mul(Km_hat[0], sub(sub(x[8], x[0]), xi[0]))), mul(kd2[0], w2))
-    u13 = mul(w2, w27)
+    u13 = mul(w2, w19)
     for k in range(3):
-        u0 = div(u13, w28)
+        u0 = div(u13, w20)
         u1 = add(u12, u0)
         u2 = mul(kv2[1 + k], v1_0[k])
         u3 = add(call35[2][1 + k], u2)
@@ -408,14 +386,13 @@ def _build_gantry_pppr_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
         u10 = add(u6, u9)
         u11 = mul(kd2[1 + k], v1_3[k])
         u12 = add(u10, u11)
-        u13 = mul(v1_3[k], w27)
+        u13 = mul(v1_3[k], w19)
         v2_1.append(u1)
         v2_12.append(u12)
         v2_13.append(u13)
-    w29 = add(v2_12[2], div(v2_13[2], w28))
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*v2_1[0:3], w29)),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w5, w20, w21, w22)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*v2_1[0:3], add(v2_12[2], div(v2_13[2], w20)))),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w5, w12, w13, w14)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w2, *v1_3[0:3])),
     ]
 
@@ -453,13 +430,9 @@ def _build_gantry_pppr_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, 
         u0 = mul(Gamma[k], call63[1][k])
         v3_0.append(u0)
     w4 = add(sub(x[0], x[8]), xi[0])
-    w5 = mul(Gamma[10], mul(w4, w0))
-    w6 = add(sub(x[1], x[9]), xi[1])
-    w7 = mul(Gamma[11], mul(w6, w1))
-    w8 = add(sub(x[2], x[10]), xi[2])
-    w9 = mul(Gamma[12], mul(w8, w2))
-    w10 = add(sub(x[3], x[11]), xi[3])
-    w11 = mul(Gamma[13], mul(w10, w3))
+    w5 = add(sub(x[1], x[9]), xi[1])
+    w6 = add(sub(x[2], x[10]), xi[2])
+    w7 = add(sub(x[3], x[11]), xi[3])
     call138 = [y.nonzeros() for y in fns["gantry_pppr_motor_reference"].call([
         ca.vertcat(*qd[0:4]),
         ca.vertcat(*dqd[0:4]),
@@ -469,16 +442,14 @@ def _build_gantry_pppr_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, 
         ca.vertcat(*P_hat[0:10]),
         ca.vertcat(*Kl_hat[0:4]),
     ])]
-    w12 = mul(Gamma[14], mul(w4, add(sub(call138[1][0], x[12]), mul(kv2[0], sub(call138[0][0], x[8])))))
-    w13 = neg(w12)
-    w14 = mul(Gamma[15], mul(w6, add(sub(call138[1][1], x[13]), mul(kv2[1], sub(call138[0][1], x[9])))))
-    w15 = neg(w14)
-    w16 = mul(Gamma[16], mul(w8, add(sub(call138[1][2], x[14]), mul(kv2[2], sub(call138[0][2], x[10])))))
-    w17 = neg(w16)
-    w18 = mul(Gamma[17], mul(w10, add(sub(call138[1][3], x[15]), mul(kv2[3], sub(call138[0][3], x[11])))))
-    w19 = neg(w18)
+    w8 = mul(Gamma[14], mul(w4, add(sub(call138[1][0], x[12]), mul(kv2[0], sub(call138[0][0], x[8])))))
+    w9 = mul(Gamma[15], mul(w5, add(sub(call138[1][1], x[13]), mul(kv2[1], sub(call138[0][1], x[9])))))
+    w10 = mul(Gamma[16], mul(w6, add(sub(call138[1][2], x[14]), mul(kv2[2], sub(call138[0][2], x[10])))))
+    w11 = mul(Gamma[17], mul(w7, add(sub(call138[1][3], x[15]), mul(kv2[3], sub(call138[0][3], x[11])))))
     return [
-        ca.SX(ca.Sparsity.dense(18, 1), ca.vertcat(*v3_0[0:10], w5, w7, w9, w11, w13, w15, w17, w19)),
+        ca.SX(ca.Sparsity.dense(18, 1), ca.vertcat(*v3_0[0:10], mul(Gamma[10], mul(w4, w0)),
+            mul(Gamma[11], mul(w5, w1)), mul(Gamma[12], mul(w6, w2)), mul(Gamma[13], mul(w7, w3)), neg(w8),
+            neg(w9), neg(w10), neg(w11))),
     ]
 
 
@@ -522,16 +493,12 @@ def _build_gantry_pppr_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, 
     w4 = ca.SX(0.5)
     w5 = mul(mul(w4, Dm[0]), add(add(mul(sign(w0), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
     w6 = add(add(add(call62[0][0], mul(Dm[0], call76[2][0])), mul(Bm[0], x[12])), mul(kD[0], w0))
-    w7 = sub(w6, w5)
-    w8 = mul(mul(w4, Dm[1]), add(add(mul(sign(w1), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
-    w9 = add(add(add(call62[0][1], mul(Dm[1], call76[2][1])), mul(Bm[1], x[13])), mul(kD[1], w1))
-    w10 = sub(w9, w8)
-    w11 = mul(mul(w4, Dm[2]), add(add(mul(sign(w2), sub(mu_min[2], mu_max[2])), mu_min[2]), mu_max[2]))
-    w12 = add(add(add(call62[0][2], mul(Dm[2], call76[2][2])), mul(Bm[2], x[14])), mul(kD[2], w2))
-    w13 = sub(w12, w11)
-    w14 = mul(mul(w4, Dm[3]), add(add(mul(sign(w3), sub(mu_min[3], mu_max[3])), mu_min[3]), mu_max[3]))
-    w15 = add(add(add(call62[0][3], mul(Dm[3], call76[2][3])), mul(Bm[3], x[15])), mul(kD[3], w3))
-    w16 = sub(w15, w14)
+    w7 = mul(mul(w4, Dm[1]), add(add(mul(sign(w1), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
+    w8 = add(add(add(call62[0][1], mul(Dm[1], call76[2][1])), mul(Bm[1], x[13])), mul(kD[1], w1))
+    w9 = mul(mul(w4, Dm[2]), add(add(mul(sign(w2), sub(mu_min[2], mu_max[2])), mu_min[2]), mu_max[2]))
+    w10 = add(add(add(call62[0][2], mul(Dm[2], call76[2][2])), mul(Bm[2], x[14])), mul(kD[2], w2))
+    w11 = mul(mul(w4, Dm[3]), add(add(mul(sign(w3), sub(mu_min[3], mu_max[3])), mu_min[3]), mu_max[3]))
+    w12 = add(add(add(call62[0][3], mul(Dm[3], call76[2][3])), mul(Bm[3], x[15])), mul(kD[3], w3))
     v3_3 = []
     for k in range(4):
         u0 = sub(call76[1][k], x[12 + k])
@@ -540,7 +507,7 @@ def _build_gantry_pppr_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, 
         u3 = add(u0, u2)
         v3_3.append(u3)
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w7, w10, w13, w16)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(sub(w6, w5), sub(w8, w7), sub(w10, w9), sub(w12, w11))),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w0, w1, w2, w3)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*v3_3[0:4])),
     ]
@@ -562,17 +529,13 @@ def _build_gantry_pppr_stage2_adaptation(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_ha
         u2 = add(ddqd[k], u1)
         v2_0.append(u0)
         v2_2.append(u2)
-    w0 = add(v2_0[0], v1_1[0])
-    w1 = add(v2_0[1], v1_1[1])
-    w2 = add(v2_0[2], v1_1[2])
-    w3 = add(v2_0[3], v1_1[3])
     call63 = [y.nonzeros() for y in fns["gantry_pppr_ybar_products"].call([
         ca.vertcat(*x[0:4]),
         ca.vertcat(*x[4:8]),
         ca.vertcat(*v1_2[0:4]),
         ca.vertcat(*v2_2[0:4]),
         ca.vertcat(*P_hat[0:10]),
-        ca.vertcat(w0, w1, w2, w3),
+        ca.vertcat(add(v2_0[0], v1_1[0]), add(v2_0[1], v1_1[1]), add(v2_0[2], v1_1[2]), add(v2_0[3], v1_1[3])),
     ])]
     v3_0 = []
     for k in range(10):
@@ -614,65 +577,58 @@ def _build_gantry_pppr_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K
     w5 = sub(dqd[0], x[4])
     w6 = mul(kv1[0], sub(qd[0], x[0]))
     w7 = add(w5, w6)
-    w8 = add(dqd[0], w6)
-    w9 = mul(kv1[1], sub(qd[1], x[1]))
-    w10 = add(dqd[1], w9)
-    w11 = mul(kv1[2], sub(qd[2], x[2]))
-    w12 = add(dqd[2], w11)
-    w13 = mul(kv1[3], sub(qd[3], x[3]))
-    w14 = add(dqd[3], w13)
-    w15 = add(ddqd[0], mul(kv1[0], w5))
-    w16 = sub(dqd[1], x[5])
-    w17 = add(ddqd[1], mul(kv1[1], w16))
-    w18 = sub(dqd[2], x[6])
-    w19 = add(ddqd[2], mul(kv1[2], w18))
-    w20 = sub(dqd[3], x[7])
-    w21 = add(ddqd[3], mul(kv1[3], w20))
-    w22 = add(w16, w9)
-    w23 = add(w18, w11)
-    w24 = add(w20, w13)
+    w8 = mul(kv1[1], sub(qd[1], x[1]))
+    w9 = mul(kv1[2], sub(qd[2], x[2]))
+    w10 = mul(kv1[3], sub(qd[3], x[3]))
+    w11 = sub(dqd[1], x[5])
+    w12 = sub(dqd[2], x[6])
+    w13 = sub(dqd[3], x[7])
+    w14 = add(w11, w8)
+    w15 = add(w12, w9)
+    w16 = add(w13, w10)
     call127 = [y.nonzeros() for y in fns["gantry_pppr_ybar_products"].call([
         ca.vertcat(*x[0:4]),
         ca.vertcat(*x[4:8]),
-        ca.vertcat(w8, w10, w12, w14),
-        ca.vertcat(w15, w17, w19, w21),
+        ca.vertcat(add(dqd[0], w6), add(dqd[1], w8), add(dqd[2], w9), add(dqd[3], w10)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w5)), add(ddqd[1], mul(kv1[1], w11)), add(ddqd[2], mul(kv1[2], w12)),
+            add(ddqd[3], mul(kv1[3], w13))),
         ca.vertcat(*P[0:10]),
-        ca.vertcat(w7, w22, w23, w24),
+        ca.vertcat(w7, w14, w15, w16),
     ])]
-    w25 = mul(w22, add(add(call127[0][1], mul(K[1], add(sub(x[1], x[9]), xi[1]))), mul(kd1[1], w22)))
-    w26 = mul(w7, add(add(call127[0][0], mul(K[0], add(sub(x[0], x[8]), xi[0]))), mul(kd1[0], w7)))
-    w27 = mul(w23, add(add(call127[0][2], mul(K[2], add(sub(x[2], x[10]), xi[2]))), mul(kd1[2], w23)))
-    w28 = mul(w24, add(add(call127[0][3], mul(K[3], add(sub(x[3], x[11]), xi[3]))), mul(kd1[3], w24)))
-    w29 = add(add(add(w26, w25), w27), w28)
-    w30 = logic_not(w2)
-    w31 = add(if_else_zero(w2, v1_5[2]), if_else_zero(w30, ca.SX(1.0)))
-    w32 = fmax(w31, div(fabs(w29), ca.SX(math.inf)))
-    w33 = add(add(w4, mul(K[0], sub(sub(x[8], x[0]), xi[0]))), mul(kd2[0], w1))
-    w34 = ca.SX(0.5)
-    w35 = mul(mul(w34, Dm[0]), add(add(mul(sign(w7), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
-    w36 = sub(add(add(add(call127[0][0], mul(Dm[0], call35[2][0])), w3), mul(kD[0], w7)), w35)
-    w37 = add(if_else_zero(w2, add(w33, div(mul(w1, w29), w32))), if_else_zero(w30, w36))
-    w38 = mul(Bm[1], x[13])
-    w39 = add(mul(Dm[1], add(call35[2][1], mul(kv2[1], v1_0[0]))), w38)
-    w40 = add(add(w39, mul(K[1], sub(sub(x[9], x[1]), xi[1]))), mul(kd2[1], v1_3[0]))
-    w41 = mul(mul(w34, Dm[1]), add(add(mul(sign(w22), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
-    w42 = sub(add(add(add(call127[0][1], mul(Dm[1], call35[2][1])), w38), mul(kD[1], w22)), w41)
-    w43 = add(if_else_zero(w2, add(w40, div(mul(v1_3[0], w29), w32))), if_else_zero(w30, w42))
-    w44 = mul(Bm[2], x[14])
-    w45 = add(mul(Dm[2], add(call35[2][2], mul(kv2[2], v1_0[1]))), w44)
-    w46 = add(add(w45, mul(K[2], sub(sub(x[10], x[2]), xi[2]))), mul(kd2[2], v1_3[1]))
-    w47 = mul(mul(w34, Dm[2]), add(add(mul(sign(w23), sub(mu_min[2], mu_max[2])), mu_min[2]), mu_max[2]))
-    w48 = sub(add(add(add(call127[0][2], mul(Dm[2], call35[2][2])), w44), mul(kD[2], w23)), w47)
-    w49 = add(if_else_zero(w2, add(w46, div(mul(v1_3[1], w29), w32))), if_else_zero(w30, w48))
-    w50 = mul(Bm[3], x[15])
-    w51 = add(mul(Dm[3], add(call35[2][3], mul(kv2[3], v1_0[2]))), w50)
-    w52 = add(add(w51, mul(K[3], sub(sub(x[11], x[3]), xi[3]))), mul(kd2[3], v1_3[2]))
-    w53 = mul(mul(w34, Dm[3]), add(add(mul(sign(w24), sub(mu_min[3], mu_max[3])), mu_min[3]), mu_max[3]))
-    w54 = sub(add(add(add(call127[0][3], mul(Dm[3], call35[2][3])), w50), mul(kD[3], w24)), w53)
-    w55 = add(if_else_zero(w2, add(w52, div(mul(v1_3[2], w29), w32))), if_else_zero(w30, w54))
+    w17 = mul(w14, add(add(call127[0][1], mul(K[1], add(sub(x[1], x[9]), xi[1]))), mul(kd1[1], w14)))
+    w18 = mul(w7, add(add(call127[0][0], mul(K[0], add(sub(x[0], x[8]), xi[0]))), mul(kd1[0], w7)))
+    w19 = mul(w15, add(add(call127[0][2], mul(K[2], add(sub(x[2], x[10]), xi[2]))), mul(kd1[2], w15)))
+    w20 = mul(w16, add(add(call127[0][3], mul(K[3], add(sub(x[3], x[11]), xi[3]))), mul(kd1[3], w16)))
+    w21 = add(add(add(w18, w17), w19), w20)
+    w22 = logic_not(w2)
+    w23 = add(if_else_zero(w2, v1_5[2]), if_else_zero(w22, ca.SX(1.0)))
+    w24 = fmax(w23, div(fabs(w21), ca.SX(math.inf)))
+    w25 = add(add(w4, mul(K[0], sub(sub(x[8], x[0]), xi[0]))), mul(kd2[0], w1))
+    w26 = ca.SX(0.5)
+    w27 = mul(mul(w26, Dm[0]), add(add(mul(sign(w7), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w28 = sub(add(add(add(call127[0][0], mul(Dm[0], call35[2][0])), w3), mul(kD[0], w7)), w27)
+    w29 = mul(Bm[1], x[13])
+    w30 = add(mul(Dm[1], add(call35[2][1], mul(kv2[1], v1_0[0]))), w29)
+    w31 = add(add(w30, mul(K[1], sub(sub(x[9], x[1]), xi[1]))), mul(kd2[1], v1_3[0]))
+    w32 = mul(mul(w26, Dm[1]), add(add(mul(sign(w14), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
+    w33 = sub(add(add(add(call127[0][1], mul(Dm[1], call35[2][1])), w29), mul(kD[1], w14)), w32)
+    w34 = mul(Bm[2], x[14])
+    w35 = add(mul(Dm[2], add(call35[2][2], mul(kv2[2], v1_0[1]))), w34)
+    w36 = add(add(w35, mul(K[2], sub(sub(x[10], x[2]), xi[2]))), mul(kd2[2], v1_3[1]))
+    w37 = mul(mul(w26, Dm[2]), add(add(mul(sign(w15), sub(mu_min[2], mu_max[2])), mu_min[2]), mu_max[2]))
+    w38 = sub(add(add(add(call127[0][2], mul(Dm[2], call35[2][2])), w34), mul(kD[2], w15)), w37)
+    w39 = mul(Bm[3], x[15])
+    w40 = add(mul(Dm[3], add(call35[2][3], mul(kv2[3], v1_0[2]))), w39)
+    w41 = add(add(w40, mul(K[3], sub(sub(x[11], x[3]), xi[3]))), mul(kd2[3], v1_3[2]))
+    w42 = mul(mul(w26, Dm[3]), add(add(mul(sign(w16), sub(mu_min[3], mu_max[3])), mu_min[3]), mu_max[3]))
+    w43 = sub(add(add(add(call127[0][3], mul(Dm[3], call35[2][3])), w39), mul(kD[3], w16)), w42)
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w37, w43, w49, w55)),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w7, w22, w23, w24)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(
+            add(if_else_zero(w2, add(w25, div(mul(w1, w21), w24))), if_else_zero(w22, w28)),
+            add(if_else_zero(w2, add(w31, div(mul(v1_3[0], w21), w24))), if_else_zero(w22, w33)),
+            add(if_else_zero(w2, add(w36, div(mul(v1_3[1], w21), w24))), if_else_zero(w22, w38)),
+            add(if_else_zero(w2, add(w41, div(mul(v1_3[2], w21), w24))), if_else_zero(w22, w43)))),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w7, w14, w15, w16)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w1, *v1_3[0:3])),
     ]
 
@@ -716,116 +672,101 @@ def _build_gantry_pppr_adaptive_step(fns, y, ref, z, theta):
     w13 = sub(ref[4], y[4])
     w14 = mul(theta[8], sub(ref[0], y[0]))
     w15 = add(w13, w14)
-    w16 = add(ref[4], w14)
-    w17 = mul(theta[9], sub(ref[1], y[1]))
-    w18 = add(ref[5], w17)
-    w19 = mul(theta[10], sub(ref[2], y[2]))
-    w20 = add(ref[6], w19)
-    w21 = mul(theta[11], sub(ref[3], y[3]))
-    w22 = add(ref[7], w21)
-    w23 = add(ref[8], mul(theta[8], w13))
-    w24 = sub(ref[5], y[5])
-    w25 = add(ref[9], mul(theta[9], w24))
-    w26 = sub(ref[6], y[6])
-    w27 = add(ref[10], mul(theta[10], w26))
-    w28 = sub(ref[7], y[7])
-    w29 = add(ref[11], mul(theta[11], w28))
-    w30 = add(w24, w17)
-    w31 = add(w26, w19)
-    w32 = add(w28, w21)
+    w16 = mul(theta[9], sub(ref[1], y[1]))
+    w17 = mul(theta[10], sub(ref[2], y[2]))
+    w18 = mul(theta[11], sub(ref[3], y[3]))
+    w19 = sub(ref[5], y[5])
+    w20 = sub(ref[6], y[6])
+    w21 = sub(ref[7], y[7])
+    w22 = add(w19, w16)
+    w23 = add(w20, w17)
+    w24 = add(w21, w18)
     call154 = [y.nonzeros() for y in fns["gantry_pppr_ybar_products"].call([
         ca.vertcat(*y[0:4]),
         ca.vertcat(*y[4:8]),
-        ca.vertcat(w16, w18, w20, w22),
-        ca.vertcat(w23, w25, w27, w29),
+        ca.vertcat(add(ref[4], w14), add(ref[5], w16), add(ref[6], w17), add(ref[7], w18)),
+        ca.vertcat(add(ref[8], mul(theta[8], w13)), add(ref[9], mul(theta[9], w19)), add(ref[10], mul(theta[10], w20)),
+            add(ref[11], mul(theta[11], w21))),
         ca.vertcat(*z[4:14]),
-        ca.vertcat(w15, w30, w31, w32),
+        ca.vertcat(w15, w22, w23, w24),
     ])]
-    w33 = add(sub(y[0], y[8]), z[0])
-    w34 = add(sub(y[1], y[9]), z[1])
-    w35 = mul(w15, add(add(call154[0][0], mul(z[14], w33)), mul(theta[16], w15)))
-    w36 = add(sub(y[2], y[10]), z[2])
-    w37 = add(w35, mul(w30, add(add(call154[0][1], mul(z[15], w34)), mul(theta[17], w30))))
-    w38 = add(sub(y[3], y[11]), z[3])
-    w39 = add(w37, mul(w31, add(add(call154[0][2], mul(z[16], w36)), mul(theta[18], w31))))
-    w40 = add(w39, mul(w32, add(add(call154[0][3], mul(z[17], w38)), mul(theta[19], w32))))
-    w41 = logic_not(w6)
-    w42 = lt(w7, theta[110])
-    w43 = div(mul(theta[110], fmin(fmin(fmin(theta[0], theta[1]), theta[2]), theta[3])), theta[74])
-    w44 = div(fabs(w40), add(if_else_zero(w42, w43), if_else_zero(logic_not(w42), ca.SX(math.inf))))
-    w45 = fmax(add(if_else_zero(w6, v1_5[2]), if_else_zero(w41, w2)), w44)
-    w46 = add(add(w12, mul(z[18], sub(sub(y[8], y[0]), z[0]))), mul(theta[20], w5))
-    w47 = add(w46, div(mul(w5, w40), w45))
-    w48 = if_else_zero(w6, w10)
-    w49 = sub(w2, w48)
-    w50 = ca.SX(0.5)
-    w51 = add(add(mul(sign(w15), sub(theta[56], theta[60])), theta[56]), theta[60])
-    w52 = add(add(add(call154[0][0], mul(theta[0], call49[2][0])), w11), mul(theta[24], w15))
-    w53 = sub(w52, mul(mul(w50, theta[0]), w51))
-    w54 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w47)), mul(w49, w53)))
-    w55 = add(w54, if_else_zero(w9, add(if_else_zero(w6, w47), if_else_zero(w41, w53))))
-    w56 = fmin(fmax(w55, neg(theta[79])), theta[79])
-    w57 = mul(theta[5], y[13])
-    w58 = add(mul(theta[1], add(call49[2][1], mul(theta[13], v1_0[0]))), w57)
-    w59 = add(add(w58, mul(z[19], sub(sub(y[9], y[1]), z[1]))), mul(theta[21], v1_3[0]))
-    w60 = add(w59, div(mul(v1_3[0], w40), w45))
-    w61 = add(add(mul(sign(w30), sub(theta[57], theta[61])), theta[57]), theta[61])
-    w62 = add(add(add(call154[0][1], mul(theta[1], call49[2][1])), w57), mul(theta[25], w30))
-    w63 = sub(w62, mul(mul(w50, theta[1]), w61))
-    w64 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w60)), mul(w49, w63)))
-    w65 = add(w64, if_else_zero(w9, add(if_else_zero(w6, w60), if_else_zero(w41, w63))))
-    w66 = fmin(fmax(w65, neg(theta[80])), theta[80])
-    w67 = mul(theta[6], y[14])
-    w68 = add(mul(theta[2], add(call49[2][2], mul(theta[14], v1_0[1]))), w67)
-    w69 = add(add(w68, mul(z[20], sub(sub(y[10], y[2]), z[2]))), mul(theta[22], v1_3[1]))
-    w70 = add(w69, div(mul(v1_3[1], w40), w45))
-    w71 = add(add(mul(sign(w31), sub(theta[58], theta[62])), theta[58]), theta[62])
-    w72 = add(add(add(call154[0][2], mul(theta[2], call49[2][2])), w67), mul(theta[26], w31))
-    w73 = sub(w72, mul(mul(w50, theta[2]), w71))
-    w74 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w70)), mul(w49, w73)))
-    w75 = add(w74, if_else_zero(w9, add(if_else_zero(w6, w70), if_else_zero(w41, w73))))
-    w76 = fmin(fmax(w75, neg(theta[81])), theta[81])
-    w77 = mul(theta[7], y[15])
-    w78 = add(mul(theta[3], add(call49[2][3], mul(theta[15], v1_0[2]))), w77)
-    w79 = add(add(w78, mul(z[21], sub(sub(y[11], y[3]), z[3]))), mul(theta[23], v1_3[2]))
-    w80 = add(w79, div(mul(v1_3[2], w40), w45))
-    w81 = add(add(mul(sign(w32), sub(theta[59], theta[63])), theta[59]), theta[63])
-    w82 = add(add(add(call154[0][3], mul(theta[3], call49[2][3])), w77), mul(theta[27], w32))
-    w83 = sub(w82, mul(mul(w50, theta[3]), w81))
-    w84 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w80)), mul(w49, w83)))
-    w85 = add(w84, if_else_zero(w9, add(if_else_zero(w6, w80), if_else_zero(w41, w83))))
-    w86 = fmin(fmax(w85, neg(theta[82])), theta[82])
-    w87 = if_else_zero(w9, add(if_else_zero(w6, w2), if_else_zero(w41, w0)))
-    w88 = add(if_else_zero(w1, sub(w0, w48)), w87)
-    w89 = logic_not(logic_and(lt(w50, theta[84]), lt(ca.SX(1.999), w88)))
-    w90 = add(z[0], if_else_zero(w89, mul(theta[74], sub(w15, w5))))
-    w91 = add(z[1], if_else_zero(w89, mul(theta[74], sub(w30, v1_3[0]))))
-    w92 = add(z[2], if_else_zero(w89, mul(theta[74], sub(w31, v1_3[1]))))
-    w93 = add(z[3], if_else_zero(w89, mul(theta[74], sub(w32, v1_3[2]))))
-    w94 = lt(w7, theta[85])
-    w95 = mul(theta[28], call154[1][0])
-    w96 = mul(theta[46], call154[1][0])
-    w97 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w95)), mul(w49, w96)))
-    w98 = add(w97, if_else_zero(w9, add(if_else_zero(w6, w95), if_else_zero(w41, w96))))
-    w99 = mul(theta[74], sub(w98, mul(mul(theta[111], lt(w7, theta[28])), sub(z[4], theta[86]))))
-    w100 = add(z[4], w99)
-    w101 = mul(theta[85], theta[96])
-    w102 = logic_not(w94)
+    w25 = add(sub(y[0], y[8]), z[0])
+    w26 = add(sub(y[1], y[9]), z[1])
+    w27 = mul(w15, add(add(call154[0][0], mul(z[14], w25)), mul(theta[16], w15)))
+    w28 = add(sub(y[2], y[10]), z[2])
+    w29 = add(w27, mul(w22, add(add(call154[0][1], mul(z[15], w26)), mul(theta[17], w22))))
+    w30 = add(sub(y[3], y[11]), z[3])
+    w31 = add(w29, mul(w23, add(add(call154[0][2], mul(z[16], w28)), mul(theta[18], w23))))
+    w32 = add(w31, mul(w24, add(add(call154[0][3], mul(z[17], w30)), mul(theta[19], w24))))
+    w33 = logic_not(w6)
+    w34 = lt(w7, theta[110])
+    w35 = div(mul(theta[110], fmin(fmin(fmin(theta[0], theta[1]), theta[2]), theta[3])), theta[74])
+    w36 = div(fabs(w32), add(if_else_zero(w34, w35), if_else_zero(logic_not(w34), ca.SX(math.inf))))
+    w37 = fmax(add(if_else_zero(w6, v1_5[2]), if_else_zero(w33, w2)), w36)
+    w38 = add(add(w12, mul(z[18], sub(sub(y[8], y[0]), z[0]))), mul(theta[20], w5))
+    w39 = add(w38, div(mul(w5, w32), w37))
+    w40 = if_else_zero(w6, w10)
+    w41 = sub(w2, w40)
+    w42 = ca.SX(0.5)
+    w43 = add(add(mul(sign(w15), sub(theta[56], theta[60])), theta[56]), theta[60])
+    w44 = add(add(add(call154[0][0], mul(theta[0], call49[2][0])), w11), mul(theta[24], w15))
+    w45 = sub(w44, mul(mul(w42, theta[0]), w43))
+    w46 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w39)), mul(w41, w45)))
+    w47 = add(w46, if_else_zero(w9, add(if_else_zero(w6, w39), if_else_zero(w33, w45))))
+    w48 = mul(theta[5], y[13])
+    w49 = add(mul(theta[1], add(call49[2][1], mul(theta[13], v1_0[0]))), w48)
+    w50 = add(add(w49, mul(z[19], sub(sub(y[9], y[1]), z[1]))), mul(theta[21], v1_3[0]))
+    w51 = add(w50, div(mul(v1_3[0], w32), w37))
+    w52 = add(add(mul(sign(w22), sub(theta[57], theta[61])), theta[57]), theta[61])
+    w53 = add(add(add(call154[0][1], mul(theta[1], call49[2][1])), w48), mul(theta[25], w22))
+    w54 = sub(w53, mul(mul(w42, theta[1]), w52))
+    w55 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w51)), mul(w41, w54)))
+    w56 = add(w55, if_else_zero(w9, add(if_else_zero(w6, w51), if_else_zero(w33, w54))))
+    w57 = mul(theta[6], y[14])
+    w58 = add(mul(theta[2], add(call49[2][2], mul(theta[14], v1_0[1]))), w57)
+    w59 = add(add(w58, mul(z[20], sub(sub(y[10], y[2]), z[2]))), mul(theta[22], v1_3[1]))
+    w60 = add(w59, div(mul(v1_3[1], w32), w37))
+    w61 = add(add(mul(sign(w23), sub(theta[58], theta[62])), theta[58]), theta[62])
+    w62 = add(add(add(call154[0][2], mul(theta[2], call49[2][2])), w57), mul(theta[26], w23))
+    w63 = sub(w62, mul(mul(w42, theta[2]), w61))
+    w64 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w60)), mul(w41, w63)))
+    w65 = add(w64, if_else_zero(w9, add(if_else_zero(w6, w60), if_else_zero(w33, w63))))
+    w66 = mul(theta[7], y[15])
+    w67 = add(mul(theta[3], add(call49[2][3], mul(theta[15], v1_0[2]))), w66)
+    w68 = add(add(w67, mul(z[21], sub(sub(y[11], y[3]), z[3]))), mul(theta[23], v1_3[2]))
+    w69 = add(w68, div(mul(v1_3[2], w32), w37))
+    w70 = add(add(mul(sign(w24), sub(theta[59], theta[63])), theta[59]), theta[63])
+    w71 = add(add(add(call154[0][3], mul(theta[3], call49[2][3])), w66), mul(theta[27], w24))
+    w72 = sub(w71, mul(mul(w42, theta[3]), w70))
+    w73 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w69)), mul(w41, w72)))
+    w74 = add(w73, if_else_zero(w9, add(if_else_zero(w6, w69), if_else_zero(w33, w72))))
+    w75 = if_else_zero(w9, add(if_else_zero(w6, w2), if_else_zero(w33, w0)))
+    w76 = add(if_else_zero(w1, sub(w0, w40)), w75)
+    w77 = logic_not(logic_and(lt(w42, theta[84]), lt(ca.SX(1.999), w76)))
+    w78 = lt(w7, theta[85])
+    w79 = mul(theta[28], call154[1][0])
+    w80 = mul(theta[46], call154[1][0])
+    w81 = if_else_zero(w1, add(if_else_zero(w6, mul(w10, w79)), mul(w41, w80)))
+    w82 = add(w81, if_else_zero(w9, add(if_else_zero(w6, w79), if_else_zero(w33, w80))))
+    w83 = mul(theta[74], sub(w82, mul(mul(theta[111], lt(w7, theta[28])), sub(z[4], theta[86]))))
+    w84 = add(z[4], w83)
+    w85 = mul(theta[85], theta[96])
+    w86 = logic_not(w78)
     v2_1, v2_20, v2_26 = [], [], []
-    u20 = w100
-    u26 = if_else_zero(w94, fmin(fmax(w100, sub(theta[86], w101)), add(theta[86], w101)))
+    u20 = w84
+    u26 = if_else_zero(w78, fmin(fmax(w84, sub(theta[86], w85)), add(theta[86], w85)))
     for k in range(9):
-        u0 = if_else_zero(w102, u20)
+        u0 = if_else_zero(w86, u20)
         u1 = add(u26, u0)
         u2 = mul(theta[29 + k], call154[1][1 + k])
         u3 = mul(w10, u2)
         u4 = if_else_zero(w6, u3)
         u5 = mul(theta[47 + k], call154[1][1 + k])
-        u6 = mul(w49, u5)
+        u6 = mul(w41, u5)
         u7 = add(u4, u6)
         u8 = if_else_zero(w1, u7)
         u9 = if_else_zero(w6, u2)
-        u10 = if_else_zero(w41, u5)
+        u10 = if_else_zero(w33, u5)
         u11 = add(u9, u10)
         u12 = if_else_zero(w9, u11)
         u13 = add(u8, u12)
@@ -841,67 +782,71 @@ def _build_gantry_pppr_adaptive_step(fns, y, ref, z, theta):
         u23 = fmax(u20, u22)
         u24 = add(theta[87 + k], u21)
         u25 = fmin(u23, u24)
-        u26 = if_else_zero(w94, u25)
+        u26 = if_else_zero(w78, u25)
         v2_1.append(u1)
         v2_20.append(u20)
         v2_26.append(u26)
-    w103 = add(v2_26[8], if_else_zero(w102, v2_20[8]))
-    w104 = mul(theta[38], mul(w33, w15))
-    w105 = if_else_zero(w1, if_else_zero(w6, mul(w10, w104)))
-    w106 = mul(mul(theta[111], lt(w7, theta[38])), sub(z[14], theta[106]))
-    w107 = add(z[14], mul(theta[74], sub(add(w105, if_else_zero(w9, if_else_zero(w6, w104))), w106)))
-    w108 = add(w2, theta[85])
-    w109 = add(if_else_zero(w94, fmax(theta[75], div(theta[106], w108))), if_else_zero(w102, theta[75]))
-    w110 = mul(theta[106], w108)
-    w111 = add(if_else_zero(w94, fmin(fmax(w107, w109), w110)), if_else_zero(w102, fmax(w107, theta[75])))
-    w112 = mul(theta[39], mul(w34, w30))
-    w113 = if_else_zero(w1, if_else_zero(w6, mul(w10, w112)))
-    w114 = mul(mul(theta[111], lt(w7, theta[39])), sub(z[15], theta[107]))
-    w115 = add(z[15], mul(theta[74], sub(add(w113, if_else_zero(w9, if_else_zero(w6, w112))), w114)))
-    w116 = add(if_else_zero(w94, fmax(theta[76], div(theta[107], w108))), if_else_zero(w102, theta[76]))
-    w117 = mul(theta[107], w108)
-    w118 = add(if_else_zero(w94, fmin(fmax(w115, w116), w117)), if_else_zero(w102, fmax(w115, theta[76])))
-    w119 = mul(theta[40], mul(w36, w31))
-    w120 = if_else_zero(w1, if_else_zero(w6, mul(w10, w119)))
-    w121 = mul(mul(theta[111], lt(w7, theta[40])), sub(z[16], theta[108]))
-    w122 = add(z[16], mul(theta[74], sub(add(w120, if_else_zero(w9, if_else_zero(w6, w119))), w121)))
-    w123 = add(if_else_zero(w94, fmax(theta[77], div(theta[108], w108))), if_else_zero(w102, theta[77]))
-    w124 = mul(theta[108], w108)
-    w125 = add(if_else_zero(w94, fmin(fmax(w122, w123), w124)), if_else_zero(w102, fmax(w122, theta[77])))
-    w126 = mul(theta[41], mul(w38, w32))
-    w127 = if_else_zero(w1, if_else_zero(w6, mul(w10, w126)))
-    w128 = mul(mul(theta[111], lt(w7, theta[41])), sub(z[17], theta[109]))
-    w129 = add(z[17], mul(theta[74], sub(add(w127, if_else_zero(w9, if_else_zero(w6, w126))), w128)))
-    w130 = add(if_else_zero(w94, fmax(theta[78], div(theta[109], w108))), if_else_zero(w102, theta[78]))
-    w131 = mul(theta[109], w108)
-    w132 = add(if_else_zero(w94, fmin(fmax(w129, w130), w131)), if_else_zero(w102, fmax(w129, theta[78])))
-    w133 = mul(theta[42], mul(w33, w5))
-    w134 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w133))))
-    w135 = mul(mul(theta[111], lt(w7, theta[42])), sub(z[18], theta[106]))
-    w136 = add(z[18], mul(theta[74], sub(add(w134, if_else_zero(w9, if_else_zero(w6, neg(w133)))), w135)))
-    w137 = add(if_else_zero(w94, fmin(fmax(w136, w109), w110)), if_else_zero(w102, fmax(w136, theta[75])))
-    w138 = mul(theta[43], mul(w34, v1_3[0]))
-    w139 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w138))))
-    w140 = mul(mul(theta[111], lt(w7, theta[43])), sub(z[19], theta[107]))
-    w141 = add(z[19], mul(theta[74], sub(add(w139, if_else_zero(w9, if_else_zero(w6, neg(w138)))), w140)))
-    w142 = add(if_else_zero(w94, fmin(fmax(w141, w116), w117)), if_else_zero(w102, fmax(w141, theta[76])))
-    w143 = mul(theta[44], mul(w36, v1_3[1]))
-    w144 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w143))))
-    w145 = mul(mul(theta[111], lt(w7, theta[44])), sub(z[20], theta[108]))
-    w146 = add(z[20], mul(theta[74], sub(add(w144, if_else_zero(w9, if_else_zero(w6, neg(w143)))), w145)))
-    w147 = add(if_else_zero(w94, fmin(fmax(w146, w123), w124)), if_else_zero(w102, fmax(w146, theta[77])))
-    w148 = mul(theta[45], mul(w38, v1_3[2]))
-    w149 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w148))))
-    w150 = mul(mul(theta[111], lt(w7, theta[45])), sub(z[21], theta[109]))
-    w151 = add(z[21], mul(theta[74], sub(add(w149, if_else_zero(w9, if_else_zero(w6, neg(w148)))), w150)))
-    w152 = add(if_else_zero(w94, fmin(fmax(w151, w130), w131)), if_else_zero(w102, fmax(w151, theta[78])))
+    w87 = mul(theta[38], mul(w25, w15))
+    w88 = add(if_else_zero(w1, if_else_zero(w6, mul(w10, w87))), if_else_zero(w9, if_else_zero(w6, w87)))
+    w89 = mul(theta[74], sub(w88, mul(mul(theta[111], lt(w7, theta[38])), sub(z[14], theta[106]))))
+    w90 = add(z[14], w89)
+    w91 = add(w2, theta[85])
+    w92 = add(if_else_zero(w78, fmax(theta[75], div(theta[106], w91))), if_else_zero(w86, theta[75]))
+    w93 = mul(theta[106], w91)
+    w94 = mul(theta[39], mul(w26, w22))
+    w95 = add(if_else_zero(w1, if_else_zero(w6, mul(w10, w94))), if_else_zero(w9, if_else_zero(w6, w94)))
+    w96 = mul(theta[74], sub(w95, mul(mul(theta[111], lt(w7, theta[39])), sub(z[15], theta[107]))))
+    w97 = add(z[15], w96)
+    w98 = add(if_else_zero(w78, fmax(theta[76], div(theta[107], w91))), if_else_zero(w86, theta[76]))
+    w99 = mul(theta[107], w91)
+    w100 = mul(theta[40], mul(w28, w23))
+    w101 = if_else_zero(w1, if_else_zero(w6, mul(w10, w100)))
+    w102 = mul(mul(theta[111], lt(w7, theta[40])), sub(z[16], theta[108]))
+    w103 = add(z[16], mul(theta[74], sub(add(w101, if_else_zero(w9, if_else_zero(w6, w100))), w102)))
+    w104 = add(if_else_zero(w78, fmax(theta[77], div(theta[108], w91))), if_else_zero(w86, theta[77]))
+    w105 = mul(theta[108], w91)
+    w106 = mul(theta[41], mul(w30, w24))
+    w107 = if_else_zero(w1, if_else_zero(w6, mul(w10, w106)))
+    w108 = mul(mul(theta[111], lt(w7, theta[41])), sub(z[17], theta[109]))
+    w109 = add(z[17], mul(theta[74], sub(add(w107, if_else_zero(w9, if_else_zero(w6, w106))), w108)))
+    w110 = add(if_else_zero(w78, fmax(theta[78], div(theta[109], w91))), if_else_zero(w86, theta[78]))
+    w111 = mul(theta[109], w91)
+    w112 = mul(theta[42], mul(w25, w5))
+    w113 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w112))))
+    w114 = mul(mul(theta[111], lt(w7, theta[42])), sub(z[18], theta[106]))
+    w115 = add(z[18], mul(theta[74], sub(add(w113, if_else_zero(w9, if_else_zero(w6, neg(w112)))), w114)))
+    w116 = mul(theta[43], mul(w26, v1_3[0]))
+    w117 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w116))))
+    w118 = mul(mul(theta[111], lt(w7, theta[43])), sub(z[19], theta[107]))
+    w119 = add(z[19], mul(theta[74], sub(add(w117, if_else_zero(w9, if_else_zero(w6, neg(w116)))), w118)))
+    w120 = mul(theta[44], mul(w28, v1_3[1]))
+    w121 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w120))))
+    w122 = mul(mul(theta[111], lt(w7, theta[44])), sub(z[20], theta[108]))
+    w123 = add(z[20], mul(theta[74], sub(add(w121, if_else_zero(w9, if_else_zero(w6, neg(w120)))), w122)))
+    w124 = mul(theta[45], mul(w30, v1_3[2]))
+    w125 = if_else_zero(w1, if_else_zero(w6, neg(mul(w10, w124))))
+    w126 = mul(mul(theta[111], lt(w7, theta[45])), sub(z[21], theta[109]))
+    w127 = add(z[21], mul(theta[74], sub(add(w125, if_else_zero(w9, if_else_zero(w6, neg(w124)))), w126)))
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w56, w66, w76, w86)),
-        ca.SX(ca.Sparsity.dense(23, 1), ca.vertcat(w90, w91, w92, w93, *v2_1[0:9], w103, w111, w118, w125, w132,
-            w137, w142, w147, w152, w88)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w88)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(fmin(fmax(w47, neg(theta[79])), theta[79]),
+            fmin(fmax(w56, neg(theta[80])), theta[80]), fmin(fmax(w65, neg(theta[81])), theta[81]),
+            fmin(fmax(w74, neg(theta[82])), theta[82]))),
+        ca.SX(ca.Sparsity.dense(23, 1), ca.vertcat(add(z[0], if_else_zero(w77, mul(theta[74], sub(w15, w5)))),
+            add(z[1], if_else_zero(w77, mul(theta[74], sub(w22, v1_3[0])))),
+            add(z[2], if_else_zero(w77, mul(theta[74], sub(w23, v1_3[1])))),
+            add(z[3], if_else_zero(w77, mul(theta[74], sub(w24, v1_3[2])))), *v2_1[0:9],
+            add(v2_26[8], if_else_zero(w86, v2_20[8])),
+            add(if_else_zero(w78, fmin(fmax(w90, w92), w93)), if_else_zero(w86, fmax(w90, theta[75]))),
+            add(if_else_zero(w78, fmin(fmax(w97, w98), w99)), if_else_zero(w86, fmax(w97, theta[76]))),
+            add(if_else_zero(w78, fmin(fmax(w103, w104), w105)), if_else_zero(w86, fmax(w103, theta[77]))),
+            add(if_else_zero(w78, fmin(fmax(w109, w110), w111)), if_else_zero(w86, fmax(w109, theta[78]))),
+            add(if_else_zero(w78, fmin(fmax(w115, w92), w93)), if_else_zero(w86, fmax(w115, theta[75]))),
+            add(if_else_zero(w78, fmin(fmax(w119, w98), w99)), if_else_zero(w86, fmax(w119, theta[76]))),
+            add(if_else_zero(w78, fmin(fmax(w123, w104), w105)), if_else_zero(w86, fmax(w123, theta[77]))),
+            add(if_else_zero(w78, fmin(fmax(w127, w110), w111)), if_else_zero(w86, fmax(w127, theta[78]))), w76)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w76)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*call49[0][0:4])),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w15, w30, w31, w32)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w15, w22, w23, w24)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w5, *v1_3[0:3])),
     ]
 
@@ -937,85 +882,74 @@ def _build_gantry_pppr_known_step(fns, y, ref, z, theta):
     w5 = sub(ref[4], y[4])
     w6 = mul(theta[8], sub(ref[0], y[0]))
     w7 = add(w5, w6)
-    w8 = add(ref[4], w6)
-    w9 = mul(theta[9], sub(ref[1], y[1]))
-    w10 = add(ref[5], w9)
-    w11 = mul(theta[10], sub(ref[2], y[2]))
-    w12 = add(ref[6], w11)
-    w13 = mul(theta[11], sub(ref[3], y[3]))
-    w14 = add(ref[7], w13)
-    w15 = add(ref[8], mul(theta[8], w5))
-    w16 = sub(ref[5], y[5])
-    w17 = add(ref[9], mul(theta[9], w16))
-    w18 = sub(ref[6], y[6])
-    w19 = add(ref[10], mul(theta[10], w18))
-    w20 = sub(ref[7], y[7])
-    w21 = add(ref[11], mul(theta[11], w20))
-    w22 = add(w16, w9)
-    w23 = add(w18, w11)
-    w24 = add(w20, w13)
+    w8 = mul(theta[9], sub(ref[1], y[1]))
+    w9 = mul(theta[10], sub(ref[2], y[2]))
+    w10 = mul(theta[11], sub(ref[3], y[3]))
+    w11 = sub(ref[5], y[5])
+    w12 = sub(ref[6], y[6])
+    w13 = sub(ref[7], y[7])
+    w14 = add(w11, w8)
+    w15 = add(w12, w9)
+    w16 = add(w13, w10)
     call127 = [y.nonzeros() for y in fns["gantry_pppr_ybar_products"].call([
         ca.vertcat(*y[0:4]),
         ca.vertcat(*y[4:8]),
-        ca.vertcat(w8, w10, w12, w14),
-        ca.vertcat(w15, w17, w19, w21),
+        ca.vertcat(add(ref[4], w6), add(ref[5], w8), add(ref[6], w9), add(ref[7], w10)),
+        ca.vertcat(add(ref[8], mul(theta[8], w5)), add(ref[9], mul(theta[9], w11)), add(ref[10], mul(theta[10], w12)),
+            add(ref[11], mul(theta[11], w13))),
         ca.vertcat(*z[4:14]),
-        ca.vertcat(w7, w22, w23, w24),
+        ca.vertcat(w7, w14, w15, w16),
     ])]
-    w25 = mul(w22, add(add(call127[0][1], mul(z[15], add(sub(y[1], y[9]), z[1]))), mul(theta[17], w22)))
-    w26 = mul(w7, add(add(call127[0][0], mul(z[14], add(sub(y[0], y[8]), z[0]))), mul(theta[16], w7)))
-    w27 = mul(w23, add(add(call127[0][2], mul(z[16], add(sub(y[2], y[10]), z[2]))), mul(theta[18], w23)))
-    w28 = mul(w24, add(add(call127[0][3], mul(z[17], add(sub(y[3], y[11]), z[3]))), mul(theta[19], w24)))
-    w29 = add(add(add(w26, w25), w27), w28)
-    w30 = logic_not(w2)
-    w31 = ca.SX(1.0)
-    w32 = lt(ca.SX(0.0), theta[110])
-    w33 = div(mul(theta[110], fmin(fmin(fmin(theta[0], theta[1]), theta[2]), theta[3])), theta[74])
-    w34 = div(fabs(w29), add(if_else_zero(w32, w33), if_else_zero(logic_not(w32), ca.SX(math.inf))))
-    w35 = fmax(add(if_else_zero(w2, v1_5[2]), if_else_zero(w30, w31)), w34)
-    w36 = add(add(w4, mul(z[14], sub(sub(y[8], y[0]), z[0]))), mul(theta[20], w1))
-    w37 = ca.SX(0.5)
-    w38 = add(add(mul(sign(w7), sub(theta[56], theta[60])), theta[56]), theta[60])
-    w39 = add(add(add(call127[0][0], mul(theta[0], call35[2][0])), w3), mul(theta[24], w7))
-    w40 = if_else_zero(w30, sub(w39, mul(mul(w37, theta[0]), w38)))
-    w41 = fmax(add(if_else_zero(w2, add(w36, div(mul(w1, w29), w35))), w40), neg(theta[79]))
-    w42 = fmin(w41, theta[79])
-    w43 = mul(theta[5], y[13])
-    w44 = add(mul(theta[1], add(call35[2][1], mul(theta[13], v1_0[0]))), w43)
-    w45 = add(add(w44, mul(z[15], sub(sub(y[9], y[1]), z[1]))), mul(theta[21], v1_3[0]))
-    w46 = add(add(mul(sign(w22), sub(theta[57], theta[61])), theta[57]), theta[61])
-    w47 = add(add(add(call127[0][1], mul(theta[1], call35[2][1])), w43), mul(theta[25], w22))
-    w48 = if_else_zero(w30, sub(w47, mul(mul(w37, theta[1]), w46)))
-    w49 = fmax(add(if_else_zero(w2, add(w45, div(mul(v1_3[0], w29), w35))), w48), neg(theta[80]))
-    w50 = fmin(w49, theta[80])
-    w51 = mul(theta[6], y[14])
-    w52 = add(mul(theta[2], add(call35[2][2], mul(theta[14], v1_0[1]))), w51)
-    w53 = add(add(w52, mul(z[16], sub(sub(y[10], y[2]), z[2]))), mul(theta[22], v1_3[1]))
-    w54 = add(add(mul(sign(w23), sub(theta[58], theta[62])), theta[58]), theta[62])
-    w55 = add(add(add(call127[0][2], mul(theta[2], call35[2][2])), w51), mul(theta[26], w23))
-    w56 = if_else_zero(w30, sub(w55, mul(mul(w37, theta[2]), w54)))
-    w57 = fmax(add(if_else_zero(w2, add(w53, div(mul(v1_3[1], w29), w35))), w56), neg(theta[81]))
-    w58 = fmin(w57, theta[81])
-    w59 = mul(theta[7], y[15])
-    w60 = add(mul(theta[3], add(call35[2][3], mul(theta[15], v1_0[2]))), w59)
-    w61 = add(add(w60, mul(z[17], sub(sub(y[11], y[3]), z[3]))), mul(theta[23], v1_3[2]))
-    w62 = add(add(mul(sign(w24), sub(theta[59], theta[63])), theta[59]), theta[63])
-    w63 = add(add(add(call127[0][3], mul(theta[3], call35[2][3])), w59), mul(theta[27], w24))
-    w64 = if_else_zero(w30, sub(w63, mul(mul(w37, theta[3]), w62)))
-    w65 = fmax(add(if_else_zero(w2, add(w61, div(mul(v1_3[2], w29), w35))), w64), neg(theta[82]))
-    w66 = fmin(w65, theta[82])
-    w67 = add(if_else_zero(w2, w31), if_else_zero(w30, ca.SX(2.0)))
-    w68 = logic_not(logic_and(lt(w37, theta[84]), lt(ca.SX(1.999), w67)))
-    w69 = add(z[0], if_else_zero(w68, mul(theta[74], sub(w7, w1))))
-    w70 = add(z[1], if_else_zero(w68, mul(theta[74], sub(w22, v1_3[0]))))
-    w71 = add(z[2], if_else_zero(w68, mul(theta[74], sub(w23, v1_3[1]))))
-    w72 = add(z[3], if_else_zero(w68, mul(theta[74], sub(w24, v1_3[2]))))
+    w17 = mul(w14, add(add(call127[0][1], mul(z[15], add(sub(y[1], y[9]), z[1]))), mul(theta[17], w14)))
+    w18 = mul(w7, add(add(call127[0][0], mul(z[14], add(sub(y[0], y[8]), z[0]))), mul(theta[16], w7)))
+    w19 = mul(w15, add(add(call127[0][2], mul(z[16], add(sub(y[2], y[10]), z[2]))), mul(theta[18], w15)))
+    w20 = mul(w16, add(add(call127[0][3], mul(z[17], add(sub(y[3], y[11]), z[3]))), mul(theta[19], w16)))
+    w21 = add(add(add(w18, w17), w19), w20)
+    w22 = logic_not(w2)
+    w23 = ca.SX(1.0)
+    w24 = lt(ca.SX(0.0), theta[110])
+    w25 = div(mul(theta[110], fmin(fmin(fmin(theta[0], theta[1]), theta[2]), theta[3])), theta[74])
+    w26 = div(fabs(w21), add(if_else_zero(w24, w25), if_else_zero(logic_not(w24), ca.SX(math.inf))))
+    w27 = fmax(add(if_else_zero(w2, v1_5[2]), if_else_zero(w22, w23)), w26)
+    w28 = add(add(w4, mul(z[14], sub(sub(y[8], y[0]), z[0]))), mul(theta[20], w1))
+    w29 = ca.SX(0.5)
+    w30 = add(add(mul(sign(w7), sub(theta[56], theta[60])), theta[56]), theta[60])
+    w31 = add(add(add(call127[0][0], mul(theta[0], call35[2][0])), w3), mul(theta[24], w7))
+    w32 = if_else_zero(w22, sub(w31, mul(mul(w29, theta[0]), w30)))
+    w33 = fmax(add(if_else_zero(w2, add(w28, div(mul(w1, w21), w27))), w32), neg(theta[79]))
+    w34 = mul(theta[5], y[13])
+    w35 = add(mul(theta[1], add(call35[2][1], mul(theta[13], v1_0[0]))), w34)
+    w36 = add(add(w35, mul(z[15], sub(sub(y[9], y[1]), z[1]))), mul(theta[21], v1_3[0]))
+    w37 = add(add(mul(sign(w14), sub(theta[57], theta[61])), theta[57]), theta[61])
+    w38 = add(add(add(call127[0][1], mul(theta[1], call35[2][1])), w34), mul(theta[25], w14))
+    w39 = if_else_zero(w22, sub(w38, mul(mul(w29, theta[1]), w37)))
+    w40 = fmax(add(if_else_zero(w2, add(w36, div(mul(v1_3[0], w21), w27))), w39), neg(theta[80]))
+    w41 = mul(theta[6], y[14])
+    w42 = add(mul(theta[2], add(call35[2][2], mul(theta[14], v1_0[1]))), w41)
+    w43 = add(add(w42, mul(z[16], sub(sub(y[10], y[2]), z[2]))), mul(theta[22], v1_3[1]))
+    w44 = add(add(mul(sign(w15), sub(theta[58], theta[62])), theta[58]), theta[62])
+    w45 = add(add(add(call127[0][2], mul(theta[2], call35[2][2])), w41), mul(theta[26], w15))
+    w46 = if_else_zero(w22, sub(w45, mul(mul(w29, theta[2]), w44)))
+    w47 = fmax(add(if_else_zero(w2, add(w43, div(mul(v1_3[1], w21), w27))), w46), neg(theta[81]))
+    w48 = mul(theta[7], y[15])
+    w49 = add(mul(theta[3], add(call35[2][3], mul(theta[15], v1_0[2]))), w48)
+    w50 = add(add(w49, mul(z[17], sub(sub(y[11], y[3]), z[3]))), mul(theta[23], v1_3[2]))
+    w51 = add(add(mul(sign(w16), sub(theta[59], theta[63])), theta[59]), theta[63])
+    w52 = add(add(add(call127[0][3], mul(theta[3], call35[2][3])), w48), mul(theta[27], w16))
+    w53 = if_else_zero(w22, sub(w52, mul(mul(w29, theta[3]), w51)))
+    w54 = fmax(add(if_else_zero(w2, add(w50, div(mul(v1_3[2], w21), w27))), w53), neg(theta[82]))
+    w55 = add(if_else_zero(w2, w23), if_else_zero(w22, ca.SX(2.0)))
+    w56 = logic_not(logic_and(lt(w29, theta[84]), lt(ca.SX(1.999), w55)))
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w42, w50, w58, w66)),
-        ca.SX(ca.Sparsity.dense(23, 1), ca.vertcat(w69, w70, w71, w72, *z[4:22], w67)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w67)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(fmin(w33, theta[79]), fmin(w40, theta[80]), fmin(w47, theta[81]),
+            fmin(w54, theta[82]))),
+        ca.SX(ca.Sparsity.dense(23, 1), ca.vertcat(add(z[0], if_else_zero(w56, mul(theta[74], sub(w7, w1)))),
+            add(z[1], if_else_zero(w56, mul(theta[74], sub(w14, v1_3[0])))),
+            add(z[2], if_else_zero(w56, mul(theta[74], sub(w15, v1_3[1])))),
+            add(z[3], if_else_zero(w56, mul(theta[74], sub(w16, v1_3[2])))), *z[4:22], w55)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w55)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*call35[0][0:4])),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w7, w22, w23, w24)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w7, w14, w15, w16)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w1, *v1_3[0:3])),
     ]
 
@@ -1250,28 +1184,27 @@ def _build_gantry_pppr_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, 
     w21 = add(add(w20, sq(mul(v6_31[0], P_scale[9]))), sq(mul(v6_31[1], P_scale[9])))
     w22 = mul(ca.SX(0.01), add(add(add(sq(tau_ref[0]), sq(tau_ref[1])), sq(tau_ref[2])), sq(tau_ref[3])))
     w23 = add(w22, add(w21, sq(mul(v6_31[2], P_scale[9]))))
-    w24 = div(mul(sq(P_scale[0]), v6_36[2]), w23)
-    w25 = add(add(mul(v5_0[0], w2), mul(v6_7[0], v6_34[0])), mul(v6_7[1], v6_34[1]))
-    w26 = div(mul(sq(P_scale[1]), add(w25, mul(v6_7[2], v6_34[2]))), w23)
-    w27 = add(add(mul(v5_0[1], w2), mul(v6_10[0], v6_34[0])), mul(v6_10[1], v6_34[1]))
-    w28 = div(mul(sq(P_scale[2]), add(w27, mul(v6_10[2], v6_34[2]))), w23)
-    w29 = add(add(mul(v5_0[2], w2), mul(v6_13[0], v6_34[0])), mul(v6_13[1], v6_34[1]))
-    w30 = div(mul(sq(P_scale[3]), add(w29, mul(v6_13[2], v6_34[2]))), w23)
-    w31 = add(add(mul(v5_0[3], w2), mul(v6_16[0], v6_34[0])), mul(v6_16[1], v6_34[1]))
-    w32 = div(mul(sq(P_scale[4]), add(w31, mul(v6_16[2], v6_34[2]))), w23)
-    w33 = add(add(mul(v5_0[4], w2), mul(v6_19[0], v6_34[0])), mul(v6_19[1], v6_34[1]))
-    w34 = div(mul(sq(P_scale[5]), add(w33, mul(v6_19[2], v6_34[2]))), w23)
-    w35 = add(add(mul(v5_0[5], w2), mul(v6_22[0], v6_34[0])), mul(v6_22[1], v6_34[1]))
-    w36 = div(mul(sq(P_scale[6]), add(w35, mul(v6_22[2], v6_34[2]))), w23)
-    w37 = add(add(mul(v5_0[6], w2), mul(v6_25[0], v6_34[0])), mul(v6_25[1], v6_34[1]))
-    w38 = div(mul(sq(P_scale[7]), add(w37, mul(v6_25[2], v6_34[2]))), w23)
-    w39 = add(add(mul(v5_0[7], w2), mul(v6_28[0], v6_34[0])), mul(v6_28[1], v6_34[1]))
-    w40 = div(mul(sq(P_scale[8]), add(w39, mul(v6_28[2], v6_34[2]))), w23)
-    w41 = add(add(mul(v5_0[8], w2), mul(v6_31[0], v6_34[0])), mul(v6_31[1], v6_34[1]))
-    w42 = div(mul(sq(P_scale[9]), add(w41, mul(v6_31[2], v6_34[2]))), w23)
+    w24 = add(add(mul(v5_0[0], w2), mul(v6_7[0], v6_34[0])), mul(v6_7[1], v6_34[1]))
+    w25 = add(add(mul(v5_0[1], w2), mul(v6_10[0], v6_34[0])), mul(v6_10[1], v6_34[1]))
+    w26 = add(add(mul(v5_0[2], w2), mul(v6_13[0], v6_34[0])), mul(v6_13[1], v6_34[1]))
+    w27 = add(add(mul(v5_0[3], w2), mul(v6_16[0], v6_34[0])), mul(v6_16[1], v6_34[1]))
+    w28 = add(add(mul(v5_0[4], w2), mul(v6_19[0], v6_34[0])), mul(v6_19[1], v6_34[1]))
+    w29 = add(add(mul(v5_0[5], w2), mul(v6_22[0], v6_34[0])), mul(v6_22[1], v6_34[1]))
+    w30 = add(add(mul(v5_0[6], w2), mul(v6_25[0], v6_34[0])), mul(v6_25[1], v6_34[1]))
+    w31 = add(add(mul(v5_0[7], w2), mul(v6_28[0], v6_34[0])), mul(v6_28[1], v6_34[1]))
+    w32 = add(add(mul(v5_0[8], w2), mul(v6_31[0], v6_34[0])), mul(v6_31[1], v6_34[1]))
     return [
         ca.SX(ca.Sparsity.dense(52, 1), ca.vertcat(*v1_5[0:40], *v2_3[0:4], *v3_3[0:4], *v4_4[0:4])),
-        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(w24, w26, w28, w30, w32, w34, w36, w38, w40, w42)),
+        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(div(mul(sq(P_scale[0]), v6_36[2]), w23),
+            div(mul(sq(P_scale[1]), add(w24, mul(v6_7[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[2]), add(w25, mul(v6_10[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[3]), add(w26, mul(v6_13[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[4]), add(w27, mul(v6_16[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[5]), add(w28, mul(v6_19[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[6]), add(w29, mul(v6_22[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[7]), add(w30, mul(v6_25[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[8]), add(w31, mul(v6_28[2], v6_34[2]))), w23),
+            div(mul(sq(P_scale[9]), add(w32, mul(v6_31[2], v6_34[2]))), w23))),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w1, *v6_5[0:3])),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*filters[48:52])),
     ]
@@ -1444,21 +1377,20 @@ def _build_gantry_pppr_singular_perturbation_step(fns, y, ref, z, theta):
     w56 = fmin(fmax(div(sub(add(v2_32[8], v2_34[8]), z[9]), v2_34[8]), w47), w20)
     w57 = if_else_zero(logic_not(v2_29[8]), mul(sq(w56), sub(w55, twice(w56))))
     w58 = sub(w20, add(if_else_zero(v2_29[8], mul(v2_40[8], sub(w55, twice(v2_39[8])))), w57))
-    w59 = fmin(fmax(add(z[9], mul(theta[16], mul(v2_28[8], w58))), v2_32[8]), v2_31[8])
-    w60 = ca.SX(0.01)
-    w61 = mul(call339[3][0], sub(call339[2][0], mul(z[10], call339[3][0])))
-    w62 = div(w61, add(sq(call339[3][0]), sq(div(mul(w60, theta[12]), z[10]))))
-    w63 = mul(mul(theta[55], theta[67]), w62)
-    w64 = lt(w47, w63)
-    w65 = add(w20, theta[69])
-    w66 = mul(theta[41], w65)
-    w67 = ca.SX(0.05)
+    w59 = ca.SX(0.01)
+    w60 = mul(call339[3][0], sub(call339[2][0], mul(z[10], call339[3][0])))
+    w61 = div(w60, add(sq(call339[3][0]), sq(div(mul(w59, theta[12]), z[10]))))
+    w62 = mul(mul(theta[55], theta[67]), w61)
+    w63 = lt(w47, w62)
+    w64 = add(w20, theta[69])
+    w65 = mul(theta[41], w64)
+    w66 = ca.SX(0.05)
     v3_30, v3_41, v3_42, v3_43 = [], [], [], []
-    u41 = w63
-    u42 = w64
-    u43 = w66
+    u41 = w62
+    u42 = w63
+    u43 = w65
     for k in range(3):
-        u0 = mul(w67, u43)
+        u0 = mul(w66, u43)
         u1 = sub(u43, u0)
         u2 = sub(z[10 + k], u1)
         u3 = div(u2, u0)
@@ -1470,8 +1402,8 @@ def _build_gantry_pppr_singular_perturbation_step(fns, y, ref, z, theta):
         u9 = mul(u6, u8)
         u10 = if_else_zero(u42, u9)
         u11 = logic_not(u42)
-        u12 = div(theta[41 + k], w65)
-        u13 = mul(w67, u12)
+        u12 = div(theta[41 + k], w64)
+        u13 = mul(w66, u12)
         u14 = add(u12, u13)
         u15 = sub(u14, z[10 + k])
         u16 = div(u15, u13)
@@ -1494,26 +1426,25 @@ def _build_gantry_pppr_singular_perturbation_step(fns, y, ref, z, theta):
         u33 = sub(call339[2][1 + k], u32)
         u34 = mul(call339[3][1 + k], u33)
         u35 = sq(call339[3][1 + k])
-        u36 = mul(w60, theta[13 + k])
+        u36 = mul(w59, theta[13 + k])
         u37 = div(u36, z[11 + k])
         u38 = sq(u37)
         u39 = add(u35, u38)
         u40 = div(u34, u39)
         u41 = mul(u31, u40)
         u42 = lt(w47, u41)
-        u43 = mul(theta[42 + k], w65)
+        u43 = mul(theta[42 + k], w64)
         v3_30.append(u30)
         v3_41.append(u41)
         v3_42.append(u42)
         v3_43.append(u43)
-    w68 = mul(w67, v3_43[2])
-    w69 = fmin(fmax(div(sub(z[13], sub(v3_43[2], w68)), w68), w47), w20)
-    w70 = div(theta[44], w65)
-    w71 = mul(w67, w70)
-    w72 = fmin(fmax(div(sub(add(w70, w71), z[13]), w71), w47), w20)
-    w73 = if_else_zero(logic_not(v3_42[2]), mul(sq(w72), sub(w55, twice(w72))))
-    w74 = mul(v3_41[2], sub(w20, add(if_else_zero(v3_42[2], mul(sq(w69), sub(w55, twice(w69)))), w73)))
-    w75 = fmin(fmax(add(z[13], mul(theta[16], w74)), w70), v3_43[2])
+    w67 = mul(w66, v3_43[2])
+    w68 = fmin(fmax(div(sub(z[13], sub(v3_43[2], w67)), w67), w47), w20)
+    w69 = div(theta[44], w64)
+    w70 = mul(w66, w69)
+    w71 = fmin(fmax(div(sub(add(w69, w70), z[13]), w70), w47), w20)
+    w72 = if_else_zero(logic_not(v3_42[2]), mul(sq(w71), sub(w55, twice(w71))))
+    w73 = mul(v3_41[2], sub(w20, add(if_else_zero(v3_42[2], mul(sq(w68), sub(w55, twice(w68)))), w72)))
     v4_3 = []
     for k in range(3):
         u0 = sub(call116[1][k], y[12 + k])
@@ -1521,14 +1452,16 @@ def _build_gantry_pppr_singular_perturbation_step(fns, y, ref, z, theta):
         u2 = mul(v1_0[k], u1)
         u3 = add(u0, u2)
         v4_3.append(u3)
-    w76 = add(sub(call116[1][3], y[15]), mul(w2, sub(call116[0][3], y[11])))
     return [
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w24, w30, w37, w43)),
-        ca.SX(ca.Sparsity.dense(66, 1), ca.vertcat(*v2_21[0:9], w59, *v3_30[0:3], w75, *call339[0][0:52])),
+        ca.SX(ca.Sparsity.dense(66, 1), ca.vertcat(*v2_21[0:9],
+            fmin(fmax(add(z[9], mul(theta[16], mul(v2_28[8], w58))), v2_32[8]), v2_31[8]), *v3_30[0:3],
+            fmin(fmax(add(z[13], mul(theta[16], w73)), w69), v3_43[2]), *call339[0][0:52])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w47)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*call116[0][0:4])),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w13, w14, w15, w16)),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*v4_3[0:3], w76)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(*v4_3[0:3],
+            add(sub(call116[1][3], y[15]), mul(w2, sub(call116[0][3], y[11]))))),
     ]
 
 
@@ -1705,140 +1638,131 @@ def _build_gantry_pppr_backstepping_step(fns, y, ref, z, theta):
     w77 = fmin(fmax(div(sub(add(v2_32[8], v2_34[8]), z[9]), v2_34[8]), w68), w26)
     w78 = if_else_zero(logic_not(v2_29[8]), mul(sq(w77), sub(w76, twice(w77))))
     w79 = sub(w26, add(if_else_zero(v2_29[8], mul(v2_40[8], sub(w76, twice(v2_39[8])))), w78))
-    w80 = fmin(fmax(add(z[9], mul(theta[16], mul(v2_28[8], w79))), v2_32[8]), v2_31[8])
-    w81 = sq(theta[41])
-    w82 = ca.SX(0.01)
-    w83 = mul(w82, theta[12])
-    w84 = mul(mul(theta[66], call403[2][0]), sub(call403[3][0], mul(z[10], call403[2][0])))
-    w85 = mul(mul(div(theta[65], mul(w81, theta[12])), w17), w13)
-    w86 = mul(theta[55], add(w85, div(w84, add(sq(call403[2][0]), sq(w83)))))
-    w87 = lt(w68, w86)
-    w88 = add(w26, theta[68])
-    w89 = div(theta[41], w88)
-    w90 = inv(w89)
-    w91 = ca.SX(0.05)
-    w92 = div(w91, w89)
-    w93 = fmin(fmax(div(sub(z[10], sub(w90, w92)), w92), w68), w26)
-    w94 = mul(theta[41], w88)
-    w95 = inv(w94)
-    w96 = div(w91, w94)
-    w97 = fmin(fmax(div(sub(add(w95, w96), z[10]), w96), w68), w26)
-    w98 = if_else_zero(logic_not(w87), mul(sq(w97), sub(w76, twice(w97))))
-    w99 = mul(w86, sub(w26, add(if_else_zero(w87, mul(sq(w93), sub(w76, twice(w93)))), w98)))
-    w100 = fmin(fmax(add(z[10], mul(theta[16], w99)), w95), w90)
-    w101 = sq(theta[42])
-    w102 = mul(w82, theta[13])
-    w103 = mul(mul(theta[66], call403[2][1]), sub(call403[3][1], mul(z[11], call403[2][1])))
-    w104 = mul(mul(div(theta[65], mul(w101, theta[13])), w32), w14)
-    w105 = mul(theta[56], add(w104, div(w103, add(sq(call403[2][1]), sq(w102)))))
-    w106 = lt(w68, w105)
-    w107 = div(theta[42], w88)
-    w108 = inv(w107)
-    w109 = div(w91, w107)
-    w110 = fmin(fmax(div(sub(z[11], sub(w108, w109)), w109), w68), w26)
-    w111 = mul(theta[42], w88)
-    w112 = inv(w111)
-    w113 = div(w91, w111)
-    w114 = fmin(fmax(div(sub(add(w112, w113), z[11]), w113), w68), w26)
-    w115 = if_else_zero(logic_not(w106), mul(sq(w114), sub(w76, twice(w114))))
-    w116 = mul(w105, sub(w26, add(if_else_zero(w106, mul(sq(w110), sub(w76, twice(w110)))), w115)))
-    w117 = fmin(fmax(add(z[11], mul(theta[16], w116)), w112), w108)
-    w118 = sq(theta[43])
-    w119 = mul(w82, theta[14])
-    w120 = mul(mul(theta[66], call403[2][2]), sub(call403[3][2], mul(z[12], call403[2][2])))
-    w121 = mul(mul(div(theta[65], mul(w118, theta[14])), w43), w15)
-    w122 = mul(theta[57], add(w121, div(w120, add(sq(call403[2][2]), sq(w119)))))
-    w123 = lt(w68, w122)
-    w124 = div(theta[43], w88)
-    w125 = inv(w124)
-    w126 = div(w91, w124)
-    w127 = fmin(fmax(div(sub(z[12], sub(w125, w126)), w126), w68), w26)
-    w128 = mul(theta[43], w88)
-    w129 = inv(w128)
-    w130 = div(w91, w128)
-    w131 = fmin(fmax(div(sub(add(w129, w130), z[12]), w130), w68), w26)
-    w132 = if_else_zero(logic_not(w123), mul(sq(w131), sub(w76, twice(w131))))
-    w133 = mul(w122, sub(w26, add(if_else_zero(w123, mul(sq(w127), sub(w76, twice(w127)))), w132)))
-    w134 = fmin(fmax(add(z[12], mul(theta[16], w133)), w129), w125)
-    w135 = sq(theta[44])
-    w136 = mul(w82, theta[15])
-    w137 = mul(mul(theta[66], call403[2][3]), sub(call403[3][3], mul(z[13], call403[2][3])))
-    w138 = mul(mul(div(theta[65], mul(w135, theta[15])), w54), w16)
-    w139 = mul(theta[58], add(w138, div(w137, add(sq(call403[2][3]), sq(w136)))))
-    w140 = lt(w68, w139)
-    w141 = div(theta[44], w88)
+    w80 = sq(theta[41])
+    w81 = ca.SX(0.01)
+    w82 = mul(w81, theta[12])
+    w83 = mul(mul(theta[66], call403[2][0]), sub(call403[3][0], mul(z[10], call403[2][0])))
+    w84 = mul(mul(div(theta[65], mul(w80, theta[12])), w17), w13)
+    w85 = mul(theta[55], add(w84, div(w83, add(sq(call403[2][0]), sq(w82)))))
+    w86 = lt(w68, w85)
+    w87 = add(w26, theta[68])
+    w88 = div(theta[41], w87)
+    w89 = inv(w88)
+    w90 = ca.SX(0.05)
+    w91 = div(w90, w88)
+    w92 = fmin(fmax(div(sub(z[10], sub(w89, w91)), w91), w68), w26)
+    w93 = mul(theta[41], w87)
+    w94 = inv(w93)
+    w95 = div(w90, w93)
+    w96 = fmin(fmax(div(sub(add(w94, w95), z[10]), w95), w68), w26)
+    w97 = if_else_zero(logic_not(w86), mul(sq(w96), sub(w76, twice(w96))))
+    w98 = mul(w85, sub(w26, add(if_else_zero(w86, mul(sq(w92), sub(w76, twice(w92)))), w97)))
+    w99 = sq(theta[42])
+    w100 = mul(w81, theta[13])
+    w101 = mul(mul(theta[66], call403[2][1]), sub(call403[3][1], mul(z[11], call403[2][1])))
+    w102 = mul(mul(div(theta[65], mul(w99, theta[13])), w32), w14)
+    w103 = mul(theta[56], add(w102, div(w101, add(sq(call403[2][1]), sq(w100)))))
+    w104 = lt(w68, w103)
+    w105 = div(theta[42], w87)
+    w106 = inv(w105)
+    w107 = div(w90, w105)
+    w108 = fmin(fmax(div(sub(z[11], sub(w106, w107)), w107), w68), w26)
+    w109 = mul(theta[42], w87)
+    w110 = inv(w109)
+    w111 = div(w90, w109)
+    w112 = fmin(fmax(div(sub(add(w110, w111), z[11]), w111), w68), w26)
+    w113 = if_else_zero(logic_not(w104), mul(sq(w112), sub(w76, twice(w112))))
+    w114 = mul(w103, sub(w26, add(if_else_zero(w104, mul(sq(w108), sub(w76, twice(w108)))), w113)))
+    w115 = sq(theta[43])
+    w116 = mul(w81, theta[14])
+    w117 = mul(mul(theta[66], call403[2][2]), sub(call403[3][2], mul(z[12], call403[2][2])))
+    w118 = mul(mul(div(theta[65], mul(w115, theta[14])), w43), w15)
+    w119 = mul(theta[57], add(w118, div(w117, add(sq(call403[2][2]), sq(w116)))))
+    w120 = lt(w68, w119)
+    w121 = div(theta[43], w87)
+    w122 = inv(w121)
+    w123 = div(w90, w121)
+    w124 = fmin(fmax(div(sub(z[12], sub(w122, w123)), w123), w68), w26)
+    w125 = mul(theta[43], w87)
+    w126 = inv(w125)
+    w127 = div(w90, w125)
+    w128 = fmin(fmax(div(sub(add(w126, w127), z[12]), w127), w68), w26)
+    w129 = if_else_zero(logic_not(w120), mul(sq(w128), sub(w76, twice(w128))))
+    w130 = mul(w119, sub(w26, add(if_else_zero(w120, mul(sq(w124), sub(w76, twice(w124)))), w129)))
+    w131 = sq(theta[44])
+    w132 = mul(w81, theta[15])
+    w133 = mul(mul(theta[66], call403[2][3]), sub(call403[3][3], mul(z[13], call403[2][3])))
+    w134 = mul(mul(div(theta[65], mul(w131, theta[15])), w54), w16)
+    w135 = mul(theta[58], add(w134, div(w133, add(sq(call403[2][3]), sq(w132)))))
+    w136 = lt(w68, w135)
+    w137 = div(theta[44], w87)
+    w138 = inv(w137)
+    w139 = div(w90, w137)
+    w140 = fmin(fmax(div(sub(z[13], sub(w138, w139)), w139), w68), w26)
+    w141 = mul(theta[44], w87)
     w142 = inv(w141)
-    w143 = div(w91, w141)
-    w144 = fmin(fmax(div(sub(z[13], sub(w142, w143)), w143), w68), w26)
-    w145 = mul(theta[44], w88)
-    w146 = inv(w145)
-    w147 = div(w91, w145)
-    w148 = fmin(fmax(div(sub(add(w146, w147), z[13]), w147), w68), w26)
-    w149 = if_else_zero(logic_not(w140), mul(sq(w148), sub(w76, twice(w148))))
-    w150 = mul(w139, sub(w26, add(if_else_zero(w140, mul(sq(w144), sub(w76, twice(w144)))), w149)))
-    w151 = fmin(fmax(add(z[13], mul(theta[16], w150)), w146), w142)
-    w152 = mul(call403[3][0], sub(call403[2][0], mul(z[14], call403[3][0])))
-    w153 = mul(theta[66], div(w152, add(sq(call403[3][0]), sq(div(w83, z[14])))))
-    w154 = mul(theta[55], sub(w153, mul(mul(div(mul(theta[65], w81), theta[12]), w21), w28)))
-    w155 = lt(w68, w154)
-    w156 = mul(w91, w94)
-    w157 = fmin(fmax(div(sub(z[14], sub(w94, w156)), w156), w68), w26)
-    w158 = mul(w91, w89)
-    w159 = fmin(fmax(div(sub(add(w89, w158), z[14]), w158), w68), w26)
-    w160 = if_else_zero(logic_not(w155), mul(sq(w159), sub(w76, twice(w159))))
-    w161 = mul(w154, sub(w26, add(if_else_zero(w155, mul(sq(w157), sub(w76, twice(w157)))), w160)))
-    w162 = fmin(fmax(add(z[14], mul(theta[16], w161)), w89), w94)
-    w163 = mul(call403[3][1], sub(call403[2][1], mul(z[15], call403[3][1])))
-    w164 = mul(theta[66], div(w163, add(sq(call403[3][1]), sq(div(w102, z[15])))))
-    w165 = mul(theta[56], sub(w164, mul(mul(div(mul(theta[65], w101), theta[13]), w34), w39)))
-    w166 = lt(w68, w165)
-    w167 = mul(w91, w111)
-    w168 = fmin(fmax(div(sub(z[15], sub(w111, w167)), w167), w68), w26)
-    w169 = mul(w91, w107)
-    w170 = fmin(fmax(div(sub(add(w107, w169), z[15]), w169), w68), w26)
-    w171 = if_else_zero(logic_not(w166), mul(sq(w170), sub(w76, twice(w170))))
-    w172 = mul(w165, sub(w26, add(if_else_zero(w166, mul(sq(w168), sub(w76, twice(w168)))), w171)))
-    w173 = fmin(fmax(add(z[15], mul(theta[16], w172)), w107), w111)
-    w174 = mul(call403[3][2], sub(call403[2][2], mul(z[16], call403[3][2])))
-    w175 = mul(theta[66], div(w174, add(sq(call403[3][2]), sq(div(w119, z[16])))))
-    w176 = mul(theta[57], sub(w175, mul(mul(div(mul(theta[65], w118), theta[14]), w45), w50)))
-    w177 = lt(w68, w176)
-    w178 = mul(w91, w128)
-    w179 = fmin(fmax(div(sub(z[16], sub(w128, w178)), w178), w68), w26)
-    w180 = mul(w91, w124)
-    w181 = fmin(fmax(div(sub(add(w124, w180), z[16]), w180), w68), w26)
-    w182 = if_else_zero(logic_not(w177), mul(sq(w181), sub(w76, twice(w181))))
-    w183 = mul(w176, sub(w26, add(if_else_zero(w177, mul(sq(w179), sub(w76, twice(w179)))), w182)))
-    w184 = fmin(fmax(add(z[16], mul(theta[16], w183)), w124), w128)
-    w185 = mul(call403[3][3], sub(call403[2][3], mul(z[17], call403[3][3])))
-    w186 = mul(theta[66], div(w185, add(sq(call403[3][3]), sq(div(w136, z[17])))))
-    w187 = mul(theta[58], sub(w186, mul(mul(div(mul(theta[65], w135), theta[15]), w56), w61)))
-    w188 = lt(w68, w187)
-    w189 = mul(w91, w145)
-    w190 = fmin(fmax(div(sub(z[17], sub(w145, w189)), w189), w68), w26)
-    w191 = mul(w91, w141)
-    w192 = fmin(fmax(div(sub(add(w141, w191), z[17]), w191), w68), w26)
-    w193 = if_else_zero(logic_not(w188), mul(sq(w192), sub(w76, twice(w192))))
-    w194 = mul(w187, sub(w26, add(if_else_zero(w188, mul(sq(w190), sub(w76, twice(w190)))), w193)))
-    w195 = fmin(fmax(add(z[17], mul(theta[16], w194)), w141), w145)
-    w196 = add(w21, if_else_zero(w19, mul(theta[16], z[22])))
-    w197 = add(w34, if_else_zero(w19, mul(theta[16], z[23])))
-    w198 = add(w45, if_else_zero(w19, mul(theta[16], z[24])))
-    w199 = add(w56, if_else_zero(w19, mul(theta[16], z[25])))
-    w200 = add(w24, mul(theta[16], w23))
-    w201 = add(w36, mul(theta[16], w35))
-    w202 = add(w47, mul(theta[16], w46))
-    w203 = add(w58, mul(theta[16], w57))
-    w204 = add(y[0], w18)
-    w205 = add(y[1], w33)
-    w206 = add(y[2], w44)
-    w207 = add(y[3], w55)
+    w143 = div(w90, w141)
+    w144 = fmin(fmax(div(sub(add(w142, w143), z[13]), w143), w68), w26)
+    w145 = if_else_zero(logic_not(w136), mul(sq(w144), sub(w76, twice(w144))))
+    w146 = mul(w135, sub(w26, add(if_else_zero(w136, mul(sq(w140), sub(w76, twice(w140)))), w145)))
+    w147 = mul(call403[3][0], sub(call403[2][0], mul(z[14], call403[3][0])))
+    w148 = mul(theta[66], div(w147, add(sq(call403[3][0]), sq(div(w82, z[14])))))
+    w149 = mul(theta[55], sub(w148, mul(mul(div(mul(theta[65], w80), theta[12]), w21), w28)))
+    w150 = lt(w68, w149)
+    w151 = mul(w90, w93)
+    w152 = fmin(fmax(div(sub(z[14], sub(w93, w151)), w151), w68), w26)
+    w153 = mul(w90, w88)
+    w154 = fmin(fmax(div(sub(add(w88, w153), z[14]), w153), w68), w26)
+    w155 = if_else_zero(logic_not(w150), mul(sq(w154), sub(w76, twice(w154))))
+    w156 = mul(w149, sub(w26, add(if_else_zero(w150, mul(sq(w152), sub(w76, twice(w152)))), w155)))
+    w157 = mul(call403[3][1], sub(call403[2][1], mul(z[15], call403[3][1])))
+    w158 = mul(theta[66], div(w157, add(sq(call403[3][1]), sq(div(w100, z[15])))))
+    w159 = mul(theta[56], sub(w158, mul(mul(div(mul(theta[65], w99), theta[13]), w34), w39)))
+    w160 = lt(w68, w159)
+    w161 = mul(w90, w109)
+    w162 = fmin(fmax(div(sub(z[15], sub(w109, w161)), w161), w68), w26)
+    w163 = mul(w90, w105)
+    w164 = fmin(fmax(div(sub(add(w105, w163), z[15]), w163), w68), w26)
+    w165 = if_else_zero(logic_not(w160), mul(sq(w164), sub(w76, twice(w164))))
+    w166 = mul(w159, sub(w26, add(if_else_zero(w160, mul(sq(w162), sub(w76, twice(w162)))), w165)))
+    w167 = mul(call403[3][2], sub(call403[2][2], mul(z[16], call403[3][2])))
+    w168 = mul(theta[66], div(w167, add(sq(call403[3][2]), sq(div(w116, z[16])))))
+    w169 = mul(theta[57], sub(w168, mul(mul(div(mul(theta[65], w115), theta[14]), w45), w50)))
+    w170 = lt(w68, w169)
+    w171 = mul(w90, w125)
+    w172 = fmin(fmax(div(sub(z[16], sub(w125, w171)), w171), w68), w26)
+    w173 = mul(w90, w121)
+    w174 = fmin(fmax(div(sub(add(w121, w173), z[16]), w173), w68), w26)
+    w175 = if_else_zero(logic_not(w170), mul(sq(w174), sub(w76, twice(w174))))
+    w176 = mul(w169, sub(w26, add(if_else_zero(w170, mul(sq(w172), sub(w76, twice(w172)))), w175)))
+    w177 = mul(call403[3][3], sub(call403[2][3], mul(z[17], call403[3][3])))
+    w178 = mul(theta[66], div(w177, add(sq(call403[3][3]), sq(div(w132, z[17])))))
+    w179 = mul(theta[58], sub(w178, mul(mul(div(mul(theta[65], w131), theta[15]), w56), w61)))
+    w180 = lt(w68, w179)
+    w181 = mul(w90, w141)
+    w182 = fmin(fmax(div(sub(z[17], sub(w141, w181)), w181), w68), w26)
+    w183 = mul(w90, w137)
+    w184 = fmin(fmax(div(sub(add(w137, w183), z[17]), w183), w68), w26)
+    w185 = if_else_zero(logic_not(w180), mul(sq(w184), sub(w76, twice(w184))))
+    w186 = mul(w179, sub(w26, add(if_else_zero(w180, mul(sq(w182), sub(w76, twice(w182)))), w185)))
     return [
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w31, w42, w53, w64)),
-        ca.SX(ca.Sparsity.dense(79, 1), ca.vertcat(*v2_21[0:9], w80, w100, w117, w134, w151, w162, w173, w184,
-            w195, w196, w197, w198, w199, w200, w201, w202, w203, w26, *call403[0][0:52])),
+        ca.SX(ca.Sparsity.dense(79, 1), ca.vertcat(*v2_21[0:9],
+            fmin(fmax(add(z[9], mul(theta[16], mul(v2_28[8], w79))), v2_32[8]), v2_31[8]),
+            fmin(fmax(add(z[10], mul(theta[16], w98)), w94), w89),
+            fmin(fmax(add(z[11], mul(theta[16], w114)), w110), w106),
+            fmin(fmax(add(z[12], mul(theta[16], w130)), w126), w122),
+            fmin(fmax(add(z[13], mul(theta[16], w146)), w142), w138),
+            fmin(fmax(add(z[14], mul(theta[16], w156)), w88), w93),
+            fmin(fmax(add(z[15], mul(theta[16], w166)), w105), w109),
+            fmin(fmax(add(z[16], mul(theta[16], w176)), w121), w125),
+            fmin(fmax(add(z[17], mul(theta[16], w186)), w137), w141),
+            add(w21, if_else_zero(w19, mul(theta[16], z[22]))), add(w34, if_else_zero(w19, mul(theta[16], z[23]))),
+            add(w45, if_else_zero(w19, mul(theta[16], z[24]))), add(w56, if_else_zero(w19, mul(theta[16], z[25]))),
+            add(w24, mul(theta[16], w23)), add(w36, mul(theta[16], w35)), add(w47, mul(theta[16], w46)),
+            add(w58, mul(theta[16], w57)), w26, *call403[0][0:52])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w68)),
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w204, w205, w206, w207)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(add(y[0], w18), add(y[1], w33), add(y[2], w44), add(y[3], w55))),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w13, w14, w15, w16)),
         ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(w28, w39, w50, w61)),
     ]

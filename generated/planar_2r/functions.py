@@ -56,10 +56,10 @@ tanh = partial(ca.SX.unary, ca.OP_TANH)
 def _build_planar_2r_inertia(fns, q, P):
     """planar_2r_inertia: 23 SX instructions (generated)."""
     w0 = sub(mul(cos(q[1]), P[5]), mul(sin(q[1]), P[6]))
-    w1 = add(add(P[0], ca.SX(-0.375)), add(add(P[4], ca.SX(0.375)), w0))
-    w2 = add(P[4], mul(ca.SX(0.5), w0))
+    w1 = add(P[4], mul(ca.SX(0.5), w0))
     return [
-        ca.SX(ca.Sparsity.dense(2, 2), ca.vertcat(w1, w2, w2, P[4])),
+        ca.SX(ca.Sparsity.dense(2, 2), ca.vertcat(add(add(P[0], ca.SX(-0.375)), add(add(P[4], ca.SX(0.375)), w0)),
+            w1, w1, P[4])),
     ]
 
 
@@ -81,9 +81,9 @@ def _build_planar_2r_bias(fns, q, dq, P):
     w13 = sub(mul(P[5], w11), mul(w10, w8))
     w14 = sub(sub(mul(P[5], w7), mul(P[6], w9)), add(mul(w8, w12), mul(w6, w13)))
     w15 = add(mul(w4, sub(mul(w10, w9), mul(w11, w13))), mul(w3, sub(mul(w10, w7), mul(w11, w12))))
-    w16 = add(sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2)), add(w14, mul(ca.SX(0.5), w15)))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w16, w14)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(
+            add(sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2)), add(w14, mul(ca.SX(0.5), w15))), w14)),
     ]
 
 
@@ -113,10 +113,9 @@ def _build_planar_2r_gravity(fns, q, P):
     w3 = mul(w2, cos(q[0]))
     w4 = mul(w2, sin(q[0]))
     w5 = mul(add(add(P[1], ca.SX(-0.75)), add(sub(mul(w0, P[5]), mul(w1, P[6])), ca.SX(0.75))), w3)
-    w6 = sub(w5, mul(add(P[2], add(mul(w1, P[5]), mul(w0, P[6]))), w4))
-    w7 = sub(mul(P[5], sub(mul(w0, w3), mul(w1, w4))), mul(P[6], add(mul(w0, w4), mul(w1, w3))))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w6, w7)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(sub(w5, mul(add(P[2], add(mul(w1, P[5]), mul(w0, P[6]))), w4)),
+            sub(mul(P[5], sub(mul(w0, w3), mul(w1, w4))), mul(P[6], add(mul(w0, w4), mul(w1, w3)))))),
     ]
 
 
@@ -126,32 +125,30 @@ def _build_planar_2r_regressor(fns, q, dq, dq_ref, ddq_ref):
     w1 = ca.SX(9.81)
     w2 = mul(w1, cos(q[0]))
     w3 = mul(w1, sin(q[0]))
-    w4 = neg(w3)
-    w5 = add(ddq_ref[0], ddq_ref[1])
-    w6 = cos(q[1])
-    w7 = ca.SX(0.5)
-    w8 = add(w2, mul(w7, ddq_ref[0]))
-    w9 = mul(w7, dq_ref[0])
-    w10 = sin(q[1])
-    w11 = mul(w9, w10)
-    w12 = add(dq[0], dq[1])
-    w13 = mul(mul(w7, w11), w12)
-    w14 = ca.SX(-0.5)
-    w15 = mul(w7, dq[0])
-    w16 = mul(w15, w10)
-    w17 = add(dq_ref[0], dq_ref[1])
-    w18 = add(add(sub(sub(mul(w6, w8), mul(dq[1], w11)), mul(w3, w10)), w13), mul(mul(w14, w16), w17))
-    w19 = add(add(w18, w13), mul(mul(w7, w16), w17))
-    w20 = mul(w12, w17)
-    w21 = add(w19, mul(w7, sub(mul(w5, w6), mul(w20, w10))))
-    w22 = mul(w9, w6)
-    w23 = mul(mul(w7, mul(w15, w6)), w17)
-    w24 = add(add(add(add(mul(dq[1], w22), mul(w3, w6)), mul(w10, w8)), w23), mul(mul(w14, w22), w12))
-    w25 = add(sub(mul(mul(w7, w22), w12), w24), w23)
-    w26 = sub(w25, mul(w7, add(mul(w20, w6), mul(w5, w10))))
+    w4 = add(ddq_ref[0], ddq_ref[1])
+    w5 = cos(q[1])
+    w6 = ca.SX(0.5)
+    w7 = add(w2, mul(w6, ddq_ref[0]))
+    w8 = mul(w6, dq_ref[0])
+    w9 = sin(q[1])
+    w10 = mul(w8, w9)
+    w11 = add(dq[0], dq[1])
+    w12 = mul(mul(w6, w10), w11)
+    w13 = ca.SX(-0.5)
+    w14 = mul(w6, dq[0])
+    w15 = mul(w14, w9)
+    w16 = add(dq_ref[0], dq_ref[1])
+    w17 = add(add(sub(sub(mul(w5, w7), mul(dq[1], w10)), mul(w3, w9)), w12), mul(mul(w13, w15), w16))
+    w18 = add(add(w17, w12), mul(mul(w6, w15), w16))
+    w19 = mul(w11, w16)
+    w20 = mul(w8, w5)
+    w21 = mul(mul(w6, mul(w14, w5)), w16)
+    w22 = add(add(add(add(mul(dq[1], w20), mul(w3, w5)), mul(w9, w7)), w21), mul(mul(w13, w20), w11))
+    w23 = add(sub(mul(mul(w6, w20), w11), w22), w21)
     return [
-        ca.SX(ca.Sparsity.dense(2, 8), ca.vertcat(ddq_ref[0], w0, w2, w0, w4, w0, dq_ref[0], w0, w5, w5, w21, w19,
-            w26, w25, w0, dq_ref[1])),
+        ca.SX(ca.Sparsity.dense(2, 8), ca.vertcat(ddq_ref[0], w0, w2, w0, neg(w3), w0, dq_ref[0], w0, w4, w4,
+            add(w18, mul(w6, sub(mul(w4, w5), mul(w19, w9)))), w18,
+            sub(w23, mul(w6, add(mul(w19, w5), mul(w4, w9)))), w23, w0, dq_ref[1])),
     ]
 
 
@@ -192,15 +189,12 @@ def _build_planar_2r_plant(fns, x, tau, P, K, Dm, Bm):
     w32 = add(ca.SX(0.16666666666666666), sub(P[0], ca.SX(0.5416666666666666)))
     w33 = add(add(add(w0, mul(P[3], x[2])), sub(mul(w1, w23), w19)), w31)
     w34 = div(w33, sub(w32, mul(ca.SX(-0.25), w29)))
-    w35 = neg(w34)
-    w36 = add(w30, mul(w5, w34))
-    w37 = mul(P[6], sub(add(mul(w12, w27), mul(w2, w36)), w14))
-    w38 = sub(w20, sub(sub(mul(P[5], add(sub(mul(w12, w36), mul(w2, w27)), w8)), w37), mul(P[4], w34)))
-    w39 = div(w38, P[4])
-    w40 = div(add(sub(tau[0], mul(Bm[0], x[6])), w0), Dm[0])
-    w41 = div(add(sub(tau[1], mul(Bm[1], x[7])), w18), Dm[1])
+    w35 = add(w30, mul(w5, w34))
+    w36 = mul(P[6], sub(add(mul(w12, w27), mul(w2, w35)), w14))
+    w37 = sub(w20, sub(sub(mul(P[5], add(sub(mul(w12, w35), mul(w2, w27)), w8)), w36), mul(P[4], w34)))
     return [
-        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(x[2], x[3], w35, w39, x[6], x[7], w40, w41)),
+        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(x[2], x[3], neg(w34), div(w37, P[4]), x[6], x[7],
+            div(add(sub(tau[0], mul(Bm[0], x[6])), w0), Dm[0]), div(add(sub(tau[1], mul(Bm[1], x[7])), w18), Dm[1]))),
     ]
 
 
@@ -227,10 +221,9 @@ def _build_planar_2r_inverse_dynamics(fns, q, dq, ddq, P):
     w18 = mul(w7, sub(sub(mul(w13, w12), mul(P[6], w3)), mul(w14, w16)))
     w19 = mul(ca.SX(0.5), add(w18, mul(w4, sub(add(mul(w13, w10), mul(P[5], w3)), mul(w14, w15)))))
     w20 = add(mul(add(P[0], ca.SX(-0.375)), ddq[0]), sub(mul(add(P[1], ca.SX(-0.75)), w1), mul(P[2], w2)))
-    w21 = add(add(w20, add(w17, w19)), mul(P[3], dq[0]))
-    w22 = add(w17, mul(P[7], dq[1]))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w21, w22)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(add(w20, add(w17, w19)), mul(P[3], dq[0])),
+            add(w17, mul(P[7], dq[1])))),
     ]
 
 
@@ -242,9 +235,7 @@ def _build_planar_2r_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_h
         ca.vertcat(ddqd[0], ddqd[1]),
         ca.vertcat(*P_hat[0:8]),
     ])]
-    w0 = add(div(call14[0][0], Kl_hat[0]), qd[0])
-    w1 = add(div(call14[0][1], Kl_hat[1]), qd[1])
-    w2 = ca.SX(0.0)
+    w0 = ca.SX(0.0)
     call26 = [y.nonzeros() for y in fns["fwd1_planar_2r_inverse_dynamics"].call([
         ca.vertcat(qd[0], qd[1]),
         ca.vertcat(dqd[0], dqd[1]),
@@ -254,10 +245,8 @@ def _build_planar_2r_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_h
         ca.vertcat(dqd[0], dqd[1]),
         ca.vertcat(ddqd[0], ddqd[1]),
         ca.vertcat(d3qd[0], d3qd[1]),
-        ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0),
     ])]
-    w3 = add(div(call26[0][0], Kl_hat[0]), dqd[0])
-    w4 = add(div(call26[0][1], Kl_hat[1]), dqd[1])
     call35 = [y.nonzeros() for y in fns["fwd1_fwd1_planar_2r_inverse_dynamics"].call([
         ca.vertcat(qd[0], qd[1]),
         ca.vertcat(dqd[0], dqd[1]),
@@ -267,24 +256,25 @@ def _build_planar_2r_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_h
         ca.vertcat(dqd[0], dqd[1]),
         ca.vertcat(ddqd[0], ddqd[1]),
         ca.vertcat(d3qd[0], d3qd[1]),
-        ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0),
         ca.SX(2, 1),
         ca.vertcat(dqd[0], dqd[1]),
         ca.vertcat(ddqd[0], ddqd[1]),
         ca.vertcat(d3qd[0], d3qd[1]),
-        ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0),
         ca.SX(2, 1),
         ca.vertcat(ddqd[0], ddqd[1]),
         ca.vertcat(d3qd[0], d3qd[1]),
         ca.vertcat(d4qd[0], d4qd[1]),
-        ca.vertcat(w2, w2, w2, w2, w2, w2, w2, w2),
+        ca.vertcat(w0, w0, w0, w0, w0, w0, w0, w0),
     ])]
-    w5 = add(div(call35[0][0], Kl_hat[0]), ddqd[0])
-    w6 = add(div(call35[0][1], Kl_hat[1]), ddqd[1])
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w0, w1)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w3, w4)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w6)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(div(call14[0][0], Kl_hat[0]), qd[0]),
+            add(div(call14[0][1], Kl_hat[1]), qd[1]))),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(div(call26[0][0], Kl_hat[0]), dqd[0]),
+            add(div(call26[0][1], Kl_hat[1]), dqd[1]))),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(div(call35[0][0], Kl_hat[0]), ddqd[0]),
+            add(div(call35[0][1], Kl_hat[1]), ddqd[1]))),
     ]
 
 
@@ -337,71 +327,52 @@ def _build_planar_2r_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat
     w3 = sub(dqd[0], x[2])
     w4 = mul(kv1[0], sub(qd[0], x[0]))
     w5 = add(w3, w4)
-    w6 = add(dqd[0], w4)
-    w7 = mul(kv1[1], sub(qd[1], x[1]))
-    w8 = add(dqd[1], w7)
-    w9 = add(ddqd[0], mul(kv1[0], w3))
-    w10 = sub(dqd[1], x[3])
-    w11 = add(ddqd[1], mul(kv1[1], w10))
-    w12 = add(w10, w7)
+    w6 = mul(kv1[1], sub(qd[1], x[1]))
+    w7 = sub(dqd[1], x[3])
+    w8 = add(w7, w6)
     call64 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(x[0], x[1]),
         ca.vertcat(x[2], x[3]),
-        ca.vertcat(w6, w8),
-        ca.vertcat(w9, w11),
+        ca.vertcat(add(dqd[0], w4), add(dqd[1], w6)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w3)), add(ddqd[1], mul(kv1[1], w7))),
         ca.vertcat(*P_hat[0:8]),
-        ca.vertcat(w5, w12),
+        ca.vertcat(w5, w8),
     ])]
-    w13 = mul(w12, add(add(call64[0][1], mul(Kl_hat[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w12)))
-    w14 = mul(w5, add(add(call64[0][0], mul(Kl_hat[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w5)))
-    w15 = add(w14, w13)
-    w16 = sub(call21[1][1], x[7])
-    w17 = add(w16, mul(kv2[1], sub(call21[0][1], x[5])))
-    w18 = fmax(add(sq(w2), sq(w17)), div(fabs(w15), ca.SX(math.inf)))
-    w19 = add(add(w1, mul(Km_hat[0], sub(sub(x[4], x[0]), xi[0]))), mul(kd2[0], w2))
-    w20 = add(w19, div(mul(w2, w15), w18))
-    w21 = add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w16))), mul(Bm[1], x[7]))
-    w22 = add(add(w21, mul(Km_hat[1], sub(sub(x[5], x[1]), xi[1]))), mul(kd2[1], w17))
-    w23 = add(w22, div(mul(w17, w15), w18))
+    w9 = mul(w5, add(add(call64[0][0], mul(Kl_hat[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w5)))
+    w10 = mul(w8, add(add(call64[0][1], mul(Kl_hat[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w8)))
+    w11 = add(w9, w10)
+    w12 = sub(call21[1][1], x[7])
+    w13 = add(w12, mul(kv2[1], sub(call21[0][1], x[5])))
+    w14 = fmax(add(sq(w2), sq(w13)), div(fabs(w11), ca.SX(math.inf)))
+    w15 = add(add(w1, mul(Km_hat[0], sub(sub(x[4], x[0]), xi[0]))), mul(kd2[0], w2))
+    w16 = add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w12))), mul(Bm[1], x[7]))
+    w17 = add(add(w16, mul(Km_hat[1], sub(sub(x[5], x[1]), xi[1]))), mul(kd2[1], w13))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w20, w23)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w12)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w2, w17)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(w15, div(mul(w2, w11), w14)),
+            add(w17, div(mul(w13, w11), w14)))),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w8)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w2, w13)),
     ]
 
 
 def _build_planar_2r_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2, Gamma):
     """planar_2r_stage1_adaptation: 104 SX instructions (generated)."""
     w0 = mul(kv1[0], sub(qd[0], x[0]))
-    w1 = add(dqd[0], w0)
-    w2 = mul(kv1[1], sub(qd[1], x[1]))
-    w3 = add(dqd[1], w2)
-    w4 = sub(dqd[0], x[2])
-    w5 = add(ddqd[0], mul(kv1[0], w4))
-    w6 = sub(dqd[1], x[3])
-    w7 = add(ddqd[1], mul(kv1[1], w6))
-    w8 = add(w4, w0)
-    w9 = add(w6, w2)
+    w1 = mul(kv1[1], sub(qd[1], x[1]))
+    w2 = sub(dqd[0], x[2])
+    w3 = sub(dqd[1], x[3])
+    w4 = add(w2, w0)
+    w5 = add(w3, w1)
     call35 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(x[0], x[1]),
         ca.vertcat(x[2], x[3]),
-        ca.vertcat(w1, w3),
-        ca.vertcat(w5, w7),
+        ca.vertcat(add(dqd[0], w0), add(dqd[1], w1)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w2)), add(ddqd[1], mul(kv1[1], w3))),
         ca.vertcat(*P_hat[0:8]),
-        ca.vertcat(w8, w9),
+        ca.vertcat(w4, w5),
     ])]
-    w10 = mul(Gamma[0], call35[1][0])
-    w11 = mul(Gamma[1], call35[1][1])
-    w12 = mul(Gamma[2], call35[1][2])
-    w13 = mul(Gamma[3], call35[1][3])
-    w14 = mul(Gamma[4], call35[1][4])
-    w15 = mul(Gamma[5], call35[1][5])
-    w16 = mul(Gamma[6], call35[1][6])
-    w17 = mul(Gamma[7], call35[1][7])
-    w18 = add(sub(x[0], x[4]), xi[0])
-    w19 = mul(Gamma[8], mul(w18, w8))
-    w20 = add(sub(x[1], x[5]), xi[1])
-    w21 = mul(Gamma[9], mul(w20, w9))
+    w6 = add(sub(x[0], x[4]), xi[0])
+    w7 = add(sub(x[1], x[5]), xi[1])
     call82 = [y.nonzeros() for y in fns["planar_2r_motor_reference"].call([
         ca.vertcat(qd[0], qd[1]),
         ca.vertcat(dqd[0], dqd[1]),
@@ -411,34 +382,31 @@ def _build_planar_2r_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_
         ca.vertcat(*P_hat[0:8]),
         ca.vertcat(Kl_hat[0], Kl_hat[1]),
     ])]
-    w22 = mul(Gamma[10], mul(w18, add(sub(call82[1][0], x[6]), mul(kv2[0], sub(call82[0][0], x[4])))))
-    w23 = neg(w22)
-    w24 = mul(Gamma[11], mul(w20, add(sub(call82[1][1], x[7]), mul(kv2[1], sub(call82[0][1], x[5])))))
-    w25 = neg(w24)
     return [
-        ca.SX(ca.Sparsity.dense(12, 1), ca.vertcat(w10, w11, w12, w13, w14, w15, w16, w17, w19, w21, w23, w25)),
+        ca.SX(ca.Sparsity.dense(12, 1), ca.vertcat(mul(Gamma[0], call35[1][0]), mul(Gamma[1], call35[1][1]),
+            mul(Gamma[2], call35[1][2]), mul(Gamma[3], call35[1][3]), mul(Gamma[4], call35[1][4]),
+            mul(Gamma[5], call35[1][5]), mul(Gamma[6], call35[1][6]), mul(Gamma[7], call35[1][7]),
+            mul(Gamma[8], mul(w6, w4)), mul(Gamma[9], mul(w7, w5)),
+            neg(mul(Gamma[10], mul(w6, add(sub(call82[1][0], x[6]), mul(kv2[0], sub(call82[0][0], x[4])))))),
+            neg(mul(Gamma[11], mul(w7, add(sub(call82[1][1], x[7]), mul(kv2[1], sub(call82[0][1], x[5])))))))),
     ]
 
 
 def _build_planar_2r_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max):
     """planar_2r_stage2_control: 101 SX instructions (generated)."""
     w0 = mul(kv1[0], sub(qd[0], x[0]))
-    w1 = add(dqd[0], w0)
-    w2 = mul(kv1[1], sub(qd[1], x[1]))
-    w3 = add(dqd[1], w2)
-    w4 = sub(dqd[0], x[2])
-    w5 = add(ddqd[0], mul(kv1[0], w4))
-    w6 = sub(dqd[1], x[3])
-    w7 = add(ddqd[1], mul(kv1[1], w6))
-    w8 = add(w4, w0)
-    w9 = add(w6, w2)
+    w1 = mul(kv1[1], sub(qd[1], x[1]))
+    w2 = sub(dqd[0], x[2])
+    w3 = sub(dqd[1], x[3])
+    w4 = add(w2, w0)
+    w5 = add(w3, w1)
     call34 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(x[0], x[1]),
         ca.vertcat(x[2], x[3]),
-        ca.vertcat(w1, w3),
-        ca.vertcat(w5, w7),
+        ca.vertcat(add(dqd[0], w0), add(dqd[1], w1)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w2)), add(ddqd[1], mul(kv1[1], w3))),
         ca.vertcat(*P_hat[0:8]),
-        ca.vertcat(w8, w9),
+        ca.vertcat(w4, w5),
     ])]
     call42 = [y.nonzeros() for y in fns["planar_2r_motor_reference"].call([
         ca.vertcat(qd[0], qd[1]),
@@ -449,52 +417,38 @@ def _build_planar_2r_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(*P_hat[0:8]),
         ca.vertcat(Kl_hat[0], Kl_hat[1]),
     ])]
-    w10 = ca.SX(0.5)
-    w11 = mul(mul(w10, Dm[0]), add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
-    w12 = add(add(add(call34[0][0], mul(Dm[0], call42[2][0])), mul(Bm[0], x[6])), mul(kD[0], w8))
-    w13 = sub(w12, w11)
-    w14 = mul(mul(w10, Dm[1]), add(add(mul(sign(w9), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
-    w15 = add(add(add(call34[0][1], mul(Dm[1], call42[2][1])), mul(Bm[1], x[7])), mul(kD[1], w9))
-    w16 = sub(w15, w14)
-    w17 = add(sub(call42[1][0], x[6]), mul(kv2[0], sub(call42[0][0], x[4])))
-    w18 = add(sub(call42[1][1], x[7]), mul(kv2[1], sub(call42[0][1], x[5])))
+    w6 = ca.SX(0.5)
+    w7 = mul(mul(w6, Dm[0]), add(add(mul(sign(w4), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w8 = mul(mul(w6, Dm[1]), add(add(mul(sign(w5), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w13, w16)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w8, w9)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w17, w18)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(
+            sub(add(add(add(call34[0][0], mul(Dm[0], call42[2][0])), mul(Bm[0], x[6])), mul(kD[0], w4)), w7),
+            sub(add(add(add(call34[0][1], mul(Dm[1], call42[2][1])), mul(Bm[1], x[7])), mul(kD[1], w5)), w8))),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w4, w5)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(
+            add(sub(call42[1][0], x[6]), mul(kv2[0], sub(call42[0][0], x[4]))),
+            add(sub(call42[1][1], x[7]), mul(kv2[1], sub(call42[0][1], x[5]))))),
     ]
 
 
 def _build_planar_2r_stage2_adaptation(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max, Lambda):
     """planar_2r_stage2_adaptation: 59 SX instructions (generated)."""
     w0 = mul(kv1[0], sub(qd[0], x[0]))
-    w1 = add(dqd[0], w0)
-    w2 = mul(kv1[1], sub(qd[1], x[1]))
-    w3 = add(dqd[1], w2)
-    w4 = sub(dqd[0], x[2])
-    w5 = add(ddqd[0], mul(kv1[0], w4))
-    w6 = sub(dqd[1], x[3])
-    w7 = add(ddqd[1], mul(kv1[1], w6))
-    w8 = add(w4, w0)
-    w9 = add(w6, w2)
+    w1 = mul(kv1[1], sub(qd[1], x[1]))
+    w2 = sub(dqd[0], x[2])
+    w3 = sub(dqd[1], x[3])
     call35 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(x[0], x[1]),
         ca.vertcat(x[2], x[3]),
-        ca.vertcat(w1, w3),
-        ca.vertcat(w5, w7),
+        ca.vertcat(add(dqd[0], w0), add(dqd[1], w1)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w2)), add(ddqd[1], mul(kv1[1], w3))),
         ca.vertcat(*P_hat[0:8]),
-        ca.vertcat(w8, w9),
+        ca.vertcat(add(w2, w0), add(w3, w1)),
     ])]
-    w10 = mul(Lambda[0], call35[1][0])
-    w11 = mul(Lambda[1], call35[1][1])
-    w12 = mul(Lambda[2], call35[1][2])
-    w13 = mul(Lambda[3], call35[1][3])
-    w14 = mul(Lambda[4], call35[1][4])
-    w15 = mul(Lambda[5], call35[1][5])
-    w16 = mul(Lambda[6], call35[1][6])
-    w17 = mul(Lambda[7], call35[1][7])
     return [
-        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(w10, w11, w12, w13, w14, w15, w16, w17)),
+        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(mul(Lambda[0], call35[1][0]), mul(Lambda[1], call35[1][1]),
+            mul(Lambda[2], call35[1][2]), mul(Lambda[3], call35[1][3]), mul(Lambda[4], call35[1][4]),
+            mul(Lambda[5], call35[1][5]), mul(Lambda[6], call35[1][6]), mul(Lambda[7], call35[1][7]))),
     ]
 
 
@@ -520,40 +474,36 @@ def _build_planar_2r_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K, 
     w8 = sub(dqd[0], x[2])
     w9 = mul(kv1[0], sub(qd[0], x[0]))
     w10 = add(w8, w9)
-    w11 = add(dqd[0], w9)
-    w12 = mul(kv1[1], sub(qd[1], x[1]))
-    w13 = add(dqd[1], w12)
-    w14 = add(ddqd[0], mul(kv1[0], w8))
-    w15 = sub(dqd[1], x[3])
-    w16 = add(ddqd[1], mul(kv1[1], w15))
-    w17 = add(w15, w12)
+    w11 = mul(kv1[1], sub(qd[1], x[1]))
+    w12 = sub(dqd[1], x[3])
+    w13 = add(w12, w11)
     call75 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(x[0], x[1]),
         ca.vertcat(x[2], x[3]),
-        ca.vertcat(w11, w13),
-        ca.vertcat(w14, w16),
+        ca.vertcat(add(dqd[0], w9), add(dqd[1], w11)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w8)), add(ddqd[1], mul(kv1[1], w12))),
         ca.vertcat(*P[0:8]),
-        ca.vertcat(w10, w17),
+        ca.vertcat(w10, w13),
     ])]
-    w18 = mul(w10, add(add(call75[0][0], mul(K[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w10)))
-    w19 = mul(w17, add(add(call75[0][1], mul(K[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w17)))
-    w20 = add(w18, w19)
-    w21 = logic_not(w5)
-    w22 = fmax(add(if_else_zero(w5, w4), if_else_zero(w21, ca.SX(1.0))), div(fabs(w20), ca.SX(math.inf)))
-    w23 = add(add(w7, mul(K[0], sub(sub(x[4], x[0]), xi[0]))), mul(kd2[0], w1))
-    w24 = ca.SX(0.5)
-    w25 = mul(mul(w24, Dm[0]), add(add(mul(sign(w10), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
-    w26 = sub(add(add(add(call75[0][0], mul(Dm[0], call21[2][0])), w6), mul(kD[0], w10)), w25)
-    w27 = add(if_else_zero(w5, add(w23, div(mul(w1, w20), w22))), if_else_zero(w21, w26))
-    w28 = mul(Bm[1], x[7])
-    w29 = add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w2))), w28)
-    w30 = add(add(w29, mul(K[1], sub(sub(x[5], x[1]), xi[1]))), mul(kd2[1], w3))
-    w31 = mul(mul(w24, Dm[1]), add(add(mul(sign(w17), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
-    w32 = sub(add(add(add(call75[0][1], mul(Dm[1], call21[2][1])), w28), mul(kD[1], w17)), w31)
-    w33 = add(if_else_zero(w5, add(w30, div(mul(w3, w20), w22))), if_else_zero(w21, w32))
+    w14 = mul(w10, add(add(call75[0][0], mul(K[0], add(sub(x[0], x[4]), xi[0]))), mul(kd1[0], w10)))
+    w15 = mul(w13, add(add(call75[0][1], mul(K[1], add(sub(x[1], x[5]), xi[1]))), mul(kd1[1], w13)))
+    w16 = add(w14, w15)
+    w17 = logic_not(w5)
+    w18 = fmax(add(if_else_zero(w5, w4), if_else_zero(w17, ca.SX(1.0))), div(fabs(w16), ca.SX(math.inf)))
+    w19 = add(add(w7, mul(K[0], sub(sub(x[4], x[0]), xi[0]))), mul(kd2[0], w1))
+    w20 = ca.SX(0.5)
+    w21 = mul(mul(w20, Dm[0]), add(add(mul(sign(w10), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0]))
+    w22 = sub(add(add(add(call75[0][0], mul(Dm[0], call21[2][0])), w6), mul(kD[0], w10)), w21)
+    w23 = mul(Bm[1], x[7])
+    w24 = add(mul(Dm[1], add(call21[2][1], mul(kv2[1], w2))), w23)
+    w25 = add(add(w24, mul(K[1], sub(sub(x[5], x[1]), xi[1]))), mul(kd2[1], w3))
+    w26 = mul(mul(w20, Dm[1]), add(add(mul(sign(w13), sub(mu_min[1], mu_max[1])), mu_min[1]), mu_max[1]))
+    w27 = sub(add(add(add(call75[0][1], mul(Dm[1], call21[2][1])), w23), mul(kD[1], w13)), w26)
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w27, w33)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w17)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(
+            add(if_else_zero(w5, add(w19, div(mul(w1, w16), w18))), if_else_zero(w17, w22)),
+            add(if_else_zero(w5, add(w25, div(mul(w3, w16), w18))), if_else_zero(w17, w27)))),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w13)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w1, w3)),
     ]
 
@@ -588,80 +538,72 @@ def _build_planar_2r_adaptive_step(fns, y, ref, z, theta):
     w16 = sub(ref[2], y[2])
     w17 = mul(theta[4], sub(ref[0], y[0]))
     w18 = add(w16, w17)
-    w19 = add(ref[2], w17)
-    w20 = mul(theta[5], sub(ref[1], y[1]))
-    w21 = add(ref[3], w20)
-    w22 = add(ref[4], mul(theta[4], w16))
-    w23 = sub(ref[3], y[3])
-    w24 = add(ref[5], mul(theta[5], w23))
-    w25 = add(w23, w20)
+    w19 = mul(theta[5], sub(ref[1], y[1]))
+    w20 = sub(ref[3], y[3])
+    w21 = add(w20, w19)
     call102 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(y[0], y[1]),
         ca.vertcat(y[2], y[3]),
-        ca.vertcat(w19, w21),
-        ca.vertcat(w22, w24),
+        ca.vertcat(add(ref[2], w17), add(ref[3], w19)),
+        ca.vertcat(add(ref[4], mul(theta[4], w16)), add(ref[5], mul(theta[5], w20))),
         ca.vertcat(*z[2:10]),
-        ca.vertcat(w18, w25),
+        ca.vertcat(w18, w21),
     ])]
-    w26 = add(sub(y[0], y[4]), z[0])
-    w27 = add(sub(y[1], y[5]), z[1])
-    w28 = mul(w18, add(add(call102[0][0], mul(z[10], w26)), mul(theta[8], w18)))
-    w29 = add(w28, mul(w25, add(add(call102[0][1], mul(z[11], w27)), mul(theta[9], w25))))
-    w30 = logic_not(w9)
-    w31 = lt(w10, theta[70])
-    w32 = if_else_zero(w31, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44]))
-    w33 = div(fabs(w29), add(w32, if_else_zero(logic_not(w31), ca.SX(math.inf))))
-    w34 = fmax(add(if_else_zero(w9, w8), if_else_zero(w30, w2)), w33)
-    w35 = add(add(w15, mul(z[12], sub(sub(y[4], y[0]), z[0]))), mul(theta[10], w5))
-    w36 = add(w35, div(mul(w5, w29), w34))
-    w37 = if_else_zero(w9, w13)
-    w38 = sub(w2, w37)
-    w39 = ca.SX(0.5)
-    w40 = add(add(mul(sign(w18), sub(theta[34], theta[36])), theta[34]), theta[36])
-    w41 = add(add(add(call102[0][0], mul(theta[0], call35[2][0])), w14), mul(theta[12], w18))
-    w42 = sub(w41, mul(mul(w39, theta[0]), w40))
-    w43 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w36)), mul(w38, w42)))
-    w44 = add(w43, if_else_zero(w12, add(if_else_zero(w9, w36), if_else_zero(w30, w42))))
-    w45 = fmin(fmax(w44, neg(theta[47])), theta[47])
-    w46 = mul(theta[3], y[7])
-    w47 = add(mul(theta[1], add(call35[2][1], mul(theta[7], w6))), w46)
-    w48 = add(add(w47, mul(z[13], sub(sub(y[5], y[1]), z[1]))), mul(theta[11], w7))
-    w49 = add(w48, div(mul(w7, w29), w34))
-    w50 = add(add(mul(sign(w25), sub(theta[35], theta[37])), theta[35]), theta[37])
-    w51 = add(add(add(call102[0][1], mul(theta[1], call35[2][1])), w46), mul(theta[13], w25))
-    w52 = sub(w51, mul(mul(w39, theta[1]), w50))
-    w53 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w49)), mul(w38, w52)))
-    w54 = add(w53, if_else_zero(w12, add(if_else_zero(w9, w49), if_else_zero(w30, w52))))
-    w55 = fmin(fmax(w54, neg(theta[48])), theta[48])
-    w56 = if_else_zero(w12, add(if_else_zero(w9, w2), if_else_zero(w30, w0)))
-    w57 = add(if_else_zero(w1, sub(w0, w37)), w56)
-    w58 = logic_not(logic_and(lt(w39, theta[50]), lt(ca.SX(1.999), w57)))
-    w59 = add(z[0], if_else_zero(w58, mul(theta[44], sub(w18, w5))))
-    w60 = add(z[1], if_else_zero(w58, mul(theta[44], sub(w25, w7))))
-    w61 = lt(w10, theta[51])
-    w62 = mul(theta[14], call102[1][0])
-    w63 = mul(theta[26], call102[1][0])
-    w64 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w62)), mul(w38, w63)))
-    w65 = add(w64, if_else_zero(w12, add(if_else_zero(w9, w62), if_else_zero(w30, w63))))
-    w66 = mul(theta[44], sub(w65, mul(mul(theta[71], lt(w10, theta[14])), sub(z[2], theta[52]))))
-    w67 = add(z[2], w66)
-    w68 = mul(theta[51], theta[60])
-    w69 = logic_not(w61)
+    w22 = add(sub(y[0], y[4]), z[0])
+    w23 = add(sub(y[1], y[5]), z[1])
+    w24 = mul(w18, add(add(call102[0][0], mul(z[10], w22)), mul(theta[8], w18)))
+    w25 = add(w24, mul(w21, add(add(call102[0][1], mul(z[11], w23)), mul(theta[9], w21))))
+    w26 = logic_not(w9)
+    w27 = lt(w10, theta[70])
+    w28 = if_else_zero(w27, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44]))
+    w29 = div(fabs(w25), add(w28, if_else_zero(logic_not(w27), ca.SX(math.inf))))
+    w30 = fmax(add(if_else_zero(w9, w8), if_else_zero(w26, w2)), w29)
+    w31 = add(add(w15, mul(z[12], sub(sub(y[4], y[0]), z[0]))), mul(theta[10], w5))
+    w32 = add(w31, div(mul(w5, w25), w30))
+    w33 = if_else_zero(w9, w13)
+    w34 = sub(w2, w33)
+    w35 = ca.SX(0.5)
+    w36 = add(add(mul(sign(w18), sub(theta[34], theta[36])), theta[34]), theta[36])
+    w37 = add(add(add(call102[0][0], mul(theta[0], call35[2][0])), w14), mul(theta[12], w18))
+    w38 = sub(w37, mul(mul(w35, theta[0]), w36))
+    w39 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w32)), mul(w34, w38)))
+    w40 = add(w39, if_else_zero(w12, add(if_else_zero(w9, w32), if_else_zero(w26, w38))))
+    w41 = mul(theta[3], y[7])
+    w42 = add(mul(theta[1], add(call35[2][1], mul(theta[7], w6))), w41)
+    w43 = add(add(w42, mul(z[13], sub(sub(y[5], y[1]), z[1]))), mul(theta[11], w7))
+    w44 = add(w43, div(mul(w7, w25), w30))
+    w45 = add(add(mul(sign(w21), sub(theta[35], theta[37])), theta[35]), theta[37])
+    w46 = add(add(add(call102[0][1], mul(theta[1], call35[2][1])), w41), mul(theta[13], w21))
+    w47 = sub(w46, mul(mul(w35, theta[1]), w45))
+    w48 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w44)), mul(w34, w47)))
+    w49 = add(w48, if_else_zero(w12, add(if_else_zero(w9, w44), if_else_zero(w26, w47))))
+    w50 = if_else_zero(w12, add(if_else_zero(w9, w2), if_else_zero(w26, w0)))
+    w51 = add(if_else_zero(w1, sub(w0, w33)), w50)
+    w52 = logic_not(logic_and(lt(w35, theta[50]), lt(ca.SX(1.999), w51)))
+    w53 = lt(w10, theta[51])
+    w54 = mul(theta[14], call102[1][0])
+    w55 = mul(theta[26], call102[1][0])
+    w56 = if_else_zero(w1, add(if_else_zero(w9, mul(w13, w54)), mul(w34, w55)))
+    w57 = add(w56, if_else_zero(w12, add(if_else_zero(w9, w54), if_else_zero(w26, w55))))
+    w58 = mul(theta[44], sub(w57, mul(mul(theta[71], lt(w10, theta[14])), sub(z[2], theta[52]))))
+    w59 = add(z[2], w58)
+    w60 = mul(theta[51], theta[60])
+    w61 = logic_not(w53)
     v1_1, v1_20, v1_26 = [], [], []
-    u20 = w67
-    u26 = if_else_zero(w61, fmin(fmax(w67, sub(theta[52], w68)), add(theta[52], w68)))
+    u20 = w59
+    u26 = if_else_zero(w53, fmin(fmax(w59, sub(theta[52], w60)), add(theta[52], w60)))
     for k in range(7):
-        u0 = if_else_zero(w69, u20)
+        u0 = if_else_zero(w61, u20)
         u1 = add(u26, u0)
         u2 = mul(theta[15 + k], call102[1][1 + k])
         u3 = mul(w13, u2)
         u4 = if_else_zero(w9, u3)
         u5 = mul(theta[27 + k], call102[1][1 + k])
-        u6 = mul(w38, u5)
+        u6 = mul(w34, u5)
         u7 = add(u4, u6)
         u8 = if_else_zero(w1, u7)
         u9 = if_else_zero(w9, u2)
-        u10 = if_else_zero(w30, u5)
+        u10 = if_else_zero(w26, u5)
         u11 = add(u9, u10)
         u12 = if_else_zero(w12, u11)
         u13 = add(u8, u12)
@@ -677,42 +619,44 @@ def _build_planar_2r_adaptive_step(fns, y, ref, z, theta):
         u23 = fmax(u20, u22)
         u24 = add(theta[53 + k], u21)
         u25 = fmin(u23, u24)
-        u26 = if_else_zero(w61, u25)
+        u26 = if_else_zero(w53, u25)
         v1_1.append(u1)
         v1_20.append(u20)
         v1_26.append(u26)
-    w70 = add(v1_26[6], if_else_zero(w69, v1_20[6]))
-    w71 = mul(theta[22], mul(w26, w18))
-    w72 = add(if_else_zero(w1, if_else_zero(w9, mul(w13, w71))), if_else_zero(w12, if_else_zero(w9, w71)))
-    w73 = mul(theta[44], sub(w72, mul(mul(theta[71], lt(w10, theta[22])), sub(z[10], theta[68]))))
-    w74 = add(z[10], w73)
-    w75 = add(w2, theta[51])
-    w76 = add(if_else_zero(w61, fmax(theta[45], div(theta[68], w75))), if_else_zero(w69, theta[45]))
-    w77 = mul(theta[68], w75)
-    w78 = add(if_else_zero(w61, fmin(fmax(w74, w76), w77)), if_else_zero(w69, fmax(w74, theta[45])))
-    w79 = mul(theta[23], mul(w27, w25))
-    w80 = add(if_else_zero(w1, if_else_zero(w9, mul(w13, w79))), if_else_zero(w12, if_else_zero(w9, w79)))
-    w81 = mul(theta[44], sub(w80, mul(mul(theta[71], lt(w10, theta[23])), sub(z[11], theta[69]))))
-    w82 = add(z[11], w81)
-    w83 = add(if_else_zero(w61, fmax(theta[46], div(theta[69], w75))), if_else_zero(w69, theta[46]))
-    w84 = mul(theta[69], w75)
-    w85 = add(if_else_zero(w61, fmin(fmax(w82, w83), w84)), if_else_zero(w69, fmax(w82, theta[46])))
-    w86 = mul(theta[24], mul(w26, w5))
-    w87 = if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w86))))
-    w88 = mul(mul(theta[71], lt(w10, theta[24])), sub(z[12], theta[68]))
-    w89 = add(z[12], mul(theta[44], sub(add(w87, if_else_zero(w12, if_else_zero(w9, neg(w86)))), w88)))
-    w90 = add(if_else_zero(w61, fmin(fmax(w89, w76), w77)), if_else_zero(w69, fmax(w89, theta[45])))
-    w91 = mul(theta[25], mul(w27, w7))
-    w92 = if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w91))))
-    w93 = mul(mul(theta[71], lt(w10, theta[25])), sub(z[13], theta[69]))
-    w94 = add(z[13], mul(theta[44], sub(add(w92, if_else_zero(w12, if_else_zero(w9, neg(w91)))), w93)))
-    w95 = add(if_else_zero(w61, fmin(fmax(w94, w83), w84)), if_else_zero(w69, fmax(w94, theta[46])))
+    w62 = mul(theta[22], mul(w22, w18))
+    w63 = add(if_else_zero(w1, if_else_zero(w9, mul(w13, w62))), if_else_zero(w12, if_else_zero(w9, w62)))
+    w64 = mul(theta[44], sub(w63, mul(mul(theta[71], lt(w10, theta[22])), sub(z[10], theta[68]))))
+    w65 = add(z[10], w64)
+    w66 = add(w2, theta[51])
+    w67 = add(if_else_zero(w53, fmax(theta[45], div(theta[68], w66))), if_else_zero(w61, theta[45]))
+    w68 = mul(theta[68], w66)
+    w69 = mul(theta[23], mul(w23, w21))
+    w70 = add(if_else_zero(w1, if_else_zero(w9, mul(w13, w69))), if_else_zero(w12, if_else_zero(w9, w69)))
+    w71 = mul(theta[44], sub(w70, mul(mul(theta[71], lt(w10, theta[23])), sub(z[11], theta[69]))))
+    w72 = add(z[11], w71)
+    w73 = add(if_else_zero(w53, fmax(theta[46], div(theta[69], w66))), if_else_zero(w61, theta[46]))
+    w74 = mul(theta[69], w66)
+    w75 = mul(theta[24], mul(w22, w5))
+    w76 = if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w75))))
+    w77 = mul(mul(theta[71], lt(w10, theta[24])), sub(z[12], theta[68]))
+    w78 = add(z[12], mul(theta[44], sub(add(w76, if_else_zero(w12, if_else_zero(w9, neg(w75)))), w77)))
+    w79 = mul(theta[25], mul(w23, w7))
+    w80 = if_else_zero(w1, if_else_zero(w9, neg(mul(w13, w79))))
+    w81 = mul(mul(theta[71], lt(w10, theta[25])), sub(z[13], theta[69]))
+    w82 = add(z[13], mul(theta[44], sub(add(w80, if_else_zero(w12, if_else_zero(w9, neg(w79)))), w81)))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w45, w55)),
-        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w59, w60, *v1_1[0:7], w70, w78, w85, w90, w95, w57)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w57)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(fmin(fmax(w40, neg(theta[47])), theta[47]),
+            fmin(fmax(w49, neg(theta[48])), theta[48]))),
+        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(add(z[0], if_else_zero(w52, mul(theta[44], sub(w18, w5)))),
+            add(z[1], if_else_zero(w52, mul(theta[44], sub(w21, w7)))), *v1_1[0:7],
+            add(v1_26[6], if_else_zero(w61, v1_20[6])),
+            add(if_else_zero(w53, fmin(fmax(w65, w67), w68)), if_else_zero(w61, fmax(w65, theta[45]))),
+            add(if_else_zero(w53, fmin(fmax(w72, w73), w74)), if_else_zero(w61, fmax(w72, theta[46]))),
+            add(if_else_zero(w53, fmin(fmax(w78, w67), w68)), if_else_zero(w61, fmax(w78, theta[45]))),
+            add(if_else_zero(w53, fmin(fmax(w82, w73), w74)), if_else_zero(w61, fmax(w82, theta[46]))), w51)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w51)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(call35[0][0], call35[0][1])),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w18, w25)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w18, w21)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w5, w7)),
     ]
 
@@ -739,55 +683,48 @@ def _build_planar_2r_known_step(fns, y, ref, z, theta):
     w8 = sub(ref[2], y[2])
     w9 = mul(theta[4], sub(ref[0], y[0]))
     w10 = add(w8, w9)
-    w11 = add(ref[2], w9)
-    w12 = mul(theta[5], sub(ref[1], y[1]))
-    w13 = add(ref[3], w12)
-    w14 = add(ref[4], mul(theta[4], w8))
-    w15 = sub(ref[3], y[3])
-    w16 = add(ref[5], mul(theta[5], w15))
-    w17 = add(w15, w12)
+    w11 = mul(theta[5], sub(ref[1], y[1]))
+    w12 = sub(ref[3], y[3])
+    w13 = add(w12, w11)
     call75 = [y.nonzeros() for y in fns["planar_2r_ybar_products"].call([
         ca.vertcat(y[0], y[1]),
         ca.vertcat(y[2], y[3]),
-        ca.vertcat(w11, w13),
-        ca.vertcat(w14, w16),
+        ca.vertcat(add(ref[2], w9), add(ref[3], w11)),
+        ca.vertcat(add(ref[4], mul(theta[4], w8)), add(ref[5], mul(theta[5], w12))),
         ca.vertcat(*z[2:10]),
-        ca.vertcat(w10, w17),
+        ca.vertcat(w10, w13),
     ])]
-    w18 = mul(w10, add(add(call75[0][0], mul(z[10], add(sub(y[0], y[4]), z[0]))), mul(theta[8], w10)))
-    w19 = mul(w17, add(add(call75[0][1], mul(z[11], add(sub(y[1], y[5]), z[1]))), mul(theta[9], w17)))
-    w20 = add(w18, w19)
-    w21 = logic_not(w5)
-    w22 = ca.SX(1.0)
-    w23 = lt(ca.SX(0.0), theta[70])
-    w24 = if_else_zero(w23, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44]))
-    w25 = div(fabs(w20), add(w24, if_else_zero(logic_not(w23), ca.SX(math.inf))))
-    w26 = fmax(add(if_else_zero(w5, w4), if_else_zero(w21, w22)), w25)
-    w27 = add(add(w7, mul(z[10], sub(sub(y[4], y[0]), z[0]))), mul(theta[10], w1))
-    w28 = ca.SX(0.5)
-    w29 = add(add(mul(sign(w10), sub(theta[34], theta[36])), theta[34]), theta[36])
-    w30 = add(add(add(call75[0][0], mul(theta[0], call21[2][0])), w6), mul(theta[12], w10))
-    w31 = if_else_zero(w21, sub(w30, mul(mul(w28, theta[0]), w29)))
-    w32 = fmax(add(if_else_zero(w5, add(w27, div(mul(w1, w20), w26))), w31), neg(theta[47]))
-    w33 = fmin(w32, theta[47])
-    w34 = mul(theta[3], y[7])
-    w35 = add(mul(theta[1], add(call21[2][1], mul(theta[7], w2))), w34)
-    w36 = add(add(w35, mul(z[11], sub(sub(y[5], y[1]), z[1]))), mul(theta[11], w3))
-    w37 = add(add(mul(sign(w17), sub(theta[35], theta[37])), theta[35]), theta[37])
-    w38 = add(add(add(call75[0][1], mul(theta[1], call21[2][1])), w34), mul(theta[13], w17))
-    w39 = if_else_zero(w21, sub(w38, mul(mul(w28, theta[1]), w37)))
-    w40 = fmax(add(if_else_zero(w5, add(w36, div(mul(w3, w20), w26))), w39), neg(theta[48]))
-    w41 = fmin(w40, theta[48])
-    w42 = add(if_else_zero(w5, w22), if_else_zero(w21, ca.SX(2.0)))
-    w43 = logic_not(logic_and(lt(w28, theta[50]), lt(ca.SX(1.999), w42)))
-    w44 = add(z[0], if_else_zero(w43, mul(theta[44], sub(w10, w1))))
-    w45 = add(z[1], if_else_zero(w43, mul(theta[44], sub(w17, w3))))
+    w14 = mul(w10, add(add(call75[0][0], mul(z[10], add(sub(y[0], y[4]), z[0]))), mul(theta[8], w10)))
+    w15 = mul(w13, add(add(call75[0][1], mul(z[11], add(sub(y[1], y[5]), z[1]))), mul(theta[9], w13)))
+    w16 = add(w14, w15)
+    w17 = logic_not(w5)
+    w18 = ca.SX(1.0)
+    w19 = lt(ca.SX(0.0), theta[70])
+    w20 = if_else_zero(w19, div(mul(theta[70], fmin(theta[0], theta[1])), theta[44]))
+    w21 = div(fabs(w16), add(w20, if_else_zero(logic_not(w19), ca.SX(math.inf))))
+    w22 = fmax(add(if_else_zero(w5, w4), if_else_zero(w17, w18)), w21)
+    w23 = add(add(w7, mul(z[10], sub(sub(y[4], y[0]), z[0]))), mul(theta[10], w1))
+    w24 = ca.SX(0.5)
+    w25 = add(add(mul(sign(w10), sub(theta[34], theta[36])), theta[34]), theta[36])
+    w26 = add(add(add(call75[0][0], mul(theta[0], call21[2][0])), w6), mul(theta[12], w10))
+    w27 = if_else_zero(w17, sub(w26, mul(mul(w24, theta[0]), w25)))
+    w28 = fmax(add(if_else_zero(w5, add(w23, div(mul(w1, w16), w22))), w27), neg(theta[47]))
+    w29 = mul(theta[3], y[7])
+    w30 = add(mul(theta[1], add(call21[2][1], mul(theta[7], w2))), w29)
+    w31 = add(add(w30, mul(z[11], sub(sub(y[5], y[1]), z[1]))), mul(theta[11], w3))
+    w32 = add(add(mul(sign(w13), sub(theta[35], theta[37])), theta[35]), theta[37])
+    w33 = add(add(add(call75[0][1], mul(theta[1], call21[2][1])), w29), mul(theta[13], w13))
+    w34 = if_else_zero(w17, sub(w33, mul(mul(w24, theta[1]), w32)))
+    w35 = fmax(add(if_else_zero(w5, add(w31, div(mul(w3, w16), w22))), w34), neg(theta[48]))
+    w36 = add(if_else_zero(w5, w18), if_else_zero(w17, ca.SX(2.0)))
+    w37 = logic_not(logic_and(lt(w24, theta[50]), lt(ca.SX(1.999), w36)))
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w33, w41)),
-        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w44, w45, *z[2:14], w42)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w42)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(fmin(w28, theta[47]), fmin(w35, theta[48]))),
+        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(add(z[0], if_else_zero(w37, mul(theta[44], sub(w10, w1)))),
+            add(z[1], if_else_zero(w37, mul(theta[44], sub(w13, w3)))), *z[2:14], w36)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w36)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(call21[0][0], call21[0][1])),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w17)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w13)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w1, w3)),
     ]
 
@@ -802,26 +739,23 @@ def _build_planar_2r_pd_gravity_step(fns, y, ref, z, theta):
     w1 = sub(w0, y[4])
     w2 = sub(ref[2], y[6])
     w3 = fmax(add(add(call10[0][0], mul(theta[38], w1)), mul(theta[40], w2)), neg(theta[47]))
-    w4 = fmin(w3, theta[47])
-    w5 = add(ref[1], div(call10[0][1], z[11]))
-    w6 = sub(w5, y[5])
-    w7 = sub(ref[3], y[7])
-    w8 = fmax(add(add(call10[0][1], mul(theta[39], w6)), mul(theta[41], w7)), neg(theta[48]))
-    w9 = fmin(w8, theta[48])
-    w10 = add(sub(ref[2], y[2]), mul(theta[4], sub(ref[0], y[0])))
-    w11 = add(w2, mul(theta[6], w1))
-    w12 = add(z[0], mul(theta[44], sub(w10, w11)))
-    w13 = add(sub(ref[3], y[3]), mul(theta[5], sub(ref[1], y[1])))
-    w14 = add(w7, mul(theta[7], w6))
-    w15 = add(z[1], mul(theta[44], sub(w13, w14)))
-    w16 = ca.SX(0.0)
+    w4 = add(ref[1], div(call10[0][1], z[11]))
+    w5 = sub(w4, y[5])
+    w6 = sub(ref[3], y[7])
+    w7 = fmax(add(add(call10[0][1], mul(theta[39], w5)), mul(theta[41], w6)), neg(theta[48]))
+    w8 = add(sub(ref[2], y[2]), mul(theta[4], sub(ref[0], y[0])))
+    w9 = add(w2, mul(theta[6], w1))
+    w10 = add(sub(ref[3], y[3]), mul(theta[5], sub(ref[1], y[1])))
+    w11 = add(w6, mul(theta[7], w5))
+    w12 = ca.SX(0.0)
     return [
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w4, w9)),
-        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(w12, w15, *z[2:14], w16)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w0, w5)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w10, w13)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w11, w14)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(fmin(w3, theta[47]), fmin(w7, theta[48]))),
+        ca.SX(ca.Sparsity.dense(15, 1), ca.vertcat(add(z[0], mul(theta[44], sub(w8, w9))),
+            add(z[1], mul(theta[44], sub(w10, w11))), *z[2:14], w12)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w12)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w0, w4)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w8, w10)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w9, w11)),
     ]
 
 
@@ -900,38 +834,32 @@ def _build_planar_2r_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, Ts
         v1_0.append(u0)
         v1_5.append(u5)
     w0 = sub(x[6], filters[16])
-    w1 = add(filters[16], mul(Ts[0], mul(lam[0], w0)))
-    w2 = sub(x[7], filters[17])
-    w3 = add(filters[17], mul(Ts[0], mul(lam[0], w2)))
-    w4 = add(filters[18], mul(Ts[0], mul(lam[0], sub(tau[0], filters[18]))))
-    w5 = add(filters[19], mul(Ts[0], mul(lam[0], sub(tau[1], filters[19]))))
-    w6 = add(filters[20], mul(Ts[0], mul(lam[0], sub(sub(x[4], x[0]), filters[20]))))
-    w7 = add(filters[21], mul(Ts[0], mul(lam[0], sub(sub(x[5], x[1]), filters[21]))))
-    w8 = sub(v1_0[0], filters[0])
-    w9 = sub(sub(filters[18], mul(mul(Dm[0], lam[0]), w0)), mul(Bm[0], filters[16]))
+    w1 = sub(x[7], filters[17])
+    w2 = sub(v1_0[0], filters[0])
+    w3 = sub(sub(filters[18], mul(mul(Dm[0], lam[0]), w0)), mul(Bm[0], filters[16]))
     v2_0, v2_2 = [], []
-    u2 = mul(w8, P_hat[0])
+    u2 = mul(w2, P_hat[0])
     for k in range(7):
         u0 = sub(v1_0[2 + 2 * k], filters[2 + 2 * k])
         u1 = mul(u0, P_hat[1 + k])
         u2 = add(u2, u1)
         v2_0.append(u0)
         v2_2.append(u2)
-    w10 = sub(w9, v2_2[6])
-    w11 = sub(v1_0[1], filters[1])
-    w12 = sub(sub(filters[19], mul(mul(Dm[1], lam[0]), w2)), mul(Bm[1], filters[17]))
+    w4 = sub(w3, v2_2[6])
+    w5 = sub(v1_0[1], filters[1])
+    w6 = sub(sub(filters[19], mul(mul(Dm[1], lam[0]), w1)), mul(Bm[1], filters[17]))
     v3_0, v3_2 = [], []
-    u2 = mul(w11, P_hat[0])
+    u2 = mul(w5, P_hat[0])
     for k in range(7):
         u0 = sub(v1_0[3 + 2 * k], filters[3 + 2 * k])
         u1 = mul(u0, P_hat[1 + k])
         u2 = add(u2, u1)
         v3_0.append(u0)
         v3_2.append(u2)
-    w13 = sub(w12, v3_2[6])
+    w7 = sub(w6, v3_2[6])
     v4_4, v4_5 = [], []
-    u4 = sq(mul(w8, P_scale[0]))
-    u5 = mul(w11, P_scale[0])
+    u4 = sq(mul(w2, P_scale[0]))
+    u5 = mul(w5, P_scale[0])
     for k in range(7):
         u0 = sq(u5)
         u1 = add(u4, u0)
@@ -941,23 +869,27 @@ def _build_planar_2r_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, Ts
         u5 = mul(v3_0[k], P_scale[1 + k])
         v4_4.append(u4)
         v4_5.append(u5)
-    w14 = add(mul(ca.SX(0.01), add(sq(tau_ref[0]), sq(tau_ref[1]))), add(v4_4[6], sq(v4_5[6])))
+    w8 = add(mul(ca.SX(0.01), add(sq(tau_ref[0]), sq(tau_ref[1]))), add(v4_4[6], sq(v4_5[6])))
     v5_0, v5_5 = [], []
-    u5 = mul(sq(P_scale[0]), add(mul(w8, w10), mul(w11, w13)))
+    u5 = mul(sq(P_scale[0]), add(mul(w2, w4), mul(w5, w7)))
     for k in range(7):
-        u0 = div(u5, w14)
+        u0 = div(u5, w8)
         u1 = sq(P_scale[1 + k])
-        u2 = mul(v2_0[k], w10)
-        u3 = mul(v3_0[k], w13)
+        u2 = mul(v2_0[k], w4)
+        u3 = mul(v3_0[k], w7)
         u4 = add(u2, u3)
         u5 = mul(u1, u4)
         v5_0.append(u0)
         v5_5.append(u5)
-    w15 = div(v5_5[6], w14)
     return [
-        ca.SX(ca.Sparsity.dense(22, 1), ca.vertcat(*v1_5[0:16], w1, w3, w4, w5, w6, w7)),
-        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(*v5_0[0:7], w15)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w9, w12)),
+        ca.SX(ca.Sparsity.dense(22, 1), ca.vertcat(*v1_5[0:16], add(filters[16], mul(Ts[0], mul(lam[0], w0))),
+            add(filters[17], mul(Ts[0], mul(lam[0], w1))),
+            add(filters[18], mul(Ts[0], mul(lam[0], sub(tau[0], filters[18])))),
+            add(filters[19], mul(Ts[0], mul(lam[0], sub(tau[1], filters[19])))),
+            add(filters[20], mul(Ts[0], mul(lam[0], sub(sub(x[4], x[0]), filters[20])))),
+            add(filters[21], mul(Ts[0], mul(lam[0], sub(sub(x[5], x[1]), filters[21])))))),
+        ca.SX(ca.Sparsity.dense(8, 1), ca.vertcat(*v5_0[0:7], div(v5_5[6], w8))),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w3, w6)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(filters[20], filters[21])),
     ]
 
@@ -1095,45 +1027,44 @@ def _build_planar_2r_singular_perturbation_step(fns, y, ref, z, theta):
     w41 = fmin(fmax(div(sub(add(v1_32[6], v1_34[6]), z[7]), v1_34[6]), w32), w18)
     w42 = if_else_zero(logic_not(v1_29[6]), mul(sq(w41), sub(w40, twice(w41))))
     w43 = sub(w18, add(if_else_zero(v1_29[6], mul(v1_40[6], sub(w40, twice(v1_39[6])))), w42))
-    w44 = fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], w43))), v1_32[6]), v1_31[6])
-    w45 = ca.SX(0.01)
-    w46 = mul(call181[3][0], sub(call181[2][0], mul(z[8], call181[3][0])))
-    w47 = div(w46, add(sq(call181[3][0]), sq(div(mul(w45, theta[6]), z[8]))))
-    w48 = mul(mul(theta[37], theta[47]), w47)
-    w49 = lt(w32, w48)
-    w50 = add(w18, theta[49])
-    w51 = mul(theta[27], w50)
-    w52 = ca.SX(0.05)
-    w53 = mul(w52, w51)
-    w54 = fmin(fmax(div(sub(z[8], sub(w51, w53)), w53), w32), w18)
-    w55 = div(theta[27], w50)
-    w56 = mul(w52, w55)
-    w57 = fmin(fmax(div(sub(add(w55, w56), z[8]), w56), w32), w18)
-    w58 = if_else_zero(logic_not(w49), mul(sq(w57), sub(w40, twice(w57))))
-    w59 = mul(w48, sub(w18, add(if_else_zero(w49, mul(sq(w54), sub(w40, twice(w54)))), w58)))
-    w60 = fmin(fmax(add(z[8], mul(theta[8], w59)), w55), w51)
-    w61 = mul(call181[3][1], sub(call181[2][1], mul(z[9], call181[3][1])))
-    w62 = div(w61, add(sq(call181[3][1]), sq(div(mul(w45, theta[7]), z[9]))))
-    w63 = mul(mul(theta[38], theta[47]), w62)
-    w64 = lt(w32, w63)
-    w65 = mul(theta[28], w50)
-    w66 = mul(w52, w65)
-    w67 = fmin(fmax(div(sub(z[9], sub(w65, w66)), w66), w32), w18)
-    w68 = div(theta[28], w50)
-    w69 = mul(w52, w68)
-    w70 = fmin(fmax(div(sub(add(w68, w69), z[9]), w69), w32), w18)
-    w71 = if_else_zero(logic_not(w64), mul(sq(w70), sub(w40, twice(w70))))
-    w72 = mul(w63, sub(w18, add(if_else_zero(w64, mul(sq(w67), sub(w40, twice(w67)))), w71)))
-    w73 = fmin(fmax(add(z[9], mul(theta[8], w72)), w68), w65)
-    w74 = add(sub(call64[1][0], y[6]), mul(w2, sub(call64[0][0], y[4])))
-    w75 = add(sub(call64[1][1], y[7]), mul(w6, sub(call64[0][1], y[5])))
+    w44 = ca.SX(0.01)
+    w45 = mul(call181[3][0], sub(call181[2][0], mul(z[8], call181[3][0])))
+    w46 = div(w45, add(sq(call181[3][0]), sq(div(mul(w44, theta[6]), z[8]))))
+    w47 = mul(mul(theta[37], theta[47]), w46)
+    w48 = lt(w32, w47)
+    w49 = add(w18, theta[49])
+    w50 = mul(theta[27], w49)
+    w51 = ca.SX(0.05)
+    w52 = mul(w51, w50)
+    w53 = fmin(fmax(div(sub(z[8], sub(w50, w52)), w52), w32), w18)
+    w54 = div(theta[27], w49)
+    w55 = mul(w51, w54)
+    w56 = fmin(fmax(div(sub(add(w54, w55), z[8]), w55), w32), w18)
+    w57 = if_else_zero(logic_not(w48), mul(sq(w56), sub(w40, twice(w56))))
+    w58 = mul(w47, sub(w18, add(if_else_zero(w48, mul(sq(w53), sub(w40, twice(w53)))), w57)))
+    w59 = mul(call181[3][1], sub(call181[2][1], mul(z[9], call181[3][1])))
+    w60 = div(w59, add(sq(call181[3][1]), sq(div(mul(w44, theta[7]), z[9]))))
+    w61 = mul(mul(theta[38], theta[47]), w60)
+    w62 = lt(w32, w61)
+    w63 = mul(theta[28], w49)
+    w64 = mul(w51, w63)
+    w65 = fmin(fmax(div(sub(z[9], sub(w63, w64)), w64), w32), w18)
+    w66 = div(theta[28], w49)
+    w67 = mul(w51, w66)
+    w68 = fmin(fmax(div(sub(add(w66, w67), z[9]), w67), w32), w18)
+    w69 = if_else_zero(logic_not(w62), mul(sq(w68), sub(w40, twice(w68))))
+    w70 = mul(w61, sub(w18, add(if_else_zero(w62, mul(sq(w65), sub(w40, twice(w65)))), w69)))
     return [
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w22, w28)),
-        ca.SX(ca.Sparsity.dense(32, 1), ca.vertcat(*v1_21[0:7], w44, w60, w73, *call181[0][0:22])),
+        ca.SX(ca.Sparsity.dense(32, 1), ca.vertcat(*v1_21[0:7],
+            fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], w43))), v1_32[6]), v1_31[6]),
+            fmin(fmax(add(z[8], mul(theta[8], w58)), w54), w50),
+            fmin(fmax(add(z[9], mul(theta[8], w70)), w66), w63), *call181[0][0:22])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w32)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(call64[0][0], call64[0][1])),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w13, w14)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w74, w75)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(sub(call64[1][0], y[6]), mul(w2, sub(call64[0][0], y[4]))),
+            add(sub(call64[1][1], y[7]), mul(w6, sub(call64[0][1], y[5]))))),
     ]
 
 
@@ -1272,78 +1203,73 @@ def _build_planar_2r_backstepping_step(fns, y, ref, z, theta):
     w52 = fmin(fmax(div(sub(add(v1_32[6], v1_34[6]), z[7]), v1_34[6]), w43), w23)
     w53 = if_else_zero(logic_not(v1_29[6]), mul(sq(w52), sub(w51, twice(w52))))
     w54 = sub(w23, add(if_else_zero(v1_29[6], mul(v1_40[6], sub(w51, twice(v1_39[6])))), w53))
-    w55 = fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], w54))), v1_32[6]), v1_31[6])
-    w56 = sq(theta[27])
-    w57 = ca.SX(0.01)
-    w58 = mul(w57, theta[6])
-    w59 = mul(mul(theta[46], call215[2][0]), sub(call215[3][0], mul(z[8], call215[2][0])))
-    w60 = mul(mul(div(theta[45], mul(w56, theta[6])), w14), w12)
-    w61 = mul(theta[37], add(w60, div(w59, add(sq(call215[2][0]), sq(w58)))))
-    w62 = lt(w43, w61)
-    w63 = add(w23, theta[48])
-    w64 = div(theta[27], w63)
-    w65 = inv(w64)
-    w66 = ca.SX(0.05)
-    w67 = div(w66, w64)
-    w68 = fmin(fmax(div(sub(z[8], sub(w65, w67)), w67), w43), w23)
-    w69 = mul(theta[27], w63)
-    w70 = inv(w69)
-    w71 = div(w66, w69)
-    w72 = fmin(fmax(div(sub(add(w70, w71), z[8]), w71), w43), w23)
-    w73 = if_else_zero(logic_not(w62), mul(sq(w72), sub(w51, twice(w72))))
-    w74 = mul(w61, sub(w23, add(if_else_zero(w62, mul(sq(w68), sub(w51, twice(w68)))), w73)))
-    w75 = fmin(fmax(add(z[8], mul(theta[8], w74)), w70), w65)
-    w76 = sq(theta[28])
-    w77 = mul(w57, theta[7])
-    w78 = mul(mul(theta[46], call215[2][1]), sub(call215[3][1], mul(z[9], call215[2][1])))
-    w79 = mul(mul(div(theta[45], mul(w76, theta[7])), w29), w13)
-    w80 = mul(theta[38], add(w79, div(w78, add(sq(call215[2][1]), sq(w77)))))
-    w81 = lt(w43, w80)
-    w82 = div(theta[28], w63)
-    w83 = inv(w82)
-    w84 = div(w66, w82)
-    w85 = fmin(fmax(div(sub(z[9], sub(w83, w84)), w84), w43), w23)
-    w86 = mul(theta[28], w63)
-    w87 = inv(w86)
-    w88 = div(w66, w86)
-    w89 = fmin(fmax(div(sub(add(w87, w88), z[9]), w88), w43), w23)
-    w90 = if_else_zero(logic_not(w81), mul(sq(w89), sub(w51, twice(w89))))
-    w91 = mul(w80, sub(w23, add(if_else_zero(w81, mul(sq(w85), sub(w51, twice(w85)))), w90)))
-    w92 = fmin(fmax(add(z[9], mul(theta[8], w91)), w87), w83)
-    w93 = mul(call215[3][0], sub(call215[2][0], mul(z[10], call215[3][0])))
-    w94 = mul(theta[46], div(w93, add(sq(call215[3][0]), sq(div(w58, z[10])))))
-    w95 = mul(theta[37], sub(w94, mul(mul(div(mul(theta[45], w56), theta[6]), w18), w25)))
-    w96 = lt(w43, w95)
-    w97 = mul(w66, w69)
-    w98 = fmin(fmax(div(sub(z[10], sub(w69, w97)), w97), w43), w23)
-    w99 = mul(w66, w64)
-    w100 = fmin(fmax(div(sub(add(w64, w99), z[10]), w99), w43), w23)
-    w101 = if_else_zero(logic_not(w96), mul(sq(w100), sub(w51, twice(w100))))
-    w102 = mul(w95, sub(w23, add(if_else_zero(w96, mul(sq(w98), sub(w51, twice(w98)))), w101)))
-    w103 = fmin(fmax(add(z[10], mul(theta[8], w102)), w64), w69)
-    w104 = mul(call215[3][1], sub(call215[2][1], mul(z[11], call215[3][1])))
-    w105 = mul(theta[46], div(w104, add(sq(call215[3][1]), sq(div(w77, z[11])))))
-    w106 = mul(theta[38], sub(w105, mul(mul(div(mul(theta[45], w76), theta[7]), w31), w36)))
-    w107 = lt(w43, w106)
-    w108 = mul(w66, w86)
-    w109 = fmin(fmax(div(sub(z[11], sub(w86, w108)), w108), w43), w23)
-    w110 = mul(w66, w82)
-    w111 = fmin(fmax(div(sub(add(w82, w110), z[11]), w110), w43), w23)
-    w112 = if_else_zero(logic_not(w107), mul(sq(w111), sub(w51, twice(w111))))
-    w113 = mul(w106, sub(w23, add(if_else_zero(w107, mul(sq(w109), sub(w51, twice(w109)))), w112)))
-    w114 = fmin(fmax(add(z[11], mul(theta[8], w113)), w82), w86)
-    w115 = add(w18, if_else_zero(w16, mul(theta[8], z[14])))
-    w116 = add(w31, if_else_zero(w16, mul(theta[8], z[15])))
-    w117 = add(w21, mul(theta[8], w20))
-    w118 = add(w33, mul(theta[8], w32))
-    w119 = add(y[0], w15)
-    w120 = add(y[1], w30)
+    w55 = sq(theta[27])
+    w56 = ca.SX(0.01)
+    w57 = mul(w56, theta[6])
+    w58 = mul(mul(theta[46], call215[2][0]), sub(call215[3][0], mul(z[8], call215[2][0])))
+    w59 = mul(mul(div(theta[45], mul(w55, theta[6])), w14), w12)
+    w60 = mul(theta[37], add(w59, div(w58, add(sq(call215[2][0]), sq(w57)))))
+    w61 = lt(w43, w60)
+    w62 = add(w23, theta[48])
+    w63 = div(theta[27], w62)
+    w64 = inv(w63)
+    w65 = ca.SX(0.05)
+    w66 = div(w65, w63)
+    w67 = fmin(fmax(div(sub(z[8], sub(w64, w66)), w66), w43), w23)
+    w68 = mul(theta[27], w62)
+    w69 = inv(w68)
+    w70 = div(w65, w68)
+    w71 = fmin(fmax(div(sub(add(w69, w70), z[8]), w70), w43), w23)
+    w72 = if_else_zero(logic_not(w61), mul(sq(w71), sub(w51, twice(w71))))
+    w73 = mul(w60, sub(w23, add(if_else_zero(w61, mul(sq(w67), sub(w51, twice(w67)))), w72)))
+    w74 = sq(theta[28])
+    w75 = mul(w56, theta[7])
+    w76 = mul(mul(theta[46], call215[2][1]), sub(call215[3][1], mul(z[9], call215[2][1])))
+    w77 = mul(mul(div(theta[45], mul(w74, theta[7])), w29), w13)
+    w78 = mul(theta[38], add(w77, div(w76, add(sq(call215[2][1]), sq(w75)))))
+    w79 = lt(w43, w78)
+    w80 = div(theta[28], w62)
+    w81 = inv(w80)
+    w82 = div(w65, w80)
+    w83 = fmin(fmax(div(sub(z[9], sub(w81, w82)), w82), w43), w23)
+    w84 = mul(theta[28], w62)
+    w85 = inv(w84)
+    w86 = div(w65, w84)
+    w87 = fmin(fmax(div(sub(add(w85, w86), z[9]), w86), w43), w23)
+    w88 = if_else_zero(logic_not(w79), mul(sq(w87), sub(w51, twice(w87))))
+    w89 = mul(w78, sub(w23, add(if_else_zero(w79, mul(sq(w83), sub(w51, twice(w83)))), w88)))
+    w90 = mul(call215[3][0], sub(call215[2][0], mul(z[10], call215[3][0])))
+    w91 = mul(theta[46], div(w90, add(sq(call215[3][0]), sq(div(w57, z[10])))))
+    w92 = mul(theta[37], sub(w91, mul(mul(div(mul(theta[45], w55), theta[6]), w18), w25)))
+    w93 = lt(w43, w92)
+    w94 = mul(w65, w68)
+    w95 = fmin(fmax(div(sub(z[10], sub(w68, w94)), w94), w43), w23)
+    w96 = mul(w65, w63)
+    w97 = fmin(fmax(div(sub(add(w63, w96), z[10]), w96), w43), w23)
+    w98 = if_else_zero(logic_not(w93), mul(sq(w97), sub(w51, twice(w97))))
+    w99 = mul(w92, sub(w23, add(if_else_zero(w93, mul(sq(w95), sub(w51, twice(w95)))), w98)))
+    w100 = mul(call215[3][1], sub(call215[2][1], mul(z[11], call215[3][1])))
+    w101 = mul(theta[46], div(w100, add(sq(call215[3][1]), sq(div(w75, z[11])))))
+    w102 = mul(theta[38], sub(w101, mul(mul(div(mul(theta[45], w74), theta[7]), w31), w36)))
+    w103 = lt(w43, w102)
+    w104 = mul(w65, w84)
+    w105 = fmin(fmax(div(sub(z[11], sub(w84, w104)), w104), w43), w23)
+    w106 = mul(w65, w80)
+    w107 = fmin(fmax(div(sub(add(w80, w106), z[11]), w106), w43), w23)
+    w108 = if_else_zero(logic_not(w103), mul(sq(w107), sub(w51, twice(w107))))
+    w109 = mul(w102, sub(w23, add(if_else_zero(w103, mul(sq(w105), sub(w51, twice(w105)))), w108)))
     return [
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w28, w39)),
-        ca.SX(ca.Sparsity.dense(39, 1), ca.vertcat(*v1_21[0:7], w55, w75, w92, w103, w114, w115, w116, w117, w118,
-            w23, *call215[0][0:22])),
+        ca.SX(ca.Sparsity.dense(39, 1), ca.vertcat(*v1_21[0:7],
+            fmin(fmax(add(z[7], mul(theta[8], mul(v1_28[6], w54))), v1_32[6]), v1_31[6]),
+            fmin(fmax(add(z[8], mul(theta[8], w73)), w69), w64),
+            fmin(fmax(add(z[9], mul(theta[8], w89)), w85), w81),
+            fmin(fmax(add(z[10], mul(theta[8], w99)), w63), w68),
+            fmin(fmax(add(z[11], mul(theta[8], w109)), w80), w84),
+            add(w18, if_else_zero(w16, mul(theta[8], z[14]))), add(w31, if_else_zero(w16, mul(theta[8], z[15]))),
+            add(w21, mul(theta[8], w20)), add(w33, mul(theta[8], w32)), w23, *call215[0][0:22])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w43)),
-        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w119, w120)),
+        ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(add(y[0], w15), add(y[1], w30))),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w12, w13)),
         ca.SX(ca.Sparsity.dense(2, 1), ca.vertcat(w25, w36)),
     ]

@@ -62,23 +62,21 @@ def _build_single_link_inertia(fns, q, P):
 
 def _build_single_link_bias(fns, q, dq, P):
     """single_link_bias: 8 SX instructions (generated)."""
-    w0 = neg(mul(P[1], mul(ca.SX(-9.8), sin(q[0]))))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(neg(mul(P[1], mul(ca.SX(-9.8), sin(q[0])))))),
     ]
 
 
 def _build_single_link_coriolis(fns, q, dq, P):
     """single_link_coriolis: 9 SX instructions (generated)."""
     w0 = ca.SX(0.0)
-    w1 = ca.SX(0.5)
     call7 = [y.nonzeros() for y in fns["fwd1_single_link_bias"].call([
         ca.vertcat(q[0]),
         ca.vertcat(dq[0]),
         ca.vertcat(*P[0:3]),
         ca.SX(1, 1),
         ca.vertcat(w0),
-        ca.vertcat(w1),
+        ca.vertcat(ca.SX(0.5)),
         ca.vertcat(w0, w0, w0),
     ])]
     return [
@@ -88,35 +86,33 @@ def _build_single_link_coriolis(fns, q, dq, P):
 
 def _build_single_link_gravity(fns, q, P):
     """single_link_gravity: 8 SX instructions (generated)."""
-    w0 = neg(mul(P[1], mul(ca.SX(-9.8), sin(q[0]))))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(neg(mul(P[1], mul(ca.SX(-9.8), sin(q[0])))))),
     ]
 
 
 def _build_single_link_regressor(fns, q, dq, dq_ref, ddq_ref):
     """single_link_regressor: 9 SX instructions (generated)."""
-    w0 = mul(ca.SX(9.8), sin(q[0]))
     return [
-        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(ddq_ref[0], w0, dq_ref[0])),
+        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(ddq_ref[0], mul(ca.SX(9.8), sin(q[0])), dq_ref[0])),
     ]
 
 
 def _build_single_link_plant(fns, x, tau, P, K, Dm, Bm):
     """single_link_plant: 29 SX instructions (generated)."""
     w0 = mul(K[0], sub(x[0], x[2]))
-    w1 = div(sub(mul(P[1], mul(ca.SX(-9.8), sin(x[0]))), add(w0, mul(P[2], x[1]))), P[0])
-    w2 = div(add(sub(tau[0], mul(Bm[0], x[3])), w0), Dm[0])
     return [
-        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(x[1], w1, x[3], w2)),
+        ca.SX(ca.Sparsity.dense(4, 1), ca.vertcat(x[1],
+            div(sub(mul(P[1], mul(ca.SX(-9.8), sin(x[0]))), add(w0, mul(P[2], x[1]))), P[0]), x[3],
+            div(add(sub(tau[0], mul(Bm[0], x[3])), w0), Dm[0]))),
     ]
 
 
 def _build_single_link_inverse_dynamics(fns, q, dq, ddq, P):
     """single_link_inverse_dynamics: 15 SX instructions (generated)."""
-    w0 = add(sub(mul(P[0], ddq[0]), mul(P[1], mul(ca.SX(-9.8), sin(q[0])))), mul(P[2], dq[0]))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(
+            add(sub(mul(P[0], ddq[0]), mul(P[1], mul(ca.SX(-9.8), sin(q[0])))), mul(P[2], dq[0])))),
     ]
 
 
@@ -128,8 +124,7 @@ def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(ddqd[0]),
         ca.vertcat(*P_hat[0:3]),
     ])]
-    w0 = add(div(call6[0][0], Kl_hat[0]), qd[0])
-    w1 = ca.SX(0.0)
+    w0 = ca.SX(0.0)
     call13 = [y.nonzeros() for y in fns["fwd1_single_link_inverse_dynamics"].call([
         ca.vertcat(qd[0]),
         ca.vertcat(dqd[0]),
@@ -139,9 +134,8 @@ def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(dqd[0]),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
-        ca.vertcat(w1, w1, w1),
+        ca.vertcat(w0, w0, w0),
     ])]
-    w2 = add(div(call13[0][0], Kl_hat[0]), dqd[0])
     call18 = [y.nonzeros() for y in fns["fwd1_fwd1_single_link_inverse_dynamics"].call([
         ca.vertcat(qd[0]),
         ca.vertcat(dqd[0]),
@@ -151,23 +145,22 @@ def _build_single_link_motor_reference(fns, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl
         ca.vertcat(dqd[0]),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
-        ca.vertcat(w1, w1, w1),
+        ca.vertcat(w0, w0, w0),
         ca.SX(1, 1),
         ca.vertcat(dqd[0]),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
-        ca.vertcat(w1, w1, w1),
+        ca.vertcat(w0, w0, w0),
         ca.SX(1, 1),
         ca.vertcat(ddqd[0]),
         ca.vertcat(d3qd[0]),
         ca.vertcat(d4qd[0]),
-        ca.vertcat(w1, w1, w1),
+        ca.vertcat(w0, w0, w0),
     ])]
-    w3 = add(div(call18[0][0], Kl_hat[0]), ddqd[0])
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w3)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(div(call6[0][0], Kl_hat[0]), qd[0]))),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(div(call13[0][0], Kl_hat[0]), dqd[0]))),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(div(call18[0][0], Kl_hat[0]), ddqd[0]))),
     ]
 
 
@@ -179,13 +172,11 @@ def _build_single_link_ybar_products(fns, q, dq, dq_ref, ddq_ref, P, s):
         ca.vertcat(dq_ref[0]),
         ca.vertcat(ddq_ref[0]),
     ])]
-    w0 = add(add(mul(call4[0][0], P[0]), mul(call4[0][1], P[1])), mul(call4[0][2], P[2]))
-    w1 = mul(call4[0][0], s[0])
-    w2 = mul(call4[0][1], s[0])
-    w3 = mul(call4[0][2], s[0])
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
-        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w1, w2, w3)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(
+            add(add(mul(call4[0][0], P[0]), mul(call4[0][1], P[1])), mul(call4[0][2], P[2])))),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(mul(call4[0][0], s[0]), mul(call4[0][1], s[0]),
+            mul(call4[0][2], s[0]))),
     ]
 
 
@@ -206,21 +197,19 @@ def _build_single_link_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
     w3 = sub(dqd[0], x[1])
     w4 = mul(kv1[0], sub(qd[0], x[0]))
     w5 = add(w3, w4)
-    w6 = add(dqd[0], w4)
-    w7 = add(ddqd[0], mul(kv1[0], w3))
     call43 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w6),
-        ca.vertcat(w7),
+        ca.vertcat(add(dqd[0], w4)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w3))),
         ca.vertcat(*P_hat[0:3]),
         ca.vertcat(w5),
     ])]
-    w8 = mul(w5, add(add(call43[0][0], mul(Kl_hat[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w5)))
-    w9 = add(add(w1, mul(Km_hat[0], sub(sub(x[2], x[0]), xi[0]))), mul(kd2[0], w2))
-    w10 = add(w9, div(mul(w2, w8), fmax(sq(w2), div(fabs(w8), ca.SX(math.inf)))))
+    w6 = mul(w5, add(add(call43[0][0], mul(Kl_hat[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w5)))
+    w7 = add(add(w1, mul(Km_hat[0], sub(sub(x[2], x[0]), xi[0]))), mul(kd2[0], w2))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w10)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(
+            add(w7, div(mul(w2, w6), fmax(sq(w2), div(fabs(w6), ca.SX(math.inf))))))),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
     ]
@@ -229,23 +218,17 @@ def _build_single_link_stage1_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_h
 def _build_single_link_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Km_hat, Dm, Bm, kv1, kv2, kd1, kd2, Gamma):
     """single_link_stage1_adaptation: 49 SX instructions (generated)."""
     w0 = mul(kv1[0], sub(qd[0], x[0]))
-    w1 = add(dqd[0], w0)
-    w2 = sub(dqd[0], x[1])
-    w3 = add(ddqd[0], mul(kv1[0], w2))
-    w4 = add(w2, w0)
+    w1 = sub(dqd[0], x[1])
+    w2 = add(w1, w0)
     call17 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w1),
-        ca.vertcat(w3),
+        ca.vertcat(add(dqd[0], w0)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w1))),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w4),
+        ca.vertcat(w2),
     ])]
-    w5 = mul(Gamma[0], call17[1][0])
-    w6 = mul(Gamma[1], call17[1][1])
-    w7 = mul(Gamma[2], call17[1][2])
-    w8 = add(sub(x[0], x[2]), xi[0])
-    w9 = mul(Gamma[3], mul(w8, w4))
+    w3 = add(sub(x[0], x[2]), xi[0])
     call38 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
         ca.vertcat(qd[0]),
         ca.vertcat(dqd[0]),
@@ -255,26 +238,25 @@ def _build_single_link_stage1_adaptation(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, 
         ca.vertcat(*P_hat[0:3]),
         ca.vertcat(Kl_hat[0]),
     ])]
-    w10 = neg(mul(Gamma[4], mul(w8, add(sub(call38[1][0], x[3]), mul(kv2[0], sub(call38[0][0], x[2]))))))
     return [
-        ca.SX(ca.Sparsity.dense(5, 1), ca.vertcat(w5, w6, w7, w9, w10)),
+        ca.SX(ca.Sparsity.dense(5, 1), ca.vertcat(mul(Gamma[0], call17[1][0]), mul(Gamma[1], call17[1][1]),
+            mul(Gamma[2], call17[1][2]), mul(Gamma[3], mul(w3, w2)),
+            neg(mul(Gamma[4], mul(w3, add(sub(call38[1][0], x[3]), mul(kv2[0], sub(call38[0][0], x[2])))))))),
     ]
 
 
 def _build_single_link_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max):
     """single_link_stage2_control: 51 SX instructions (generated)."""
     w0 = mul(kv1[0], sub(qd[0], x[0]))
-    w1 = add(dqd[0], w0)
-    w2 = sub(dqd[0], x[1])
-    w3 = add(ddqd[0], mul(kv1[0], w2))
-    w4 = add(w2, w0)
+    w1 = sub(dqd[0], x[1])
+    w2 = add(w1, w0)
     call16 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w1),
-        ca.vertcat(w3),
+        ca.vertcat(add(dqd[0], w0)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w1))),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w4),
+        ca.vertcat(w2),
     ])]
     call21 = [y.nonzeros() for y in fns["single_link_motor_reference"].call([
         ca.vertcat(qd[0]),
@@ -285,37 +267,30 @@ def _build_single_link_stage2_control(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, 
         ca.vertcat(*P_hat[0:3]),
         ca.vertcat(Kl_hat[0]),
     ])]
-    w5 = add(add(mul(sign(w4), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])
-    w6 = add(add(add(call16[0][0], mul(Dm[0], call21[2][0])), mul(Bm[0], x[3])), mul(kD[0], w4))
-    w7 = sub(w6, mul(mul(ca.SX(0.5), Dm[0]), w5))
-    w8 = add(sub(call21[1][0], x[3]), mul(kv2[0], sub(call21[0][0], x[2])))
+    w3 = add(add(mul(sign(w2), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])
+    w4 = add(add(add(call16[0][0], mul(Dm[0], call21[2][0])), mul(Bm[0], x[3])), mul(kD[0], w2))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w7)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(sub(w4, mul(mul(ca.SX(0.5), Dm[0]), w3)))),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(sub(call21[1][0], x[3]), mul(kv2[0], sub(call21[0][0], x[2]))))),
     ]
 
 
 def _build_single_link_stage2_adaptation(fns, x, qd, dqd, ddqd, d3qd, d4qd, P_hat, Kl_hat, Dm, Bm, kv1, kv2, kD, mu_min, mu_max, Lambda):
     """single_link_stage2_adaptation: 26 SX instructions (generated)."""
     w0 = mul(kv1[0], sub(qd[0], x[0]))
-    w1 = add(dqd[0], w0)
-    w2 = sub(dqd[0], x[1])
-    w3 = add(ddqd[0], mul(kv1[0], w2))
-    w4 = add(w2, w0)
+    w1 = sub(dqd[0], x[1])
     call17 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w1),
-        ca.vertcat(w3),
+        ca.vertcat(add(dqd[0], w0)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w1))),
         ca.vertcat(*P_hat[0:3]),
-        ca.vertcat(w4),
+        ca.vertcat(add(w1, w0)),
     ])]
-    w5 = mul(Lambda[0], call17[1][0])
-    w6 = mul(Lambda[1], call17[1][1])
-    w7 = mul(Lambda[2], call17[1][2])
     return [
-        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w5, w6, w7)),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(mul(Lambda[0], call17[1][0]), mul(Lambda[1], call17[1][1]),
+            mul(Lambda[2], call17[1][2]))),
     ]
 
 
@@ -339,26 +314,23 @@ def _build_single_link_known_control(fns, x, xi, qd, dqd, ddqd, d3qd, d4qd, P, K
     w6 = sub(dqd[0], x[1])
     w7 = mul(kv1[0], sub(qd[0], x[0]))
     w8 = add(w6, w7)
-    w9 = add(dqd[0], w7)
-    w10 = add(ddqd[0], mul(kv1[0], w6))
     call45 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(x[0]),
         ca.vertcat(x[1]),
-        ca.vertcat(w9),
-        ca.vertcat(w10),
+        ca.vertcat(add(dqd[0], w7)),
+        ca.vertcat(add(ddqd[0], mul(kv1[0], w6))),
         ca.vertcat(*P[0:3]),
         ca.vertcat(w8),
     ])]
-    w11 = mul(w8, add(add(call45[0][0], mul(K[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w8)))
-    w12 = logic_not(w3)
-    w13 = fmax(add(if_else_zero(w3, w2), if_else_zero(w12, ca.SX(1.0))), div(fabs(w11), ca.SX(math.inf)))
-    w14 = add(add(w5, mul(K[0], sub(sub(x[2], x[0]), xi[0]))), mul(kd2[0], w1))
-    w15 = add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])
-    w16 = add(add(add(call45[0][0], mul(Dm[0], call10[2][0])), w4), mul(kD[0], w8))
-    w17 = if_else_zero(w12, sub(w16, mul(mul(ca.SX(0.5), Dm[0]), w15)))
-    w18 = add(if_else_zero(w3, add(w14, div(mul(w1, w11), w13))), w17)
+    w9 = mul(w8, add(add(call45[0][0], mul(K[0], add(sub(x[0], x[2]), xi[0]))), mul(kd1[0], w8)))
+    w10 = logic_not(w3)
+    w11 = fmax(add(if_else_zero(w3, w2), if_else_zero(w10, ca.SX(1.0))), div(fabs(w9), ca.SX(math.inf)))
+    w12 = add(add(w5, mul(K[0], sub(sub(x[2], x[0]), xi[0]))), mul(kd2[0], w1))
+    w13 = add(add(mul(sign(w8), sub(mu_min[0], mu_max[0])), mu_min[0]), mu_max[0])
+    w14 = add(add(add(call45[0][0], mul(Dm[0], call10[2][0])), w4), mul(kD[0], w8))
+    w15 = if_else_zero(w10, sub(w14, mul(mul(ca.SX(0.5), Dm[0]), w13)))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w18)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(if_else_zero(w3, add(w12, div(mul(w1, w9), w11))), w15))),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w1)),
     ]
@@ -392,80 +364,74 @@ def _build_single_link_adaptive_step(fns, y, ref, z, theta):
     w14 = sub(ref[1], y[1])
     w15 = mul(theta[2], sub(ref[0], y[0]))
     w16 = add(w14, w15)
-    w17 = add(ref[1], w15)
-    w18 = add(ref[2], mul(theta[2], w14))
     call72 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(y[0]),
         ca.vertcat(y[1]),
-        ca.vertcat(w17),
-        ca.vertcat(w18),
+        ca.vertcat(add(ref[1], w15)),
+        ca.vertcat(add(ref[2], mul(theta[2], w14))),
         ca.vertcat(*z[1:4]),
         ca.vertcat(w16),
     ])]
-    w19 = add(sub(y[0], y[2]), z[0])
-    w20 = mul(w16, add(add(call72[0][0], mul(z[4], w19)), mul(theta[4], w16)))
-    w21 = logic_not(w7)
-    w22 = lt(w8, theta[34])
-    w23 = if_else_zero(w22, div(mul(theta[34], theta[0]), theta[21]))
-    w24 = div(fabs(w20), add(w23, if_else_zero(logic_not(w22), ca.SX(math.inf))))
-    w25 = div(mul(w5, w20), fmax(add(if_else_zero(w7, w6), if_else_zero(w21, w2)), w24))
-    w26 = add(add(add(w13, mul(z[5], sub(sub(y[2], y[0]), z[0]))), mul(theta[5], w5)), w25)
-    w27 = if_else_zero(w7, w11)
-    w28 = sub(w2, w27)
-    w29 = ca.SX(0.5)
-    w30 = add(add(mul(sign(w16), sub(theta[15], theta[16])), theta[15]), theta[16])
-    w31 = add(add(add(call72[0][0], mul(theta[0], call24[2][0])), w12), mul(theta[6], w16))
-    w32 = sub(w31, mul(mul(w29, theta[0]), w30))
-    w33 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w26)), mul(w28, w32)))
-    w34 = add(w33, if_else_zero(w10, add(if_else_zero(w7, w26), if_else_zero(w21, w32))))
-    w35 = fmin(fmax(w34, neg(theta[23])), theta[23])
-    w36 = if_else_zero(w10, add(if_else_zero(w7, w2), if_else_zero(w21, w0)))
-    w37 = add(if_else_zero(w1, sub(w0, w27)), w36)
-    w38 = logic_not(logic_and(lt(w29, theta[25]), lt(ca.SX(1.999), w37)))
-    w39 = add(z[0], if_else_zero(w38, mul(theta[21], sub(w16, w5))))
-    w40 = lt(w8, theta[26])
-    w41 = mul(theta[7], call72[1][0])
-    w42 = mul(theta[12], call72[1][0])
-    w43 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w41)), mul(w28, w42)))
-    w44 = add(w43, if_else_zero(w10, add(if_else_zero(w7, w41), if_else_zero(w21, w42))))
-    w45 = add(z[1], mul(theta[21], sub(w44, mul(mul(theta[35], lt(w8, theta[7])), sub(z[1], theta[27])))))
-    w46 = mul(theta[26], theta[30])
-    w47 = logic_not(w40)
-    w48 = if_else_zero(w40, fmin(fmax(w45, sub(theta[27], w46)), add(theta[27], w46)))
-    w49 = add(w48, if_else_zero(w47, w45))
-    w50 = mul(theta[8], call72[1][1])
-    w51 = mul(theta[13], call72[1][1])
-    w52 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w50)), mul(w28, w51)))
-    w53 = add(w52, if_else_zero(w10, add(if_else_zero(w7, w50), if_else_zero(w21, w51))))
-    w54 = add(z[2], mul(theta[21], sub(w53, mul(mul(theta[35], lt(w8, theta[8])), sub(z[2], theta[28])))))
-    w55 = mul(theta[26], theta[31])
-    w56 = if_else_zero(w40, fmin(fmax(w54, sub(theta[28], w55)), add(theta[28], w55)))
-    w57 = add(w56, if_else_zero(w47, w54))
-    w58 = mul(theta[9], call72[1][2])
-    w59 = mul(theta[14], call72[1][2])
-    w60 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w58)), mul(w28, w59)))
-    w61 = add(w60, if_else_zero(w10, add(if_else_zero(w7, w58), if_else_zero(w21, w59))))
-    w62 = add(z[3], mul(theta[21], sub(w61, mul(mul(theta[35], lt(w8, theta[9])), sub(z[3], theta[29])))))
-    w63 = mul(theta[26], theta[32])
-    w64 = if_else_zero(w40, fmin(fmax(w62, sub(theta[29], w63)), add(theta[29], w63)))
-    w65 = add(w64, if_else_zero(w47, w62))
-    w66 = mul(theta[10], mul(w19, w16))
-    w67 = add(if_else_zero(w1, if_else_zero(w7, mul(w11, w66))), if_else_zero(w10, if_else_zero(w7, w66)))
-    w68 = mul(theta[21], sub(w67, mul(mul(theta[35], lt(w8, theta[10])), sub(z[4], theta[33]))))
-    w69 = add(z[4], w68)
-    w70 = add(w2, theta[26])
-    w71 = add(if_else_zero(w40, fmax(theta[22], div(theta[33], w70))), if_else_zero(w47, theta[22]))
-    w72 = mul(theta[33], w70)
-    w73 = add(if_else_zero(w40, fmin(fmax(w69, w71), w72)), if_else_zero(w47, fmax(w69, theta[22])))
-    w74 = mul(theta[11], mul(w19, w5))
-    w75 = if_else_zero(w1, if_else_zero(w7, neg(mul(w11, w74))))
-    w76 = mul(mul(theta[35], lt(w8, theta[11])), sub(z[5], theta[33]))
-    w77 = add(z[5], mul(theta[21], sub(add(w75, if_else_zero(w10, if_else_zero(w7, neg(w74)))), w76)))
-    w78 = add(if_else_zero(w40, fmin(fmax(w77, w71), w72)), if_else_zero(w47, fmax(w77, theta[22])))
+    w17 = add(sub(y[0], y[2]), z[0])
+    w18 = mul(w16, add(add(call72[0][0], mul(z[4], w17)), mul(theta[4], w16)))
+    w19 = logic_not(w7)
+    w20 = lt(w8, theta[34])
+    w21 = if_else_zero(w20, div(mul(theta[34], theta[0]), theta[21]))
+    w22 = div(fabs(w18), add(w21, if_else_zero(logic_not(w20), ca.SX(math.inf))))
+    w23 = div(mul(w5, w18), fmax(add(if_else_zero(w7, w6), if_else_zero(w19, w2)), w22))
+    w24 = add(add(add(w13, mul(z[5], sub(sub(y[2], y[0]), z[0]))), mul(theta[5], w5)), w23)
+    w25 = if_else_zero(w7, w11)
+    w26 = sub(w2, w25)
+    w27 = ca.SX(0.5)
+    w28 = add(add(mul(sign(w16), sub(theta[15], theta[16])), theta[15]), theta[16])
+    w29 = add(add(add(call72[0][0], mul(theta[0], call24[2][0])), w12), mul(theta[6], w16))
+    w30 = sub(w29, mul(mul(w27, theta[0]), w28))
+    w31 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w24)), mul(w26, w30)))
+    w32 = add(w31, if_else_zero(w10, add(if_else_zero(w7, w24), if_else_zero(w19, w30))))
+    w33 = if_else_zero(w10, add(if_else_zero(w7, w2), if_else_zero(w19, w0)))
+    w34 = add(if_else_zero(w1, sub(w0, w25)), w33)
+    w35 = logic_not(logic_and(lt(w27, theta[25]), lt(ca.SX(1.999), w34)))
+    w36 = lt(w8, theta[26])
+    w37 = mul(theta[7], call72[1][0])
+    w38 = mul(theta[12], call72[1][0])
+    w39 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w37)), mul(w26, w38)))
+    w40 = add(w39, if_else_zero(w10, add(if_else_zero(w7, w37), if_else_zero(w19, w38))))
+    w41 = add(z[1], mul(theta[21], sub(w40, mul(mul(theta[35], lt(w8, theta[7])), sub(z[1], theta[27])))))
+    w42 = mul(theta[26], theta[30])
+    w43 = logic_not(w36)
+    w44 = if_else_zero(w36, fmin(fmax(w41, sub(theta[27], w42)), add(theta[27], w42)))
+    w45 = mul(theta[8], call72[1][1])
+    w46 = mul(theta[13], call72[1][1])
+    w47 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w45)), mul(w26, w46)))
+    w48 = add(w47, if_else_zero(w10, add(if_else_zero(w7, w45), if_else_zero(w19, w46))))
+    w49 = add(z[2], mul(theta[21], sub(w48, mul(mul(theta[35], lt(w8, theta[8])), sub(z[2], theta[28])))))
+    w50 = mul(theta[26], theta[31])
+    w51 = if_else_zero(w36, fmin(fmax(w49, sub(theta[28], w50)), add(theta[28], w50)))
+    w52 = mul(theta[9], call72[1][2])
+    w53 = mul(theta[14], call72[1][2])
+    w54 = if_else_zero(w1, add(if_else_zero(w7, mul(w11, w52)), mul(w26, w53)))
+    w55 = add(w54, if_else_zero(w10, add(if_else_zero(w7, w52), if_else_zero(w19, w53))))
+    w56 = add(z[3], mul(theta[21], sub(w55, mul(mul(theta[35], lt(w8, theta[9])), sub(z[3], theta[29])))))
+    w57 = mul(theta[26], theta[32])
+    w58 = if_else_zero(w36, fmin(fmax(w56, sub(theta[29], w57)), add(theta[29], w57)))
+    w59 = mul(theta[10], mul(w17, w16))
+    w60 = add(if_else_zero(w1, if_else_zero(w7, mul(w11, w59))), if_else_zero(w10, if_else_zero(w7, w59)))
+    w61 = mul(theta[21], sub(w60, mul(mul(theta[35], lt(w8, theta[10])), sub(z[4], theta[33]))))
+    w62 = add(z[4], w61)
+    w63 = add(w2, theta[26])
+    w64 = add(if_else_zero(w36, fmax(theta[22], div(theta[33], w63))), if_else_zero(w43, theta[22]))
+    w65 = mul(theta[33], w63)
+    w66 = mul(theta[11], mul(w17, w5))
+    w67 = if_else_zero(w1, if_else_zero(w7, neg(mul(w11, w66))))
+    w68 = mul(mul(theta[35], lt(w8, theta[11])), sub(z[5], theta[33]))
+    w69 = add(z[5], mul(theta[21], sub(add(w67, if_else_zero(w10, if_else_zero(w7, neg(w66)))), w68)))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w35)),
-        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w39, w49, w57, w65, w73, w78, w37)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w37)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(fmin(fmax(w32, neg(theta[23])), theta[23]))),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(add(z[0], if_else_zero(w35, mul(theta[21], sub(w16, w5)))),
+            add(w44, if_else_zero(w43, w41)), add(w51, if_else_zero(w43, w49)), add(w58, if_else_zero(w43, w56)),
+            add(if_else_zero(w36, fmin(fmax(w62, w64), w65)), if_else_zero(w43, fmax(w62, theta[22]))),
+            add(if_else_zero(w36, fmin(fmax(w69, w64), w65)), if_else_zero(w43, fmax(w69, theta[22]))), w34)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w34)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call24[0][0])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
@@ -492,36 +458,33 @@ def _build_single_link_known_step(fns, y, ref, z, theta):
     w6 = sub(ref[1], y[1])
     w7 = mul(theta[2], sub(ref[0], y[0]))
     w8 = add(w6, w7)
-    w9 = add(ref[1], w7)
-    w10 = add(ref[2], mul(theta[2], w6))
     call45 = [y.nonzeros() for y in fns["single_link_ybar_products"].call([
         ca.vertcat(y[0]),
         ca.vertcat(y[1]),
-        ca.vertcat(w9),
-        ca.vertcat(w10),
+        ca.vertcat(add(ref[1], w7)),
+        ca.vertcat(add(ref[2], mul(theta[2], w6))),
         ca.vertcat(*z[1:4]),
         ca.vertcat(w8),
     ])]
-    w11 = mul(w8, add(add(call45[0][0], mul(z[4], add(sub(y[0], y[2]), z[0]))), mul(theta[4], w8)))
-    w12 = logic_not(w3)
-    w13 = ca.SX(1.0)
-    w14 = lt(ca.SX(0.0), theta[34])
-    w15 = if_else_zero(w14, div(mul(theta[34], theta[0]), theta[21]))
-    w16 = div(fabs(w11), add(w15, if_else_zero(logic_not(w14), ca.SX(math.inf))))
-    w17 = div(mul(w1, w11), fmax(add(if_else_zero(w3, w2), if_else_zero(w12, w13)), w16))
-    w18 = add(add(add(w5, mul(z[4], sub(sub(y[2], y[0]), z[0]))), mul(theta[5], w1)), w17)
-    w19 = ca.SX(0.5)
-    w20 = add(add(mul(sign(w8), sub(theta[15], theta[16])), theta[15]), theta[16])
-    w21 = add(add(add(call45[0][0], mul(theta[0], call10[2][0])), w4), mul(theta[6], w8))
-    w22 = add(if_else_zero(w3, w18), if_else_zero(w12, sub(w21, mul(mul(w19, theta[0]), w20))))
-    w23 = fmin(fmax(w22, neg(theta[23])), theta[23])
-    w24 = add(if_else_zero(w3, w13), if_else_zero(w12, ca.SX(2.0)))
-    w25 = logic_not(logic_and(lt(w19, theta[25]), lt(ca.SX(1.999), w24)))
-    w26 = add(z[0], if_else_zero(w25, mul(theta[21], sub(w8, w1))))
+    w9 = mul(w8, add(add(call45[0][0], mul(z[4], add(sub(y[0], y[2]), z[0]))), mul(theta[4], w8)))
+    w10 = logic_not(w3)
+    w11 = ca.SX(1.0)
+    w12 = lt(ca.SX(0.0), theta[34])
+    w13 = if_else_zero(w12, div(mul(theta[34], theta[0]), theta[21]))
+    w14 = div(fabs(w9), add(w13, if_else_zero(logic_not(w12), ca.SX(math.inf))))
+    w15 = div(mul(w1, w9), fmax(add(if_else_zero(w3, w2), if_else_zero(w10, w11)), w14))
+    w16 = add(add(add(w5, mul(z[4], sub(sub(y[2], y[0]), z[0]))), mul(theta[5], w1)), w15)
+    w17 = ca.SX(0.5)
+    w18 = add(add(mul(sign(w8), sub(theta[15], theta[16])), theta[15]), theta[16])
+    w19 = add(add(add(call45[0][0], mul(theta[0], call10[2][0])), w4), mul(theta[6], w8))
+    w20 = add(if_else_zero(w3, w16), if_else_zero(w10, sub(w19, mul(mul(w17, theta[0]), w18))))
+    w21 = add(if_else_zero(w3, w11), if_else_zero(w10, ca.SX(2.0)))
+    w22 = logic_not(logic_and(lt(w17, theta[25]), lt(ca.SX(1.999), w21)))
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w23)),
-        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w26, *z[1:6], w24)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w24)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(fmin(fmax(w20, neg(theta[23])), theta[23]))),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(add(z[0], if_else_zero(w22, mul(theta[21], sub(w8, w1)))),
+            *z[1:6], w21)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w21)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call10[0][0])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w1)),
@@ -538,18 +501,16 @@ def _build_single_link_pd_gravity_step(fns, y, ref, z, theta):
     w1 = sub(w0, y[2])
     w2 = sub(ref[1], y[3])
     w3 = fmax(add(add(call4[0][0], mul(theta[17], w1)), mul(theta[18], w2)), neg(theta[23]))
-    w4 = fmin(w3, theta[23])
-    w5 = add(sub(ref[1], y[1]), mul(theta[2], sub(ref[0], y[0])))
-    w6 = add(w2, mul(theta[3], w1))
-    w7 = add(z[0], mul(theta[21], sub(w5, w6)))
-    w8 = ca.SX(0.0)
+    w4 = add(sub(ref[1], y[1]), mul(theta[2], sub(ref[0], y[0])))
+    w5 = add(w2, mul(theta[3], w1))
+    w6 = ca.SX(0.0)
     return [
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
-        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(w7, *z[1:6], w8)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w8)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(fmin(w3, theta[23]))),
+        ca.SX(ca.Sparsity.dense(7, 1), ca.vertcat(add(z[0], mul(theta[21], sub(w4, w5))), *z[1:6], w6)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w0)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w4)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
     ]
 
 
@@ -568,9 +529,6 @@ def _build_single_link_split_regressor(fns, q, dq):
         ca.vertcat(w0),
         ca.vertcat(w0),
     ])]
-    w1 = sub(call3[0][0], call4[0][0])
-    w2 = sub(call3[0][1], call4[0][1])
-    w3 = sub(call3[0][2], call4[0][2])
     call11 = [y.nonzeros() for y in fns["single_link_regressor"].call([
         ca.vertcat(q[0]),
         ca.vertcat(dq[0]),
@@ -599,12 +557,11 @@ def _build_single_link_split_regressor(fns, q, dq):
         ca.vertcat(w0),
         ca.vertcat(w0),
     ])]
-    w4 = sub(call11[0][0], sub(call12[0][0], call13[0][0]))
-    w5 = sub(call11[0][1], sub(call12[0][1], call13[0][1]))
-    w6 = sub(call11[0][2], sub(call12[0][2], call13[0][2]))
     return [
-        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(w1, w2, w3)),
-        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(w4, w5, w6)),
+        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(sub(call3[0][0], call4[0][0]), sub(call3[0][1], call4[0][1]),
+            sub(call3[0][2], call4[0][2]))),
+        ca.SX(ca.Sparsity.dense(1, 3), ca.vertcat(sub(call11[0][0], sub(call12[0][0], call13[0][0])),
+            sub(call11[0][1], sub(call12[0][1], call13[0][1])), sub(call11[0][2], sub(call12[0][2], call13[0][2])))),
     ]
 
 
@@ -625,23 +582,20 @@ def _build_single_link_identification(fns, x, filters, tau, P_hat, Dm, Bm, lam, 
         v1_0.append(u0)
         v1_5.append(u5)
     w0 = sub(x[3], filters[3])
-    w1 = add(filters[3], mul(Ts[0], mul(lam[0], w0)))
-    w2 = add(filters[4], mul(Ts[0], mul(lam[0], sub(tau[0], filters[4]))))
-    w3 = add(filters[5], mul(Ts[0], mul(lam[0], sub(sub(x[2], x[0]), filters[5]))))
-    w4 = sub(v1_0[0], filters[0])
-    w5 = sub(sub(filters[4], mul(mul(Dm[0], lam[0]), w0)), mul(Bm[0], filters[3]))
-    w6 = sub(v1_0[1], filters[1])
-    w7 = sub(v1_0[2], filters[2])
-    w8 = sub(w5, add(add(mul(w4, P_hat[0]), mul(w6, P_hat[1])), mul(w7, P_hat[2])))
-    w9 = add(add(sq(mul(w4, P_scale[0])), sq(mul(w6, P_scale[1]))), sq(mul(w7, P_scale[2])))
-    w10 = add(mul(ca.SX(0.01), sq(tau_ref[0])), w9)
-    w11 = div(mul(sq(P_scale[0]), mul(w4, w8)), w10)
-    w12 = div(mul(sq(P_scale[1]), mul(w6, w8)), w10)
-    w13 = div(mul(sq(P_scale[2]), mul(w7, w8)), w10)
+    w1 = sub(v1_0[0], filters[0])
+    w2 = sub(sub(filters[4], mul(mul(Dm[0], lam[0]), w0)), mul(Bm[0], filters[3]))
+    w3 = sub(v1_0[1], filters[1])
+    w4 = sub(v1_0[2], filters[2])
+    w5 = sub(w2, add(add(mul(w1, P_hat[0]), mul(w3, P_hat[1])), mul(w4, P_hat[2])))
+    w6 = add(add(sq(mul(w1, P_scale[0])), sq(mul(w3, P_scale[1]))), sq(mul(w4, P_scale[2])))
+    w7 = add(mul(ca.SX(0.01), sq(tau_ref[0])), w6)
     return [
-        ca.SX(ca.Sparsity.dense(6, 1), ca.vertcat(*v1_5[0:3], w1, w2, w3)),
-        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(w11, w12, w13)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w5)),
+        ca.SX(ca.Sparsity.dense(6, 1), ca.vertcat(*v1_5[0:3], add(filters[3], mul(Ts[0], mul(lam[0], w0))),
+            add(filters[4], mul(Ts[0], mul(lam[0], sub(tau[0], filters[4])))),
+            add(filters[5], mul(Ts[0], mul(lam[0], sub(sub(x[2], x[0]), filters[5])))))),
+        ca.SX(ca.Sparsity.dense(3, 1), ca.vertcat(div(mul(sq(P_scale[0]), mul(w1, w5)), w7),
+            div(mul(sq(P_scale[1]), mul(w3, w5)), w7), div(mul(sq(P_scale[2]), mul(w4, w5)), w7))),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w2)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(filters[5])),
     ]
 
@@ -705,54 +659,52 @@ def _build_single_link_singular_perturbation_step(fns, y, ref, z, theta):
     w25 = fmin(fmax(div(sub(add(w21, w22), z[0]), w22), w16), w9)
     w26 = if_else_zero(logic_not(w17), mul(sq(w25), sub(w24, twice(w25))))
     w27 = mul(w15, sub(w9, add(if_else_zero(w17, mul(sq(w23), sub(w24, twice(w23)))), w26)))
-    w28 = fmin(fmax(add(z[0], mul(theta[4], w27)), w21), w19)
-    w29 = mul(div(mul(theta[23], sq(theta[10])), theta[3]), call31[1][1])
-    w30 = mul(theta[14], add(w29, mul(theta[24], call93[1][1])))
-    w31 = lt(w16, w30)
-    w32 = mul(theta[27], theta[10])
-    w33 = add(theta[7], w32)
-    w34 = sub(theta[7], w32)
-    w35 = mul(w20, sub(w33, w34))
-    w36 = fmin(fmax(div(sub(z[1], sub(w33, w35)), w35), w16), w9)
-    w37 = fmin(fmax(div(sub(add(w34, w35), z[1]), w35), w16), w9)
-    w38 = if_else_zero(logic_not(w31), mul(sq(w37), sub(w24, twice(w37))))
-    w39 = mul(w30, sub(w9, add(if_else_zero(w31, mul(sq(w36), sub(w24, twice(w36)))), w38)))
-    w40 = fmin(fmax(add(z[1], mul(theta[4], w39)), w34), w33)
-    w41 = mul(div(mul(theta[23], sq(theta[11])), theta[3]), call31[1][2])
-    w42 = mul(theta[15], add(w41, mul(theta[24], call93[1][2])))
-    w43 = lt(w16, w42)
-    w44 = mul(theta[27], theta[11])
-    w45 = add(theta[8], w44)
-    w46 = sub(theta[8], w44)
-    w47 = mul(w20, sub(w45, w46))
-    w48 = fmin(fmax(div(sub(z[2], sub(w45, w47)), w47), w16), w9)
-    w49 = fmin(fmax(div(sub(add(w46, w47), z[2]), w47), w16), w9)
-    w50 = if_else_zero(logic_not(w43), mul(sq(w49), sub(w24, twice(w49))))
-    w51 = mul(w42, sub(w9, add(if_else_zero(w43, mul(sq(w48), sub(w24, twice(w48)))), w50)))
-    w52 = fmin(fmax(add(z[2], mul(theta[4], w51)), w46), w45)
-    w53 = add(sq(call93[3][0]), sq(div(mul(ca.SX(0.01), theta[3]), z[3])))
-    w54 = div(mul(call93[3][0], sub(call93[2][0], mul(z[3], call93[3][0]))), w53)
-    w55 = mul(mul(theta[16], theta[25]), w54)
-    w56 = lt(w16, w55)
-    w57 = add(w9, theta[27])
-    w58 = mul(theta[12], w57)
-    w59 = ca.SX(0.05)
-    w60 = mul(w59, w58)
-    w61 = fmin(fmax(div(sub(z[3], sub(w58, w60)), w60), w16), w9)
-    w62 = div(theta[12], w57)
-    w63 = mul(w59, w62)
-    w64 = fmin(fmax(div(sub(add(w62, w63), z[3]), w63), w16), w9)
-    w65 = if_else_zero(logic_not(w56), mul(sq(w64), sub(w24, twice(w64))))
-    w66 = mul(w55, sub(w9, add(if_else_zero(w56, mul(sq(w61), sub(w24, twice(w61)))), w65)))
-    w67 = fmin(fmax(add(z[3], mul(theta[4], w66)), w62), w58)
-    w68 = add(sub(call34[1][0], y[3]), mul(w1, sub(call34[0][0], y[2])))
+    w28 = mul(div(mul(theta[23], sq(theta[10])), theta[3]), call31[1][1])
+    w29 = mul(theta[14], add(w28, mul(theta[24], call93[1][1])))
+    w30 = lt(w16, w29)
+    w31 = mul(theta[27], theta[10])
+    w32 = add(theta[7], w31)
+    w33 = sub(theta[7], w31)
+    w34 = mul(w20, sub(w32, w33))
+    w35 = fmin(fmax(div(sub(z[1], sub(w32, w34)), w34), w16), w9)
+    w36 = fmin(fmax(div(sub(add(w33, w34), z[1]), w34), w16), w9)
+    w37 = if_else_zero(logic_not(w30), mul(sq(w36), sub(w24, twice(w36))))
+    w38 = mul(w29, sub(w9, add(if_else_zero(w30, mul(sq(w35), sub(w24, twice(w35)))), w37)))
+    w39 = mul(div(mul(theta[23], sq(theta[11])), theta[3]), call31[1][2])
+    w40 = mul(theta[15], add(w39, mul(theta[24], call93[1][2])))
+    w41 = lt(w16, w40)
+    w42 = mul(theta[27], theta[11])
+    w43 = add(theta[8], w42)
+    w44 = sub(theta[8], w42)
+    w45 = mul(w20, sub(w43, w44))
+    w46 = fmin(fmax(div(sub(z[2], sub(w43, w45)), w45), w16), w9)
+    w47 = fmin(fmax(div(sub(add(w44, w45), z[2]), w45), w16), w9)
+    w48 = if_else_zero(logic_not(w41), mul(sq(w47), sub(w24, twice(w47))))
+    w49 = mul(w40, sub(w9, add(if_else_zero(w41, mul(sq(w46), sub(w24, twice(w46)))), w48)))
+    w50 = add(sq(call93[3][0]), sq(div(mul(ca.SX(0.01), theta[3]), z[3])))
+    w51 = div(mul(call93[3][0], sub(call93[2][0], mul(z[3], call93[3][0]))), w50)
+    w52 = mul(mul(theta[16], theta[25]), w51)
+    w53 = lt(w16, w52)
+    w54 = add(w9, theta[27])
+    w55 = mul(theta[12], w54)
+    w56 = ca.SX(0.05)
+    w57 = mul(w56, w55)
+    w58 = fmin(fmax(div(sub(z[3], sub(w55, w57)), w57), w16), w9)
+    w59 = div(theta[12], w54)
+    w60 = mul(w56, w59)
+    w61 = fmin(fmax(div(sub(add(w59, w60), z[3]), w60), w16), w9)
+    w62 = if_else_zero(logic_not(w53), mul(sq(w61), sub(w24, twice(w61))))
+    w63 = mul(w52, sub(w9, add(if_else_zero(w53, mul(sq(w58), sub(w24, twice(w58)))), w62)))
     return [
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w13)),
-        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(w28, w40, w52, w67, *call93[0][0:6])),
+        ca.SX(ca.Sparsity.dense(10, 1), ca.vertcat(fmin(fmax(add(z[0], mul(theta[4], w27)), w21), w19),
+            fmin(fmax(add(z[1], mul(theta[4], w38)), w33), w32),
+            fmin(fmax(add(z[2], mul(theta[4], w49)), w44), w43),
+            fmin(fmax(add(z[3], mul(theta[4], w63)), w59), w55), *call93[0][0:6])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(call34[0][0])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w68)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(sub(call34[1][0], y[3]), mul(w1, sub(call34[0][0], y[2]))))),
     ]
 
 
@@ -812,69 +764,66 @@ def _build_single_link_backstepping_step(fns, y, ref, z, theta):
     w31 = fmin(fmax(div(sub(add(w27, w28), z[0]), w28), w22), w14)
     w32 = if_else_zero(logic_not(w23), mul(sq(w31), sub(w30, twice(w31))))
     w33 = mul(w21, sub(w14, add(if_else_zero(w23, mul(sq(w29), sub(w30, twice(w29)))), w32)))
-    w34 = fmin(fmax(add(z[0], mul(theta[4], w33)), w27), w25)
-    w35 = mul(div(mul(theta[23], sq(theta[10])), theta[3]), call32[1][1])
-    w36 = mul(theta[14], add(w35, mul(theta[24], call112[1][1])))
-    w37 = lt(w22, w36)
-    w38 = mul(theta[26], theta[10])
-    w39 = add(theta[7], w38)
-    w40 = sub(theta[7], w38)
-    w41 = mul(w26, sub(w39, w40))
-    w42 = fmin(fmax(div(sub(z[1], sub(w39, w41)), w41), w22), w14)
-    w43 = fmin(fmax(div(sub(add(w40, w41), z[1]), w41), w22), w14)
-    w44 = if_else_zero(logic_not(w37), mul(sq(w43), sub(w30, twice(w43))))
-    w45 = mul(w36, sub(w14, add(if_else_zero(w37, mul(sq(w42), sub(w30, twice(w42)))), w44)))
-    w46 = fmin(fmax(add(z[1], mul(theta[4], w45)), w40), w39)
-    w47 = mul(div(mul(theta[23], sq(theta[11])), theta[3]), call32[1][2])
-    w48 = mul(theta[15], add(w47, mul(theta[24], call112[1][2])))
-    w49 = lt(w22, w48)
-    w50 = mul(theta[26], theta[11])
-    w51 = add(theta[8], w50)
-    w52 = sub(theta[8], w50)
-    w53 = mul(w26, sub(w51, w52))
-    w54 = fmin(fmax(div(sub(z[2], sub(w51, w53)), w53), w22), w14)
-    w55 = fmin(fmax(div(sub(add(w52, w53), z[2]), w53), w22), w14)
-    w56 = if_else_zero(logic_not(w49), mul(sq(w55), sub(w30, twice(w55))))
-    w57 = mul(w48, sub(w14, add(if_else_zero(w49, mul(sq(w54), sub(w30, twice(w54)))), w56)))
-    w58 = fmin(fmax(add(z[2], mul(theta[4], w57)), w52), w51)
-    w59 = sq(theta[12])
-    w60 = mul(ca.SX(0.01), theta[3])
-    w61 = mul(mul(theta[24], call112[2][0]), sub(call112[3][0], mul(z[3], call112[2][0])))
-    w62 = mul(mul(div(theta[23], mul(w59, theta[3])), w7), w6)
-    w63 = mul(theta[16], add(w62, div(w61, add(sq(call112[2][0]), sq(w60)))))
-    w64 = lt(w22, w63)
-    w65 = add(w14, theta[26])
-    w66 = div(theta[12], w65)
-    w67 = inv(w66)
-    w68 = ca.SX(0.05)
-    w69 = div(w68, w66)
-    w70 = fmin(fmax(div(sub(z[3], sub(w67, w69)), w69), w22), w14)
-    w71 = mul(theta[12], w65)
-    w72 = inv(w71)
-    w73 = div(w68, w71)
-    w74 = fmin(fmax(div(sub(add(w72, w73), z[3]), w73), w22), w14)
-    w75 = if_else_zero(logic_not(w64), mul(sq(w74), sub(w30, twice(w74))))
-    w76 = mul(w63, sub(w14, add(if_else_zero(w64, mul(sq(w70), sub(w30, twice(w70)))), w75)))
-    w77 = fmin(fmax(add(z[3], mul(theta[4], w76)), w72), w67)
-    w78 = mul(call112[3][0], sub(call112[2][0], mul(z[4], call112[3][0])))
-    w79 = mul(theta[24], div(w78, add(sq(call112[3][0]), sq(div(w60, z[4])))))
-    w80 = mul(theta[16], sub(w79, mul(mul(div(mul(theta[23], w59), theta[3]), w10), w16)))
-    w81 = lt(w22, w80)
-    w82 = mul(w68, w71)
-    w83 = fmin(fmax(div(sub(z[4], sub(w71, w82)), w82), w22), w14)
-    w84 = mul(w68, w66)
-    w85 = fmin(fmax(div(sub(add(w66, w84), z[4]), w84), w22), w14)
-    w86 = if_else_zero(logic_not(w81), mul(sq(w85), sub(w30, twice(w85))))
-    w87 = mul(w80, sub(w14, add(if_else_zero(w81, mul(sq(w83), sub(w30, twice(w83)))), w86)))
-    w88 = fmin(fmax(add(z[4], mul(theta[4], w87)), w66), w71)
-    w89 = add(w10, if_else_zero(w9, mul(theta[4], z[6])))
-    w90 = add(w12, mul(theta[4], w11))
-    w91 = add(y[0], w8)
+    w34 = mul(div(mul(theta[23], sq(theta[10])), theta[3]), call32[1][1])
+    w35 = mul(theta[14], add(w34, mul(theta[24], call112[1][1])))
+    w36 = lt(w22, w35)
+    w37 = mul(theta[26], theta[10])
+    w38 = add(theta[7], w37)
+    w39 = sub(theta[7], w37)
+    w40 = mul(w26, sub(w38, w39))
+    w41 = fmin(fmax(div(sub(z[1], sub(w38, w40)), w40), w22), w14)
+    w42 = fmin(fmax(div(sub(add(w39, w40), z[1]), w40), w22), w14)
+    w43 = if_else_zero(logic_not(w36), mul(sq(w42), sub(w30, twice(w42))))
+    w44 = mul(w35, sub(w14, add(if_else_zero(w36, mul(sq(w41), sub(w30, twice(w41)))), w43)))
+    w45 = mul(div(mul(theta[23], sq(theta[11])), theta[3]), call32[1][2])
+    w46 = mul(theta[15], add(w45, mul(theta[24], call112[1][2])))
+    w47 = lt(w22, w46)
+    w48 = mul(theta[26], theta[11])
+    w49 = add(theta[8], w48)
+    w50 = sub(theta[8], w48)
+    w51 = mul(w26, sub(w49, w50))
+    w52 = fmin(fmax(div(sub(z[2], sub(w49, w51)), w51), w22), w14)
+    w53 = fmin(fmax(div(sub(add(w50, w51), z[2]), w51), w22), w14)
+    w54 = if_else_zero(logic_not(w47), mul(sq(w53), sub(w30, twice(w53))))
+    w55 = mul(w46, sub(w14, add(if_else_zero(w47, mul(sq(w52), sub(w30, twice(w52)))), w54)))
+    w56 = sq(theta[12])
+    w57 = mul(ca.SX(0.01), theta[3])
+    w58 = mul(mul(theta[24], call112[2][0]), sub(call112[3][0], mul(z[3], call112[2][0])))
+    w59 = mul(mul(div(theta[23], mul(w56, theta[3])), w7), w6)
+    w60 = mul(theta[16], add(w59, div(w58, add(sq(call112[2][0]), sq(w57)))))
+    w61 = lt(w22, w60)
+    w62 = add(w14, theta[26])
+    w63 = div(theta[12], w62)
+    w64 = inv(w63)
+    w65 = ca.SX(0.05)
+    w66 = div(w65, w63)
+    w67 = fmin(fmax(div(sub(z[3], sub(w64, w66)), w66), w22), w14)
+    w68 = mul(theta[12], w62)
+    w69 = inv(w68)
+    w70 = div(w65, w68)
+    w71 = fmin(fmax(div(sub(add(w69, w70), z[3]), w70), w22), w14)
+    w72 = if_else_zero(logic_not(w61), mul(sq(w71), sub(w30, twice(w71))))
+    w73 = mul(w60, sub(w14, add(if_else_zero(w61, mul(sq(w67), sub(w30, twice(w67)))), w72)))
+    w74 = mul(call112[3][0], sub(call112[2][0], mul(z[4], call112[3][0])))
+    w75 = mul(theta[24], div(w74, add(sq(call112[3][0]), sq(div(w57, z[4])))))
+    w76 = mul(theta[16], sub(w75, mul(mul(div(mul(theta[23], w56), theta[3]), w10), w16)))
+    w77 = lt(w22, w76)
+    w78 = mul(w65, w68)
+    w79 = fmin(fmax(div(sub(z[4], sub(w68, w78)), w78), w22), w14)
+    w80 = mul(w65, w63)
+    w81 = fmin(fmax(div(sub(add(w63, w80), z[4]), w80), w22), w14)
+    w82 = if_else_zero(logic_not(w77), mul(sq(w81), sub(w30, twice(w81))))
+    w83 = mul(w76, sub(w14, add(if_else_zero(w77, mul(sq(w79), sub(w30, twice(w79)))), w82)))
     return [
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w19)),
-        ca.SX(ca.Sparsity.dense(14, 1), ca.vertcat(w34, w46, w58, w77, w88, w89, w90, w14, *call112[0][0:6])),
+        ca.SX(ca.Sparsity.dense(14, 1), ca.vertcat(fmin(fmax(add(z[0], mul(theta[4], w33)), w27), w25),
+            fmin(fmax(add(z[1], mul(theta[4], w44)), w39), w38),
+            fmin(fmax(add(z[2], mul(theta[4], w55)), w50), w49),
+            fmin(fmax(add(z[3], mul(theta[4], w73)), w69), w64),
+            fmin(fmax(add(z[4], mul(theta[4], w83)), w63), w68), add(w10, if_else_zero(w9, mul(theta[4], z[6]))),
+            add(w12, mul(theta[4], w11)), w14, *call112[0][0:6])),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w22)),
-        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w91)),
+        ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(add(y[0], w8))),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w6)),
         ca.SX(ca.Sparsity.dense(1, 1), ca.vertcat(w16)),
     ]
