@@ -4,7 +4,7 @@
 assigned once, so that the generated package is readable, diffable,
 independent of the casadi serialisation format and importable without sympy;
 a value used only once is written into its user instead (`sub(mul(a, b), c)`,
-loops.py), which halves the lines Python compiles at import.
+loops.py): the Panda's functions.py, which Python compiles at import, went from 11,465 to 4,274 lines.
 What only moves data takes no line of its own: an input nonzero is used as
 `<input>[k]`, a call's output as `call<k>[j][nz]`, and the outputs are gathered
 in the `return` (runs of consecutive nonzeros as slices, `*z[3:60]`).
