@@ -13,9 +13,6 @@ description's package in the user cache, generated once per content.
 from __future__ import annotations
 
 import hashlib
-import time
-from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -29,13 +26,12 @@ from .controllers import ArmData, ControllerConfig, controller_config, gravity_s
 from .description import Robot, description_digest, load_robot
 from .laws import LawContext, build_functions
 from .resources import templates_dir
-from .toolchain import cache_dir
+from .toolchain import Report, cache_dir, stage_timer
 
 if TYPE_CHECKING:
     from .laws import LawContext
     from .symbolic.regressor import RegressorModel
 
-Report = Callable[[str, float], None]
 GENERATOR_FOLDERS = ("controllers", "description", "symbolic", "laws", "codegen")  # their sources key the cache
 
 
@@ -70,14 +66,7 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
     from .symbolic.regressor import regressor_model
 
     timings: dict[str, float] = {}
-
-    @contextmanager
-    def stage(name: str):
-        start = time.perf_counter()
-        yield
-        timings[name] = time.perf_counter() - start
-        if report is not None:
-            report(name, timings[name])
+    stage = stage_timer(timings, report)
 
     with stage("description"):
         robot = load_robot(path, strict)

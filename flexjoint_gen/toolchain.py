@@ -10,7 +10,9 @@
   never sees half a file or half a directory;
 * `cache_dir`, where compiled simulation chunks and cached packages live
   (`$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`);
-* `mujoco_module`, the optional MuJoCo bindings (the MJCF reader, the MuJoCo engine).
+* `mujoco_module`, the optional MuJoCo bindings (the MJCF reader, the MuJoCo engine);
+* `stage_timer`, the stage clock of a multi-stage run (`generate`, `identify`): each stage's seconds
+  kept and handed to the caller's `Report` as it ends (the CLI's stage lines).
 """
 
 from __future__ import annotations
@@ -21,13 +23,16 @@ import shlex
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import ConfigError, OutputError
 
 LIBS = ("-lm",)
+Report = Callable[[str, float], None]  # report(stage, seconds) after each stage of a run
 # CasADi's C is long straight-line code: at -Og its calls are as fast as at -O1 and it compiles 3-4 times
 # quicker (bench/bench_c_export.py measures both levels, docs/benchmarks of the README)
 OPTIMISATION = "-Og"
@@ -161,3 +166,17 @@ def mujoco_module(feature: str):
 PACKAGE_TOOLCHAIN = "\n".join([f"OPTIMISATION = {OPTIMISATION!r}", f"CFLAGS_ENV = {CFLAGS_ENV!r}", "", "",
                                *(inspect.getsource(item) + "\n" for item in (CCompilerNotFound, c_compiler, c_flags,
                                                                                 cache_dir))]).rstrip("\n") + "\n"
+
+
+def stage_timer(timings: dict[str, float], report: Report | None = None) -> Callable[[str], object]:
+    """`with stage(name):` times one stage into `timings[name]`, then calls `report(name, seconds)`."""
+
+    @contextmanager
+    def stage(name: str) -> Iterator[None]:
+        start = time.perf_counter()
+        yield
+        timings[name] = time.perf_counter() - start
+        if report is not None:
+            report(name, timings[name])
+
+    return stage

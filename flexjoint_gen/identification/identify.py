@@ -6,23 +6,19 @@
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..description import Robot
+from ..toolchain import Report, stage_timer
 from .consistent import ConsistentFit, consistent_fit
 from .least_squares import Fit, fit, prediction_errors
 from .log import read_log
 from .observation import Observation, derive_model
 from .signals import Signals, prepare
 from .stiffness import MotorFit, motor_fit
-
-Report = Callable[[str, float], None]
 
 
 @dataclass
@@ -50,14 +46,7 @@ def identify(robot: Robot, log_path: str | Path, validate: str | Path | None = N
              observation: Observation | None = None) -> Identification:
     """Run every stage (module docstring); `consistent=False` stops at least squares."""
     timings: dict[str, float] = {}
-
-    @contextmanager
-    def stage(name: str):
-        start = time.perf_counter()
-        yield
-        timings[name] = time.perf_counter() - start
-        if report is not None:
-            report(name, timings[name])
+    stage = stage_timer(timings, report)
 
     joints = tuple(j.name for j in robot.joints)
     with stage("log"):
