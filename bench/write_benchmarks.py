@@ -3,7 +3,8 @@
 Each script runs in a fresh process; its table goes into the page under a heading with the command
 that reproduces it, the machine line (processor, cores, Python, load when it started) and its wall
 time.  A script that fails is reported on the page and makes this command exit 1 (the page is still
-written, atomically, so a failed run never leaves half a page).
+written, atomically, so a failed run never leaves half a page).  `--only` reruns some scripts and
+replaces their sections in the existing page, keeping every other section as it was.
 
     python bench/write_benchmarks.py [--only bench_runtime.py ...] [-o docs/benchmarks.md]
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import re
 import subprocess
 import sys
 import time
@@ -58,19 +60,31 @@ def run(script: str) -> tuple[str, bool]:
     return (f"## `python {shown}`\n\n{machine}; {seconds:.0f} s.\n\n{body}\n", ok)
 
 
+def previous_sections(page: Path) -> dict[str, str]:
+    """The sections of an existing page, by script (what `--only` keeps)."""
+    if not page.exists():
+        return {}
+    found = {}
+    for section in re.split(r"(?m)^(?=## `python bench/)", page.read_text(encoding="utf-8"))[1:]:
+        script = re.match(r"## `python bench/(\S+?)[` ]", section).group(1)
+        found[script] = section.rstrip("\n") + "\n"
+    return found
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", default=list(SCRIPTS), choices=SCRIPTS)
     parser.add_argument("-o", "--output", default=str(ROOT / "docs" / "benchmarks.md"))
     args = parser.parse_args()
-    sections, failed = [], []
+    output = Path(args.output)
+    sections = previous_sections(output) if set(args.only) != set(SCRIPTS) else {}
+    failed = []
     for script in args.only:
         print(f"running bench/{script}", file=sys.stderr, flush=True)
-        section, ok = run(script)
-        sections.append(section)
+        sections[script], ok = run(script)
         failed += [] if ok else [script]
-    text = INTRO + "\n" + "\n".join(sections)
-    write_atomically(Path(args.output), lambda target: target.write_text(text))
+    text = INTRO + "\n" + "\n".join(sections[script] for script in SCRIPTS if script in sections)
+    write_atomically(output, lambda target: target.write_text(text))
     for script in failed:
         print(f"error: bench/{script} failed (see {args.output})", file=sys.stderr)
     return 1 if failed else 0
