@@ -92,8 +92,8 @@ class FlexjointError(ValueError):
 def load_estimates(source: str | Path | dict, base_names, n: int) -> dict:
     """{"P": P^(0) in `base_names` order, "K": K^(0) if identified} from an identified.json: its path, or
     its parsed content (a dict; its lines then name "identified.json")."""
-    if isinstance(source, dict):
-        return estimates_for(estimates_table(source, "identified.json"), base_names, n, "identified.json")
+    if isinstance(source, dict):  # estimates_for checks the table's shape
+        return estimates_for(source.get("estimates"), base_names, n, "identified.json")
     return estimates_for(read_estimates(source), base_names, n, Path(source).name)
 
 
