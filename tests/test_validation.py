@@ -148,6 +148,12 @@ def test_missing_description_file_is_rejected(tmp_path, capsys):
     assert_rejected(capsys, tmp_path / "nowhere.toml", tmp_path / "out", "planar_2r", "cannot read file")
 
 
+def test_a_package_directory_is_not_a_description(tmp_path, capsys):
+    package = tmp_path / "planar_2r"
+    package.mkdir()
+    assert_rejected(capsys, package, tmp_path / "out", "planar_2r", "is a directory", "runtime.simulate")
+
+
 def test_several_problems_are_all_reported_one_line_each(tmp_path, capsys):
     text = PLANAR
     for old, new in ((LINK1_MASS, "mass = -1.0 "), ("stiffness = 80.0", "stiffness = -1.0"),

@@ -100,6 +100,9 @@ def _identified_estimates(data: dict, path: Path, label: str) -> dict:
 
 
 def _read_toml(path: Path, label: str) -> tuple[dict, bytes]:
+    if path.is_dir():  # often a generated package: the CLI takes its description, Python runs the package
+        raise DescriptionError([f"{label}: is a directory, not a robot description TOML (a generated package is "
+                                f"simulated from Python: flexjoint_gen.runtime.simulate(\"{path}\", ...))"])
     try:
         raw_bytes = path.read_bytes()
     except OSError as exc:
