@@ -7,11 +7,12 @@ import numpy as np
 from ..description import load_robot
 from ..errors import ConfigError
 from ..identification import excite, synthetic
-from ..identification.observation import Observation, derive_model
 from .identify import say
 
 
 def cmd_excite(args) -> int:
+    from ..identification.observation import Observation, derive_model  # sympy: only when exciting
+
     robot = load_robot(args.robot)
     settings = excite.Excitation(args.duration, args.base_frequency, args.harmonics, args.ramp, args.max_velocity,
                                  args.max_acceleration, args.iterations, args.seed)

@@ -7,8 +7,6 @@ from pathlib import Path
 
 from ..description import load_robot
 from ..errors import ConfigError
-from ..identification.identify import identify
-from ..identification.outputs import write_outputs
 from .generate import stage_printer
 
 
@@ -18,6 +16,9 @@ def say(quiet: bool, text: str) -> None:
 
 
 def cmd_identify(args) -> int:
+    from ..identification.identify import identify  # symbolic (sympy): imported only to identify
+    from ..identification.outputs import write_outputs
+
     robot = load_robot(args.robot)
     if args.cutoff is not None and not args.cutoff > 0:
         raise ConfigError(f"identify: --cutoff: must be > 0 Hz, got {args.cutoff:g}")

@@ -25,12 +25,15 @@ the result is scaled with the exact maximum.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ConfigError
 from .least_squares import scaled_condition_number
-from .observation import Observation
+
+if TYPE_CHECKING:  # the observation matrix is symbolic (sympy): not imported to build the CLI's parser
+    from .observation import Observation
 
 DEFAULT_RANGE = np.pi / 2  # rad (m for prismatic) either side of the middle when a joint has no limits
 RANGE_MARGIN = 0.9  # use this share of each joint's half range

@@ -13,13 +13,16 @@ noise and a delayed velocity channel.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from ..description.friction import COULOMB_PARAMETER
 from ..toolchain import write_atomically
-from .observation import Observation
+
+if TYPE_CHECKING:  # symbolic (sympy): not imported to build the CLI's parser
+    from .observation import Observation
 
 SUBSTEPS = 4  # RK4 substeps per control period
 
