@@ -149,6 +149,32 @@ def test_substeps_grow_with_stiffness():
     assert sw.substeps_for(1.0, 19.36, 1.0, 2, 320) == (64, False)  # tsit5's stability: h omega <= 0.47 (42)
 
 
+def test_sample_config_equals_its_whole_table_resolved(robot):
+    """sample_config resolves the table without the initial estimates once per sweep point and then sets
+    the sample's: the same settings as resolving each sample's whole table (the schema's validation)."""
+    from dataclasses import asdict
+
+    from flexjoint_gen.controllers import safeguard_set
+    from flexjoint_gen.runtime.config import controller_config
+
+    pkg = cached_package(robot)
+    spec = sw.parse_spec({"samples": 12, "seed": 3, "axes": {
+        "safeguards": ["paper", "default", "description"], "stiffness_scale": [0.5, 2.0],
+        "estimate_error": {"uniform": [-0.5, 0.5]}, "gains": {"kd1": [1.0, 3.0], "gamma": {"uniform": [0.05, 0.2]}}},
+    }).for_robot(pkg)
+    for sample in sw.sample_inputs(spec, pkg):
+        table = dict(pkg.MODEL["controller"]["table"])
+        if sample.safeguards != "description":
+            table["safeguards"] = safeguard_set(sample.safeguards)
+        table["gains"] = dict(table.get("gains", {})) | dict(sample.gains)
+        table["switching"] = sample.switching
+        k_true = sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)
+        table["initial_estimates"] = {"P": ((1 + np.asarray(sample.P_error)) * pkg.BASE_PARAMETER_VALUES).tolist(),
+                                      "K": ((1 + np.asarray(sample.K_error)) * k_true).tolist()}
+        whole = controller_config(pkg, table)
+        np.testing.assert_equal(asdict(sw.sample_config(pkg, sample)), asdict(whole), err_msg=str(sample))
+
+
 def test_batched_runner_matches_simulate(robot):
     """One mapped call per chunk for the whole batch gives simulate()'s metrics exactly, diverged ones included."""
     pkg = cached_package(robot)
@@ -254,6 +280,47 @@ def test_small_sweep_table_and_figures(reference_run, spec_path):
     assert not list((out / "parts").glob(".*")), "a temp file was left behind"
     figures = {p.name for p in (out / "figures").iterdir()}
     assert "summary.png" in figures and sum(name.startswith("worst") for name in figures) >= 5, figures
+
+
+FORKED_FIGURES = """
+import sys
+from pathlib import Path
+import pyarrow.parquet as pq
+from flexjoint_gen import study as sw
+from flexjoint_gen.runtime.package import load_package
+from flexjoint_gen.study import figures
+out, package, spec_path, folder = sys.argv[1:]
+pkg = load_package(package)
+spec = sw.load_spec(spec_path).for_robot(pkg)
+with figures.FigurePool(2) as pool:
+    assert pool.executor is not None, "no fork in a fresh process"
+    paths = figures.write_figures(pool, Path(folder), pq.read_table(Path(out) / "results.parquet"), package, spec,
+                                  sw.sample_inputs(spec, pkg))
+print("\\n".join(p.name for p in paths))
+"""
+
+
+@pytest.mark.slow
+def test_figures_drawn_on_forked_processes_equal_those_drawn_here(reference_run, robot, spec_path, tmp_path,
+                                                                    monkeypatch):
+    """The sweep's figures from its forked figure processes (a fresh process, no thread: it forks) are byte
+    for byte those drawn in this process (threads, e.g. a dask Client's, or none: drawn here)."""
+    from flexjoint_gen.study import figures as study_figures
+
+    out, table = reference_run
+    pkg = cached_package(robot)
+    spec = sw.load_spec(spec_path).for_robot(pkg)
+    package = str(Path(pkg.__file__).parent)
+    run = subprocess.run([sys.executable, "-c", FORKED_FIGURES, str(out), package, str(spec_path),
+                          str(tmp_path / "forked")], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    monkeypatch.setattr(study_figures.threading, "active_count", lambda: 2)  # as if a Client ran: no fork
+    with study_figures.FigurePool(2) as pool:
+        assert pool.executor is None
+        here = study_figures.write_figures(pool, tmp_path / "here", table, package, spec, sw.sample_inputs(spec, pkg))
+    assert run.stdout.split() == [p.name for p in here] and len(here) >= 6, (run.stdout, here)
+    for path in here:
+        assert (tmp_path / "forked" / path.name).read_bytes() == path.read_bytes(), path.name
 
 
 @pytest.mark.slow

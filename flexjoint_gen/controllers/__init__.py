@@ -45,6 +45,7 @@ from .schema import (
     controller_config,
     freeze_known,
     safeguard_set,
+    with_initial_estimates,
 )
 
 SHIPPED = ("adaptive", "known", "pd_gravity", "singular_perturbation", "backstepping")
@@ -57,4 +58,5 @@ __all__ = ["CALIBRATION_CONTROLLER", "DEFAULT", "PAPER", "PLUGINS", "ControllerS
            "register", "registry_digest", "spec", "specs", "unregister", "ArmData", "ControllerConfig", "Gains",
            "K_FLOOR_FRACTION", "SWITCHING_RULES", "GAIN_DEFAULTS", "SAFEGUARD_DEFAULTS", "SAFEGUARD_SETS",
            "controller_config", "default_gains", "default_sampling_time", "fastest_mode", "freeze_known",
-           "gravity_scale", "known_entries", "safeguard_set", "torque_limits", "torque_scale", "zero_allowed"]
+           "gravity_scale", "known_entries", "safeguard_set", "torque_limits", "torque_scale",
+           "with_initial_estimates", "zero_allowed"]

@@ -10,6 +10,7 @@ controller's subtable holds its rules (rules.py).  One `file: field: rule` line 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -85,6 +86,14 @@ def controller_config(arm: ArmData, table: dict, source: str = "controller") -> 
         rules=resolve_rules(table, source), D0=np.diag(arm.inertia_at_zero).copy(),
         tau_ref=torque_scale(gravity, arm.inertia_at_zero), adapted=np.where(frozen, 0.0, 1.0),
         gain_cap=safeguards["gain_cap"], sigma=safeguards["sigma"], default=default)
+
+
+def with_initial_estimates(arm: ArmData, cfg: ControllerConfig, table: dict,
+                           source: str = "controller") -> ControllerConfig:
+    """`cfg` with P^(0), K^(0) from an `initial_estimates` table, validated as `controller_config` does: the
+    same settings as resolving cfg's table with that `initial_estimates` (a sweep resolves the rest once)."""
+    p0, k0 = _initial_estimates(arm, table, cfg.known, f"{source}.initial_estimates")
+    return replace(cfg, P_hat0=p0, K_hat0=k0)
 
 
 def freeze_known(gamma: np.ndarray, lam: np.ndarray, frozen) -> tuple[np.ndarray, np.ndarray]:

@@ -45,6 +45,14 @@ CAPTIONS = {
 FIGURES = tuple(CAPTIONS)
 RATIO_RANGE = 10.0  # an estimate whose |P^ / P| leaves [0, 10] (or P ~ 0) is drawn in absolute value instead
 NEAR_ZERO = 1e-3  # |P| below this fraction of max |P|: a ratio to it means nothing
+DPI = 110  # of the saved PNGs; figures are made at it, so the layout's text metrics serve the saved draw too
+
+
+def lay_out(fig, **tight) -> None:
+    """`tight_layout` once, then no layout engine: savefig would otherwise run a second, draw-free layout pass
+    (matplotlib keeps a placeholder engine after tight_layout): a quarter of a figure's time, same pixels."""
+    fig.tight_layout(**tight)
+    fig.set_layout_engine(None)
 
 
 def caption(kind: str, case: str | None = None) -> str:
@@ -180,7 +188,7 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
     heading = title or caption(kind, case)
     ratio, absolute = estimate_groups(res) if kind == "estimates" else ([], [])
     panels = 2 if ratio and absolute else 1
-    fig, axes = plt.subplots(panels + 1, 1, sharex=True, figsize=(8.5, 3.0 + 2.0 * panels),
+    fig, axes = plt.subplots(panels + 1, 1, sharex=True, figsize=(8.5, 3.0 + 2.0 * panels), dpi=DPI,
                              gridspec_kw={"height_ratios": [4] * panels + [1]})
     data_axes = list(axes[:-1])
     if kind == "estimates":
@@ -195,8 +203,8 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
         fig.suptitle(heading, fontsize=9)
         data_axes[0].set_title("P^ / P (1: the true value)", fontsize=8)
     _stage_strip(axes[-1], res)
-    fig.tight_layout()
+    lay_out(fig)
     if path is not None:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=DPI)
         plt.close(fig)
     return fig

@@ -24,6 +24,8 @@ import numpy as np
 import pyarrow as pa
 from matplotlib import ticker
 
+from .figures import DPI, lay_out
+
 MARKERS = ("o", "^", "s", "D")  # one per reference
 HATCHES = ("", "//", "..", "xx")
 MAX_GRID_POINTS = 10  # more distinct stiffness scales than this (a random axis) are binned
@@ -84,7 +86,7 @@ def summary_figure(table: pa.Table, path: str | Path, converged_below: float, ro
     cols = _columns(table)
     swept, fixed = _swept_gains(cols)
     gain_rows = math.ceil(len(swept) / GAIN_COLUMNS)
-    fig = plt.figure(figsize=(15, 4.4 + 3.4 * gain_rows))
+    fig = plt.figure(figsize=(15, 4.4 + 3.4 * gain_rows), dpi=DPI)
     grid = fig.add_gridspec(1 + gain_rows, GAIN_COLUMNS, height_ratios=[1.2] + [1.0] * gain_rows)
     error_ax, rate_ax, hist_ax = (fig.add_subplot(grid[0, k]) for k in range(3))
     controllers = list(dict.fromkeys(cols["controller"].tolist()))
@@ -138,8 +140,8 @@ def summary_figure(table: pa.Table, path: str | Path, converged_below: float, ro
     fig.suptitle(f"{robot} sweep: {table.num_rows} simulations" + (f" (held: {held})" if held else ""), fontsize=10)
     fig.legend(handles=handles, loc="lower center", ncol=min(3, len(handles)), fontsize=8, frameon=False)
     height = fig.get_size_inches()[1]
-    fig.tight_layout(rect=(0, (0.2 + 0.17 * math.ceil(len(handles) / 3)) / height, 1, 1 - 0.35 / height))
+    lay_out(fig, rect=(0, (0.2 + 0.17 * math.ceil(len(handles) / 3)) / height, 1, 1 - 0.35 / height))
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path

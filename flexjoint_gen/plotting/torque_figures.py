@@ -8,12 +8,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .figures import DPI, lay_out  # noqa: E402
+
 
 def torque_figure(t: np.ndarray, measured: np.ndarray, predicted: np.ndarray, joints: list[str], which: str,
                   path) -> None:
     """Per joint: measured and predicted torque (left), residual (right), RMS in the title; PNG at `path`."""
     n = measured.shape[1]
-    fig, axes = plt.subplots(n, 2, figsize=(11, 1.9 * n + 0.8), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 2, figsize=(11, 1.9 * n + 0.8), sharex=True, squeeze=False,
+                             dpi=DPI)
     for j in range(n):
         residual = measured[:, j] - predicted[:, j]
         left, right = axes[j]
@@ -26,6 +29,6 @@ def torque_figure(t: np.ndarray, measured: np.ndarray, predicted: np.ndarray, jo
     axes[0, 0].set_title(f"joint torques on the {which}", fontsize=9)
     axes[-1, 0].set_xlabel("t (s)")
     axes[-1, 1].set_xlabel("t (s)")
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
+    lay_out(fig)
+    fig.savefig(path, format="png", dpi=DPI)
     plt.close(fig)

@@ -14,7 +14,7 @@ with the same spec and output skips the samples already on disk.
 Each task advances a batch of samples that share controller and substeps
 through the runtime's chunk engine (batches.py); dask runs the tasks (cluster.py; a
 sweep too small to pay for starting a LocalCluster runs in this process) and the table
-is stored part by part (store.py).
+is stored part by part (store.py); the figures are drawn on forked processes (figures.py).
 """
 
 from __future__ import annotations
@@ -27,20 +27,18 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from ..controllers import spec as controller_spec  # (study.spec is the sweep-spec module)
 from ..errors import OutputError, SpecError
-from ..runtime.cases import case_reference
 from ..runtime.package import load_package
-from ..runtime.simulate import SimulationDiverged, simulate
-from .batches import batch_jobs, run_batch, sample_noise_seed, table_schema
+from .batches import batch_jobs, run_batch, table_schema
 from .cluster import Progress, connect, run_here, run_jobs
+from .figures import WORST_CASES, FigurePool, replay, replay_figures, worst_samples, write_figures
 from .samples import SampleInputs, sample_config, sample_inputs, sample_profile, substeps_for
 from .spec import SweepSpec, load_spec, parse_spec
 from .store import claim_output, combine_parts, finished_samples
 
-WORST_CASES = 5
 __all__ = ["sweep", "SweepResult", "SweepSpec", "load_spec", "parse_spec", "sample_inputs", "substeps_for",
-           "batch_jobs", "run_batch", "table_schema", "replay", "worst_samples"]
+           "batch_jobs", "run_batch", "table_schema", "replay", "replay_figures", "worst_samples", "WORST_CASES",
+           "SampleInputs", "sample_config", "sample_profile"]
 
 
 @dataclass
@@ -89,68 +87,30 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     done = finished_samples(out)
     todo = [s for s in samples if s.index not in done]
     schema = table_schema(spec)
-    jobs = batch_jobs(spec, str(Path(pkg.__file__).parent), todo)
-    seconds = 0.0
-    if jobs:
-        progress = Progress(len(samples), len(samples) - len(todo), enabled=not quiet and sys.stderr.isatty())
-        if scheduler is None:  # a LocalCluster only when the work outweighs its start (cluster.py)
-            jobs, seconds = run_here(jobs, out, schema, progress, workers, on_part)
-        if jobs:
-            with connect(scheduler, workers) as client:
-                seconds += run_jobs(client, jobs, out, schema, progress, on_part)
-        else:
-            progress.close()
-    table = combine_parts(out, schema)
-    paths = write_figures(out / "figures", table, pkg, spec, samples) if figures else ()
+    package = str(Path(pkg.__file__).parent)
+    pool = FigurePool(workers) if figures else None  # forked now: it imports matplotlib while this simulates
+    try:
+        seconds = _simulate(batch_jobs(spec, package, todo), out, schema, scheduler, workers,
+                            (len(samples), len(samples) - len(todo), not quiet and sys.stderr.isatty()), on_part)
+        table = combine_parts(out, schema)
+        paths = write_figures(pool, out / "figures", table, package, spec, samples) if figures else ()
+    finally:
+        if pool is not None:
+            pool.close()
     return SweepResult(table, out, len(todo), len(samples) - len(todo), seconds, paths)
 
 
-def worst_samples(table: pa.Table, count: int = WORST_CASES) -> list[int]:
-    """Sample indices of the worst rows: diverged first (earliest first), then the largest final error."""
-    diverged = np.array(table.column("diverged").to_pylist(), dtype=bool)
-    at = np.nan_to_num(np.array(table.column("diverged_at").to_pylist(), dtype=float), nan=np.inf)
-    final = np.nan_to_num(np.array(table.column("final_error").to_pylist(), dtype=float), nan=-np.inf)
-    order = np.lexsort((-final, at, ~diverged))
-    return [int(i) for i in table.column("sample").to_numpy()[order[:count]]]
-
-
-def replay(pkg, spec: SweepSpec, sample: SampleInputs):
-    """The sample's full SimulationResult (the partial one if it diverged), from `simulate`."""
-    ref = case_reference(pkg, sample.reference, spec.t_end)
-    plant = {"K": sample.stiffness_scale * np.asarray(pkg.STIFFNESS, dtype=float)}
-    try:
-        return simulate(pkg, ref, sample.controller, t_end=spec.t_end, Ts=spec.Ts, substeps=sample.substeps,
-                        plant=plant, config=sample_config(pkg, sample), progress=False,
-                        conditions=sample_profile(pkg, sample), payload=sample.payload or None,
-                        seed=sample_noise_seed(spec.seed, sample))
-    except SimulationDiverged as exc:
-        return exc.result
-
-
-def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
-    """Paper-style kinds for a replay: positions, errors (Figures 1.1-1.2 or 2.1, 2.3), then the controller's
-    own panels (its spec's: the estimates of an adaptive one)."""
-    kinds = ("fig1_1", "fig1_2") if sample.reference == "regulation" else ("fig2_1", "fig2_3")
-    return kinds + controller_spec(sample.controller).panels
-
-
-def write_figures(folder: Path, table: pa.Table, pkg, spec: SweepSpec, samples: list[SampleInputs]) -> tuple[Path, ...]:
-    """summary.png (sweep_plots) and the worst cases replayed as paper-style figures."""
-    from ..plotting.figures import caption
-    from ..plotting.sweep_figures import summary_figure
-
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [summary_figure(table, folder / "summary.png", spec.converged_below, pkg.NAME)]
-    for rank, index in enumerate(worst_samples(table), start=1):
-        sample = samples[index]
-        res = replay(pkg, spec, sample)
-        if res.nsamples < 2:
-            continue
-        status = (f"diverged at t = {res.t[-1] + spec.Ts:.2f} s" if res.diverged
-                  else f"final error {res.metrics['final_error']:.2e} rad")
-        title = (f"worst {rank}: sample {index} ({sample.controller}, {sample.switching}, "
-                 f"K x {sample.stiffness_scale:.3g}): {status}")
-        for kind in replay_figures(sample):
-            paths.append(folder / f"worst{rank}-sample{index:07d}-{kind}.png")
-            res.plot(kind, paths[-1], title=f"{caption(kind, sample.reference)}\n{title}")
-    return tuple(paths)
+def _simulate(jobs, out: Path, schema, scheduler, workers: int, bar: tuple[int, int, bool], on_part) -> float:
+    """Run the batches (here while that is quicker than starting a LocalCluster: cluster.py) with a progress
+    `bar` (total, done, shown); seconds."""
+    if not jobs:
+        return 0.0
+    progress, seconds = Progress(*bar), 0.0
+    if scheduler is None:
+        jobs, seconds = run_here(jobs, out, schema, progress, workers, on_part)
+    if jobs:
+        with connect(scheduler, workers) as client:
+            seconds += run_jobs(client, jobs, out, schema, progress, on_part)
+    else:
+        progress.close()
+    return seconds

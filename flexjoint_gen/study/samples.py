@@ -17,11 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..controllers import ControllerConfig, default_controller, fastest_mode, safeguard_set
+from ..controllers import ControllerConfig, default_controller, fastest_mode, safeguard_set, with_initial_estimates
 from ..description.conditions import IDEAL
 from ..errors import ConfigError, SpecError
 from ..estimates import load_estimates
 from ..runtime.config import arm_data, controller_config
+from ..runtime.engine import package_identity
 from ..runtime.substeps import default_substeps, stable_substeps
 from .spec import DESCRIPTION_START, SweepSpec
 
@@ -135,7 +136,8 @@ def sample_profile(pkg, sample: SampleInputs) -> dict:
 
 def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:
     """The description's [controller] table with the sample's gains, switching rule, safeguards and initial
-    estimates."""
+    estimates.  The table without the estimates is resolved once per sweep point (`_BASE_CONFIGS`): resolving
+    a whole table took as long as simulating a single-link sample."""
     table = dict(pkg.MODEL["controller"]["table"])
     if sample.safeguards != "description":
         table["safeguards"] = safeguard_set(sample.safeguards)
@@ -145,6 +147,16 @@ def sample_config(pkg, sample: SampleInputs) -> ControllerConfig:
     p_start = np.asarray(sample.P_start or pkg.BASE_PARAMETER_VALUES, dtype=float)
     k_start = np.asarray(sample.K_start, dtype=float) if sample.K_start else k_true
     p0 = (1.0 + np.asarray(sample.P_error)) * p_start
-    table["initial_estimates"] = {"P": p0.tolist(), "K": ((1.0 + np.asarray(sample.K_error)) * k_start).tolist()}
-    cfg = controller_config(pkg, table)
+    table.pop("initial_estimates", None)  # the sample's replace the description's
+    key = (package_identity(pkg), repr(table))
+    if key not in _BASE_CONFIGS:
+        if len(_BASE_CONFIGS) >= MAX_BASE_CONFIGS:  # a random gain axis: a point per sample
+            _BASE_CONFIGS.clear()
+        _BASE_CONFIGS[key] = controller_config(pkg, table)
+    estimates = {"P": p0.tolist(), "K": ((1.0 + np.asarray(sample.K_error)) * k_start).tolist()}
+    cfg = with_initial_estimates(arm_data(pkg), _BASE_CONFIGS[key], estimates)
     return cfg.with_overrides(K_hat0=k_true) if "stiffness" in cfg.known else cfg
+
+
+MAX_BASE_CONFIGS = 256
+_BASE_CONFIGS: dict[tuple, ControllerConfig] = {}  # (package, table without initial_estimates) -> its settings
