@@ -97,12 +97,10 @@ class FigurePool:
 def write_figures(pool: FigurePool, folder: Path, table: pa.Table, package: str, spec: SweepSpec,
                   samples: list[SampleInputs]) -> tuple[Path, ...]:
     """summary.png (sweep_plots) and the worst cases replayed as paper-style figures; the paths written."""
-    from ..plotting.sweep_figures import summary_figure
-
     folder.mkdir(parents=True, exist_ok=True)
     _REPLAYS.clear()  # (drawn here without a pool: another sweep's replays)
     pkg = load_package(package)
-    futures = [pool.run(summary_figure, table, folder / "summary.png", spec.converged_below, pkg.NAME)]
+    futures = [pool.run(_summary_figure, table, folder / "summary.png", spec.converged_below, pkg.NAME)]
     for rank, index in enumerate(worst_samples(table), start=1):
         sample = samples[index]
         for kind in replay_figures(sample):
@@ -111,6 +109,12 @@ def write_figures(pool: FigurePool, folder: Path, table: pa.Table, package: str,
     paths = tuple(path for path in (future.result() for future in futures) if path is not None)
     _REPLAYS.clear()
     return paths
+
+
+def _summary_figure(table: pa.Table, path: Path, converged_below: float, robot: str) -> Path:
+    from ..plotting.sweep_figures import summary_figure  # matplotlib: in the figure processes only
+
+    return summary_figure(table, path, converged_below, robot)
 
 
 _REPLAYS: dict[int, object] = {}  # per process and sweep: a worst sample's replay serves each of its figures
