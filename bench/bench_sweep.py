@@ -11,7 +11,8 @@ The machine's own ceiling is printed first: a pure-Python busy loop in 1 and in 
 processes at once (on a shared or throttled host two processes may not get two cores).
 Last, what a user waits for: `flexjoint-gen sweep robots/single_link.toml` in a fresh process
 (20 s runs, 2 workers, the package cached), 10 and 300 samples, with and without figures; a
-sweep too small to pay for a LocalCluster runs in the CLI's own process (study/cluster.py).
+sweep too small to pay for a LocalCluster runs in the CLI's own process (study/cluster.py), its
+figures on two forked processes (study/figures.py).
 
     python bench/bench_sweep.py [--samples 2000] [--panda-samples 8] [--panda-t-end 2] [--repeats 3] [--skip-panda]
     python bench/bench_sweep.py --samples 200 --panda-samples 200 --panda-t-end 10 --panda-batch 25 --repeats 1
