@@ -35,6 +35,7 @@ _BODY = re.compile(r"^(static )?int (casadi_f\d+)\(const casadi_real\*\* arg, ca
                    r"casadi_int\* iw, casadi_real\* w, int mem\) \{$")
 _NAME = re.compile(r"^/\* (\w+):\(.*\*/$")
 _SPARSITY = re.compile(r"^static const casadi_int (casadi_s\d+)\[")
+_CONSTANT = re.compile(r"^static const casadi_real (casadi_\w+)\[\d+\] = ?$")  # casadi_zeros of an MX body
 _EXPORT = re.compile(r"^CASADI_SYMBOL_EXPORT [^(]*?\b(\w+)\(")
 _AUX = re.compile(r"^[\w ]*?\*?\b(casadi_\w+)\(")
 _PREFIXED = re.compile(r"^#define (casadi_\w+) CASADI_PREFIX\(\w+\)$")
@@ -167,11 +168,9 @@ def _parse(source: str, public: list[str]) -> _Parsed:
         elif first == "/* Configuration this file was compiled with */":
             parsed.version = item
         elif _SPARSITY.match(first):
-            for line in item:
-                m = _SPARSITY.match(line)
-                if m is None:
-                    raise CasadiOutputError(f"CasADi C: unexpected line among the sparsity patterns: {line!r}")
-                parsed.sparsity[m.group(1)] = line
+            _parse_sparsity(item, parsed.sparsity)
+        elif _CONSTANT.match(first):
+            parsed.aux[_CONSTANT.match(first).group(1)] = item
         elif _EXPORT.match(first):
             ident = _EXPORT.match(first).group(1)
             owner = next((p for p in api_names if ident == p or ident.startswith(f"{p}_")), None)
@@ -190,6 +189,24 @@ def _parse(source: str, public: list[str]) -> _Parsed:
     if missing or not parsed.trailer or not parsed.version:
         raise CasadiOutputError(f"CasADi C: incomplete output (API of {missing}, trailer, version block)")
     return parsed
+
+
+def _parse_sparsity(item: list[str], sparsity: dict[str, str]) -> None:
+    """`static const casadi_int casadi_s<k>[m] = {...};` items: one line each, or a long pattern continued."""
+    current = None
+    for line in item:
+        m = _SPARSITY.match(line)
+        if m is not None and current is None:
+            current = m.group(1)
+            sparsity[current] = line
+        elif current is not None and m is None:
+            sparsity[current] += "\n" + line
+        else:
+            raise CasadiOutputError(f"CasADi C: unexpected line among the sparsity patterns: {line!r}")
+        if line.endswith("};"):
+            current = None
+    if current is not None:
+        raise CasadiOutputError(f"CasADi C: sparsity pattern {current} without its end")
 
 
 # ------------------------------------------------------------- units

@@ -7,7 +7,8 @@ Input and output names and their order are the generated package's contract.
 The regressor, Y P with Y^T s, the inverse dynamics and eq 34 are each built once (`LawContext.shared`) and called by
 every law that needs them.  With `inline=False` (the generated package's functions.py) they are
 `never_inline` sub-Functions: each law holds call nodes, so the package prints each of them once.
-With `inline=True` (the C export) the same calls expand at build time into one flat SX graph per law.
+With `inline=True` (the C export) the same calls expand at build time into one flat SX graph per law, and a
+law built on `matrix_vec` inputs is an MX graph of matrix operations (its C: a few loops, quick to compile).
 """
 
 from __future__ import annotations
@@ -63,6 +64,11 @@ class LawContext:
 
     def vec(self, name: str, size: int | None = None) -> SX:
         return SX.sym(name, self.n if size is None else size)
+
+    def matrix_vec(self, name: str, size: int | None = None) -> SX | ca.MX:
+        """An input of a law made of products of n x r matrices (the identification filters): MX in the C form
+        (`inline`), whose C is then loops over the matrices, not one line per scalar; SX otherwise."""
+        return (ca.MX if self.inline else SX).sym(name, self.n if size is None else size)
 
     def reference_symbols(self) -> dict[str, SX]:
         return {k: self.vec(k) for k in REFERENCE_INPUTS}

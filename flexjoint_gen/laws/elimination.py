@@ -21,7 +21,11 @@ _BINARY = frozenset(getattr(ca, op) for op in (
 
 
 def eliminate(inputs: list[SX], outputs: list[SX]) -> list[SX]:
-    """`outputs` (functions of the symbols `inputs`) with every repeated subexpression and call built once."""
+    """`outputs` (functions of the symbols `inputs`) with every repeated subexpression and call built once.
+
+    MX graphs (matrix operations, the C export's identification filters) go to `casadi.cse` too."""
+    if isinstance(outputs[0], ca.MX):
+        return ca.cse(outputs)
     f = ca.Function("eliminate", inputs, outputs)
     if not f.find_functions(0):
         return ca.cse(outputs)

@@ -98,10 +98,10 @@ def _identification_terms(ctx: LawContext) -> Terms:
     Out: the filters after one Euler step at Ts (tau: the applied torque), the normalised gradient
     P_rate = P_scale^2 Yf^T (y - Yf P^) / (|0.1 tau_ref|^2 + |Yf diag P_scale|^2) of the prediction error, y, w_f.
     """
-    n, r = ctx.n, ctx.r
-    i = {"x": ctx.vec("x", 4 * n), "filters": ctx.vec("filters", n * r + 3 * n), "tau": ctx.vec("tau"),
-         "P_hat": ctx.vec("P_hat", r), "Dm": ctx.vec("Dm"), "Bm": ctx.vec("Bm"), "lam": SX.sym("lam"),
-         "Ts": SX.sym("Ts"), "P_scale": ctx.vec("P_scale", r), "tau_ref": ctx.vec("tau_ref")}
+    n, r, vec = ctx.n, ctx.r, ctx.matrix_vec  # MX in the C form: 12 n r products, as loops
+    i = {"x": vec("x", 4 * n), "filters": vec("filters", n * r + 3 * n), "tau": vec("tau"),
+         "P_hat": vec("P_hat", r), "Dm": vec("Dm"), "Bm": vec("Bm"), "lam": vec("lam", 1),
+         "Ts": vec("Ts", 1), "P_scale": vec("P_scale", r), "tau_ref": vec("tau_ref")}
     f, lam = split(i["filters"], filter_fields(n, r)), i["lam"]
     q, dq, qm, dqm = split_state(i["x"], n)
     ya, yb = split_regressor(ctx)(q, dq)
