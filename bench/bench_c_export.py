@@ -11,9 +11,11 @@ Each form is written by `c_export_files` (one translation unit per Function and 
 and built by its Makefile with `make -j2` at -Og (the default) and -O1.  The first row also times
 `flexjoint-gen generate --c --quiet` in a fresh process (`generate + make` is the issue's < 5 s
 target).  Call times: a C harness (dlopen, the CasADi C API, best of 5 runs of 2000 calls) on each
-library.  Every timing is the median of `--repeat` runs (default 3).
+library.  Every timing is the median of `--repeat` runs (default 3).  Last, the gcc time of each of the
+export's largest files alone (`cc -Og -fPIC -c`, one at a time): the longest bounds `make -j2`, the sum / 2
+is its floor on two cores.  `--quick`: the export form at -Og only, one run.
 
-    python bench/bench_c_export.py [--repeat 3]
+    python bench/bench_c_export.py [--repeat 3] [--quick]
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 TOML = ROOT / "robots" / "panda.toml"
 CALLED = ("regressor", "plant", "inertia", "coriolis", "motor_reference", "stage1_control", "adaptive_step",
-          "known_step", "pd_gravity_step")
+          "known_step", "pd_gravity_step", "singular_perturbation_step", "backstepping_step")
 HARNESS = r"""
 #include <dlfcn.h>
 #include <stdio.h>
@@ -101,7 +103,18 @@ def write(files: dict[str, str], target: Path) -> Path:
     return target / "c"
 
 
-def forms(tmp: Path) -> dict[str, tuple[Path, float]]:
+def per_file(c_dir: Path, top: int = 8) -> list[tuple[str, int, float]]:
+    """(file, bytes, seconds of `cc -Og -fPIC -c` alone) for every .c of `c_dir`, slowest first; `top` of them
+    and the sum as the last row."""
+    rows = []
+    for path in sorted(c_dir.glob("*.c")):
+        rows.append((path.name, path.stat().st_size, timed(["cc", "-Og", "-fPIC", "-c", path.name, "-o",
+                                                             f"{path.stem}.o"], c_dir)))
+    rows.sort(key=lambda row: -row[2])
+    return [*rows[:top], ("sum of all", sum(row[1] for row in rows), sum(row[2] for row in rows))]
+
+
+def forms(tmp: Path, quick: bool = False) -> dict[str, tuple[Path, float]]:
     """form -> (its c/ directory, seconds to build its Functions and write their C text in this process)."""
     from flexjoint_gen.codegen.c_export import c_export_files, c_functions
     from flexjoint_gen.laws import build_functions
@@ -112,6 +125,8 @@ def forms(tmp: Path) -> dict[str, tuple[Path, float]]:
     functions = build_functions(context)
     builders = {"export": lambda: c_functions(context, functions), "flat": lambda: build_functions(
         context.with_inline(True)), "call": lambda: functions}
+    if quick:
+        builders = {"export": builders["export"]}
     out = {}
     for form, build in builders.items():
         start = time.perf_counter()
@@ -123,13 +138,16 @@ def forms(tmp: Path) -> dict[str, tuple[Path, float]]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per timing (the median is shown)")
+    parser.add_argument("--quick", action="store_true", help="the export form at -Og only, one run per timing")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.repeat = 1
     cli = str(Path(sys.executable).parent / "flexjoint-gen")
     with tempfile.TemporaryDirectory(prefix="flexjoint_bench_c_") as tmp:
         tmp = Path(tmp)
         subprocess.run(["cc", "-O2", "-x", "c", "-", "-o", str(tmp / "harness"), "-ldl"], input=HARNESS.encode(),
                        check=True, capture_output=True)
-        dirs = forms(tmp)
+        dirs = forms(tmp, args.quick)
         generate_s = []
         for k in range(args.repeat):
             generate_s.append(timed([cli, "generate", str(TOML), "-o", str(tmp / f"gen{k}"), "--c", "--quiet"], tmp))
@@ -138,7 +156,7 @@ def main(argv: list[str] | None = None) -> None:
         for form, (c_dir, text_s) in dirs.items():
             size = sum(p.stat().st_size for p in c_dir.glob("*.c"))
             units = len(list(c_dir.glob("*.c")))
-            for opt in ("-Og", "-O1"):
+            for opt in ("-Og",) if args.quick else ("-Og", "-O1"):
                 make_s = []
                 for _ in range(args.repeat):
                     subprocess.run(["make", "-s", "clean"], cwd=c_dir, check=True, capture_output=True)
@@ -147,6 +165,7 @@ def main(argv: list[str] | None = None) -> None:
                                       *(f"panda_{q}" for q in CALLED)], check=True, capture_output=True, text=True)
                 calls[(form, opt)] = dict(line.split() for line in out.stdout.splitlines())
                 rows.append((form, opt, size, units, text_s, statistics.median(make_s)))
+        files = per_file(dirs["export"][0])
     gen = statistics.median(generate_s)
     print(f"`flexjoint-gen generate robots/panda.toml -o DIR --c --quiet` (fresh process, export form): "
           f"median {gen:.2f} s of {', '.join(f'{s:.2f}' for s in generate_s)}\n")
@@ -160,6 +179,10 @@ def main(argv: list[str] | None = None) -> None:
           + " |\n|---|" + "---:|" * len(keys))
     for q in CALLED:
         print(f"| {q} | " + " | ".join(calls[k][f"panda_{q}"] for k in keys) + " |")
+    print("\nThe export's slowest files, each compiled alone (`cc -Og -fPIC -c`, s):\n\n| file | bytes | gcc -Og (s) |"
+          "\n|---|---:|---:|")
+    for name, size, seconds in files:
+        print(f"| {name} | {size:,} | {seconds:.2f} |")
     print(f"\n{os.cpu_count()} cores, load average at the end {os.getloadavg()[0]:.2f}; median of {args.repeat}.")
 
 

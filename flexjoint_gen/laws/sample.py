@@ -27,11 +27,11 @@ def split(vector: SX, fields: Fields) -> dict[str, SX]:
 class Sample:
     """y, ref, z and theta of one step as symbols, and their fields by name."""
 
-    def __init__(self, ctx: LawContext, state: Fields, settings: Fields):
-        n = ctx.n
-        self.inputs = {"y": ctx.vec("y", 4 * n), "ref": ctx.vec("ref", 5 * n),
-                       "z": ctx.vec("z", sum(s for _, s in state)),
-                       "theta": ctx.vec("theta", sum(s for _, s in settings))}
+    def __init__(self, ctx: LawContext, state: Fields, settings: Fields, vec=None):
+        n, vec = ctx.n, vec or ctx.vec  # `vec`: ctx.matrix_vec for a step built as MX in the C form
+        self.inputs = {"y": vec("y", 4 * n), "ref": vec("ref", 5 * n),
+                       "z": vec("z", sum(s for _, s in state)),
+                       "theta": vec("theta", sum(s for _, s in settings))}
         self.ref = {k: self.inputs["ref"][i * n:(i + 1) * n] for i, k in enumerate(REFERENCE_INPUTS)}
         self.z = split(self.inputs["z"], state)
         self.theta = split(self.inputs["theta"], settings)

@@ -166,7 +166,7 @@ def backstepping_gains(th: dict[str, SX]) -> dict[str, SX]:
     w1 = ca.fmin(th["bs_bandwidth_max"], th["bs_bandwidth_ratio"] * ca.sqrt(k0 / th["D0"]))
     w_f = ca.sqrt(k0 * (1 / th["D0"] + 1 / th["Dm"]))  # the spring mode of the initial estimate
     alias = 1 / (1 + (w_f * ts / th["bs_alias_ratio"]) ** 4)
-    ones = SX.ones(k0.numel())
+    ones = ca.DM.ones(k0.numel())
     return {"kv1": w1, "k": th["D0"] * w1, "kv2": th["bs_motor_bandwidth"] * ones,
             "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts * alias, "wc": th["bs_filter_Ts"] / ts * ones,
             "zeta": ones, "Gamma_P": g * th["P_scale"] ** 2 / ca.mmax(tau_ref),
@@ -210,7 +210,7 @@ def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict
 
 
 def _sample(ctx: LawContext, controller: ControllerSpec) -> Sample:
-    return Sample(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r))
+    return Sample(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r), ctx.matrix_vec)
 
 
 def _stiffness_composite(w: SX, y: SX, k_hat: SX, th: dict[str, SX]) -> SX:
@@ -236,7 +236,7 @@ def singular_perturbation_step(ctx: LawContext, controller: ControllerSpec) -> c
                         projected_euler(z["K_hat"], rate_k, box["K"], th["Ts"]), ident["filters_next"])
     sm = (law["dqmd"] - dqm) + law["kv1"] * (law["qmd"] - qm)
     return ctx.fn(f"{controller.name}_step", sample.inputs,
-                  {"tau": tau, "z_next": z_next, "stage": SX(0), "qmd": law["qmd"], "s": law["s"], "sm": sm})
+                  {"tau": tau, "z_next": z_next, "stage": ca.DM(0), "qmd": law["qmd"], "s": law["s"], "sm": sm})
 
 
 def backstepping_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
@@ -267,7 +267,7 @@ def backstepping_step(ctx: LawContext, controller: ControllerSpec) -> ca.Functio
     z_next = ca.vertcat(projected_euler(z["P_hat"], rate_p, box["P"], ts),
                         projected_euler(z["Kinv_hat"], rate_kinv, box["Kinv"], ts),
                         projected_euler(z["Km_hat"], rate_k, box["K"], ts),
-                        filt["d_c"] + ts * filt["v_c"], filt["v_c"] + ts * law["dvc"], SX(1), ident["filters_next"])
+                        filt["d_c"] + ts * filt["v_c"], filt["v_c"] + ts * law["dvc"], ca.DM(1), ident["filters_next"])
     return ctx.fn(f"{controller.name}_step", sample.inputs,
-                  {"tau": tau, "z_next": z_next, "stage": SX(0), "qmd": q + virtual["delta"], "s": virtual["s"],
+                  {"tau": tau, "z_next": z_next, "stage": ca.DM(0), "qmd": q + virtual["delta"], "s": virtual["s"],
                    "sm": law["r"]})
