@@ -180,3 +180,19 @@ def test_missing_compiler_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("CC", "no-such-c-compiler")
     with pytest.raises(CCompilerNotFound, match="no C compiler"):
         compile_shared_library(c_dir)
+
+
+def test_export_form_builds_the_matrix_laws_as_mx():
+    """The C form's identification filters and step Functions (not PD's) are MX: their C is loops, not a line per
+    scalar; the package's own Functions stay SX (functions.py prints SX)."""
+    package = generate(ROBOTS / "planar_2r.toml")
+    context = law_context(package.model)
+    functions = build_functions(context)
+    exported = c_functions(context, functions)
+    mx = {name for name, f in exported.items() if f.is_a("MXFunction")}
+    steps = {f"planar_2r_{kind}_step" for kind in ("adaptive", "known", "singular_perturbation", "backstepping")}
+    assert mx == steps, mx
+    called = {g.name(): g for f in exported.values() for g in f.find_functions()}
+    assert called["planar_2r_identification"].is_a("MXFunction")
+    assert not [name for name, f in functions.items() if f.is_a("MXFunction")]
+    assert not [g.name() for f in functions.values() for g in f.find_functions() if g.is_a("MXFunction")]

@@ -43,8 +43,8 @@ from .two_stage import Signals, extended_regressor_term, signals, stage1_torque,
 class _Sample(Sample):
     """The symbolic inputs of one two-stage step, split into named fields."""
 
-    def __init__(self, ctx: LawContext, controller: ControllerSpec):
-        super().__init__(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r))
+    def __init__(self, ctx: LawContext, controller: ControllerSpec, vec=None):
+        super().__init__(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r), vec)
 
     def signals(self, ctx: LawContext) -> Signals:
         z, th = self.z, self.theta
@@ -109,7 +109,7 @@ def sigma_modification(th: dict[str, SX], pe: SX) -> SX:
 
 def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """The two-stage adaptive controller (eqs 33-41) with the switching rule theta["rule"]."""
-    sample = _Sample(ctx, controller)
+    sample = _Sample(ctx, controller, ctx.matrix_vec)
     z, th = sample.z, sample.theta
     sig = sample.signals(ctx)
     norm2 = ca.dot(sig.sm, sig.sm)
@@ -119,7 +119,7 @@ def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     w1 = ca.if_else(first, ca.if_else(blend, blend_weight(norm2, th["eps"], th["eps_hi"]), 1), 0)
     tau1, tau2 = _two_stage_torques(sample, sig, first, z["Kl_hat"], z["Km_hat"])
     rate1 = th["Gamma"] * extended_regressor_term(sig, z["xi"])
-    rate2 = ca.vertcat(th["Lambda"] * sig.ybar_s, SX.zeros(2 * ctx.n))
+    rate2 = ca.vertcat(th["Lambda"] * sig.ybar_s, ca.DM.zeros(2 * ctx.n))
     tau = ca.if_else(blend, w1 * tau1 + (1 - w1) * tau2, ca.if_else(first, tau1, tau2))
     rate = ca.if_else(blend, w1 * rate1 + (1 - w1) * rate2, ca.if_else(first, rate1, rate2))
     pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"])
@@ -132,7 +132,7 @@ def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
 
 def known_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """Eqs 19/30 with the true P and K (z holds them, unchanged), switched on ||s_m||^2 > eps."""
-    sample = _Sample(ctx, controller)
+    sample = _Sample(ctx, controller, ctx.matrix_vec)
     z, th = sample.z, sample.theta
     sig = sample.signals(ctx)
     first = ca.dot(sig.sm, sig.sm) > th["eps"]
