@@ -17,7 +17,7 @@ again with each shared sub-Function that no law differentiates (eq 34's motor re
 Y^T s, the identification filters, G) kept as one call, and the others (the regressor, the inverse
 dynamics and h, whose forward derivatives the split regressor, eq 34 and C need) expanded where
 they are used: each shared piece compiled once instead of in every controller (bench/bench_c_export.py).
-In that form the identification filters and the step Functions of the adaptive, known-parameter and
+In that form the identification filters and the step Functions of the adaptive and the
 switching-free controllers are MX (`LawContext.matrix_vec`): their C is loops over the estimates and the
 filtered regressor, compiled several times faster than the straight-line SX of the same law (a line per scalar).
 

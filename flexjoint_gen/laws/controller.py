@@ -132,7 +132,7 @@ def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
 
 def known_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """Eqs 19/30 with the true P and K (z holds them, unchanged), switched on ||s_m||^2 > eps."""
-    sample = _Sample(ctx, controller, ctx.matrix_vec)
+    sample = _Sample(ctx, controller)  # SX in the C form too: small, and 1.4 times faster to call than as MX
     z, th = sample.z, sample.theta
     sig = sample.signals(ctx)
     first = ca.dot(sig.sm, sig.sm) > th["eps"]
