@@ -98,10 +98,10 @@ def _identification_terms(ctx: LawContext) -> Terms:
     Out: the filters after one Euler step at Ts (tau: the applied torque), the normalised gradient
     P_rate = P_scale^2 Yf^T (y - Yf P^) / (|0.1 tau_ref|^2 + |Yf diag P_scale|^2) of the prediction error, y, w_f.
     """
-    n, r = ctx.n, ctx.r
-    i = {"x": ctx.vec("x", 4 * n), "filters": ctx.vec("filters", n * r + 3 * n), "tau": ctx.vec("tau"),
-         "P_hat": ctx.vec("P_hat", r), "Dm": ctx.vec("Dm"), "Bm": ctx.vec("Bm"), "lam": SX.sym("lam"),
-         "Ts": SX.sym("Ts"), "P_scale": ctx.vec("P_scale", r), "tau_ref": ctx.vec("tau_ref")}
+    n, r, vec = ctx.n, ctx.r, ctx.matrix_vec  # MX in the C form: 12 n r products, as loops
+    i = {"x": vec("x", 4 * n), "filters": vec("filters", n * r + 3 * n), "tau": vec("tau"),
+         "P_hat": vec("P_hat", r), "Dm": vec("Dm"), "Bm": vec("Bm"), "lam": vec("lam", 1),
+         "Ts": vec("Ts", 1), "P_scale": vec("P_scale", r), "tau_ref": vec("tau_ref")}
     f, lam = split(i["filters"], filter_fields(n, r)), i["lam"]
     q, dq, qm, dqm = split_state(i["x"], n)
     ya, yb = split_regressor(ctx)(q, dq)
@@ -166,7 +166,7 @@ def backstepping_gains(th: dict[str, SX]) -> dict[str, SX]:
     w1 = ca.fmin(th["bs_bandwidth_max"], th["bs_bandwidth_ratio"] * ca.sqrt(k0 / th["D0"]))
     w_f = ca.sqrt(k0 * (1 / th["D0"] + 1 / th["Dm"]))  # the spring mode of the initial estimate
     alias = 1 / (1 + (w_f * ts / th["bs_alias_ratio"]) ** 4)
-    ones = SX.ones(k0.numel())
+    ones = ca.DM.ones(k0.numel())
     return {"kv1": w1, "k": th["D0"] * w1, "kv2": th["bs_motor_bandwidth"] * ones,
             "kr": th["bs_motor_damping_Ts"] * th["Dm"] / ts * alias, "wc": th["bs_filter_Ts"] / ts * ones,
             "zeta": ones, "Gamma_P": g * th["P_scale"] ** 2 / ca.mmax(tau_ref),
@@ -210,7 +210,7 @@ def backstepping_terms(ctx: LawContext, x: SX, virtual: dict[str, SX], est: dict
 
 
 def _sample(ctx: LawContext, controller: ControllerSpec) -> Sample:
-    return Sample(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r))
+    return Sample(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r), ctx.matrix_vec)
 
 
 def _stiffness_composite(w: SX, y: SX, k_hat: SX, th: dict[str, SX]) -> SX:
@@ -236,7 +236,7 @@ def singular_perturbation_step(ctx: LawContext, controller: ControllerSpec) -> c
                         projected_euler(z["K_hat"], rate_k, box["K"], th["Ts"]), ident["filters_next"])
     sm = (law["dqmd"] - dqm) + law["kv1"] * (law["qmd"] - qm)
     return ctx.fn(f"{controller.name}_step", sample.inputs,
-                  {"tau": tau, "z_next": z_next, "stage": SX(0), "qmd": law["qmd"], "s": law["s"], "sm": sm})
+                  {"tau": tau, "z_next": z_next, "stage": ca.DM(0), "qmd": law["qmd"], "s": law["s"], "sm": sm})
 
 
 def backstepping_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
@@ -267,7 +267,7 @@ def backstepping_step(ctx: LawContext, controller: ControllerSpec) -> ca.Functio
     z_next = ca.vertcat(projected_euler(z["P_hat"], rate_p, box["P"], ts),
                         projected_euler(z["Kinv_hat"], rate_kinv, box["Kinv"], ts),
                         projected_euler(z["Km_hat"], rate_k, box["K"], ts),
-                        filt["d_c"] + ts * filt["v_c"], filt["v_c"] + ts * law["dvc"], SX(1), ident["filters_next"])
+                        filt["d_c"] + ts * filt["v_c"], filt["v_c"] + ts * law["dvc"], ca.DM(1), ident["filters_next"])
     return ctx.fn(f"{controller.name}_step", sample.inputs,
-                  {"tau": tau, "z_next": z_next, "stage": SX(0), "qmd": q + virtual["delta"], "s": virtual["s"],
+                  {"tau": tau, "z_next": z_next, "stage": ca.DM(0), "qmd": q + virtual["delta"], "s": virtual["s"],
                    "sm": law["r"]})
