@@ -183,14 +183,14 @@ def test_missing_compiler_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def test_export_form_builds_the_matrix_laws_as_mx():
-    """The C form's identification filters, adaptive and switching-free steps are MX (their C: loops, not a line per
+    """The C form's identification filters and switching-free steps are MX (their C: loops, not a line per
     scalar); the package's own Functions stay SX (functions.py prints SX)."""
     package = generate(ROBOTS / "planar_2r.toml")
     context = law_context(package.model)
     functions = build_functions(context)
     exported = c_functions(context, functions)
     mx = {name for name, f in exported.items() if f.is_a("MXFunction")}
-    steps = {f"planar_2r_{kind}_step" for kind in ("adaptive", "singular_perturbation", "backstepping")}
+    steps = {f"planar_2r_{kind}_step" for kind in ("singular_perturbation", "backstepping")}
     assert mx == steps, mx
     called = {g.name(): g for f in exported.values() for g in f.find_functions()}
     assert called["planar_2r_identification"].is_a("MXFunction")

@@ -43,8 +43,8 @@ from .two_stage import Signals, extended_regressor_term, signals, stage1_torque,
 class _Sample(Sample):
     """The symbolic inputs of one two-stage step, split into named fields."""
 
-    def __init__(self, ctx: LawContext, controller: ControllerSpec, vec=None):
-        super().__init__(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r), vec)
+    def __init__(self, ctx: LawContext, controller: ControllerSpec):
+        super().__init__(ctx, controller.state_fields(ctx.n, ctx.r), controller.setting_fields(ctx.n, ctx.r))
 
     def signals(self, ctx: LawContext) -> Signals:
         z, th = self.z, self.theta
@@ -109,7 +109,7 @@ def sigma_modification(th: dict[str, SX], pe: SX) -> SX:
 
 def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     """The two-stage adaptive controller (eqs 33-41) with the switching rule theta["rule"]."""
-    sample = _Sample(ctx, controller, ctx.matrix_vec)
+    sample = _Sample(ctx, controller)
     z, th = sample.z, sample.theta
     sig = sample.signals(ctx)
     norm2 = ca.dot(sig.sm, sig.sm)
