@@ -1,10 +1,10 @@
 """Closed loop at each robot's own Ts on the `sines` case: cost per sample, substeps, integration error, speed.
 
-Per robot and controller (adaptive, pd_gravity), compiled engine, the default integrator (Tsitouras'
-fifth-order pair, runtime/step.py) and its substeps chosen from the error (runtime/substeps.py); the
+Per robot and controller (adaptive, pd_gravity), compiled engine, the default integrator (ld7, seven
+stages, runtime/step.py) and its substeps chosen from the error (runtime/substeps.py); the
 bundled robots and a 10-joint spatial chain at 1 kHz (bench_dynamics_peers.chain_toml):
 
-* instructions per sample: the plant (6 evaluations per substep) and the controller step
+* instructions per sample: the plant (one evaluation per stage and substep) and the controller step
   (the flat form the compiled loop is built from, `functions(inline=True)`), CasADi instructions;
 * the integration error of q, in rad: the PD loop against 4x the substeps (closed loop), and for
   both laws the run's own zero-order-hold torques re-integrated open loop by

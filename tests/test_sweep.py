@@ -146,7 +146,7 @@ def test_substeps_grow_with_stiffness():
     assert sw.substeps_for(0.1, 19.36, 0.01, 2, 320) == (2, False)
     assert sw.substeps_for(100.0, 19.36, 0.01, 2, 320) == (32, False)
     assert sw.substeps_for(1e6, 19.36, 0.01, 2, 320) == (320, True)
-    assert sw.substeps_for(1.0, 19.36, 1.0, 2, 320) == (64, False)  # tsit5's stability: h omega <= 0.47 (42)
+    assert sw.substeps_for(1.0, 19.36, 1.0, 2, 320) == (16, False)  # ld7's stability: h omega <= 1.7 (12)
 
 
 def test_batched_runner_matches_simulate(robot):

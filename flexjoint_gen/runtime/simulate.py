@@ -85,8 +85,9 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
     friction scale; description/conditions.py) or is a profile table itself; `seed` seeds its noise.
     `payload`: an unknown point mass at the tip, kg, or {"mass": kg, "offset": [x, y, z]} (payload.py),
     added to the true plant only.  A reference that leaves a joint's range is refused before the run.
-    `integrator`: the plant's Runge-Kutta method over a sample (step.INTEGRATORS), by default Tsitouras'
-    fifth-order pair ("tsit5"); the mujoco engine is MuJoCo's RK4 ("rk4").  `substeps` default to the
+    `integrator`: the plant's Runge-Kutta method over a sample (step.INTEGRATORS), by default the
+    seven-stage fifth-order "ld7" (step.py), or Tsitouras' pair ("tsit5"); the mujoco engine is MuJoCo's RK4
+    ("rk4").  `substeps` default to the
     integrator's own count for the error target (substeps.py).
     """
     pkg = load_package(package)

@@ -10,8 +10,10 @@ compiled Function serves every tuning and every perturbed plant.  The
 controller (its stage choice, torque and Euler updates live in the generated
 step Function) is evaluated once per sample and its torque held (zero-order
 hold) while the plant eqs 1-2 are integrated with `substeps` explicit Runge-Kutta steps: by default
-Tsitouras' fifth-order pair (six plant evaluations a step; for the same error it needs fewer evaluations
-than classical RK4, runtime/substeps.py), or classical RK4 (the integrator of MuJoCo's engine).
+ld7, a seven-stage fifth-order method whose stability polynomial is e^z's to z^7 (seven plant evaluations a
+step, TABLEAUS: it follows the stiff spring modes at 10 times Tsit5's accuracy, so one step per sample
+serves where Tsit5 needs two, runtime/substeps.py), or Tsitouras' fifth-order pair (six evaluations), or
+classical RK4 (the integrator of MuJoCo's engine).
 """
 
 from __future__ import annotations
@@ -102,11 +104,32 @@ def initial_controller_state(layout: Layout, cfg: ControllerConfig) -> np.ndarra
 
 
 # Butcher tableaux: the rows of a, then the weights b, each as (d, m) for a_ij = m_j / d (so RK4 rounds as
-# it is usually written, x + h/6 (k1 + 2 k2 + 2 k3 + k4), like examples/closed_loop.c).  Tsit5: Ch. Tsitouras,
-# "Runge-Kutta pairs of order 5(4) satisfying only the first column simplifying assumption", Comput. Math.
-# Appl. 62 (2011) 770-775, Table 1: the fifth-order weights (its seventh stage only estimates the error, so
-# six evaluations a step)
+# it is usually written, x + h/6 (k1 + 2 k2 + 2 k3 + k4), like examples/closed_loop.c).
+# ld7, the default: seven stages computed for this runtime (bench/design_ld7.py re-derives them): every
+# order condition up to order five (E. Hairer, S. P. Norsett, G. Wanner, "Solving Ordinary Differential
+# Equations I", 2nd ed., Springer 1993, Sec. II.2, Thm. 2.13: b . Phi(t) = 1 / gamma(t) for the 17 rooted
+# trees t of order <= 5) and on linear problems order seven (b A^5 1 = 1/720, b A^6 1 = 1/5040: its
+# stability polynomial R(z) is the Taylor polynomial of e^z to z^7); among those the smallest
+# ||tau_6||^2 + 0.1 ||tau_7||^2 (the error coefficients tau(t) = (b . Phi(t) - 1 / gamma(t)) / sigma(t) of
+# the trees of orders 6 and 7; ||tau_6|| = 3.1e-5, Tsit5's 1.4e-4), by IPOPT from seeded random starts.
+# Its R does not amplify an undamped oscillation up to h omega = 1.764, and |R(i y) - e^(i y)| = 3.4e-6 at
+# y = 0.78 (Tsit5: 3.7e-5, and |R| = 1 + 1.5e-5): the stiff, nearly linear spring modes, which set the
+# error of a flexible-joint loop, come out 10 times closer than with Tsit5 at one substep, for 7 plant
+# evaluations a step.
+# Tsit5: Ch. Tsitouras, "Runge-Kutta pairs of order 5(4) satisfying only the first column simplifying
+# assumption", Comput. Math. Appl. 62 (2011) 770-775, Table 1: the fifth-order weights (its seventh stage only
+# estimates the error, so six evaluations a step)
 TABLEAUS = {
+    "ld7": (((1, ()), (1, (0.26701572155394204,)),
+             (1, (0.12887747076119827, 0.09512182063300767)),
+             (1, (-0.02487820746227162, -0.2734172194104731, 0.7225878210474889)),
+             (1, (0.2071077911125546, -0.11671691199823837, -0.10452910625284281, 0.7255124446413123)),
+             (1, (0.009879103440690477, 0.27611789388386404, 0.3361853976298335, -0.14993843856062736,
+                  0.29869528923464456)),
+             (1, (0.08569026445090655, -0.23607156619805778, 0.3977573628909773, 0.3540097470218969,
+                  -0.25853426091166326, 0.6571452455988629))),
+           (1, (0.07350985516450878, -0.0003805075506731944, 0.2874187811173173, 0.18829944071204396,
+                0.15737465600083356, 0.21786283869019016, 0.07591493586577942))),
     "tsit5": (((1, ()), (1, (0.161,)), (1, (-0.008480655492356989, 0.335480655492357)),
                (1, (2.8971530571054935, -6.359448489975075, 4.3622954328695815)),
                (1, (5.325864828439257, -11.748883564062828, 7.4955393428898365, -0.09249506636175525)),
@@ -116,9 +139,9 @@ TABLEAUS = {
                    2.324710524099774))),
     "rk4": (((1, ()), (2, (1,)), (2, (0, 1)), (1, (0, 0, 1))), (6, (1, 2, 2, 1))),
 }
-ORDER = {"tsit5": 5, "rk4": 4}
+ORDER = {"ld7": 5, "tsit5": 5, "rk4": 4}
 INTEGRATORS = tuple(TABLEAUS)
-DEFAULT_INTEGRATOR = "tsit5"
+DEFAULT_INTEGRATOR = "ld7"
 
 
 def runge_kutta(plant: ca.Function, x, tau, truth: dict, h, substeps: int, integrator: str = DEFAULT_INTEGRATOR):

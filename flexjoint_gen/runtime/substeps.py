@@ -1,27 +1,28 @@
 """Runge-Kutta substeps per sample from the integration error they buy, chosen once per package, Ts,
 stiffness and integrator.
 
-The sampled loop integrates the plant over each sample with m explicit Runge-Kutta steps under
-the held torque (step.py: Tsitouras' fifth-order pair by default, classical RK4 for MuJoCo's
-engine).  A method of order p has the global error C h^p, so Richardson's estimate of the error of m
-substeps is  |q_m - q_2m| 2^p / (2^p - 1).  `default_substeps` runs the PD baseline (pd_gravity, the true
-parameters, the description's gains) on the `sines` case for CALIBRATION seconds (at most 400
-samples) on CasADi's virtual machine, for m = the stability floor, then larger counts, and keeps the first m whose
-estimate over the whole window is below ERROR_TOL rad.  The PD loop forgets old errors (it is
-asymptotically stable), so the estimate of a short window is the estimate of a long run; the
-adaptive laws' switching makes their own comparisons chaotic, so they are not used to calibrate
-(bench/bench_runtime.py measures every law open loop against DOP853).  A step command (q_d jumps
-at t = 0, e.g. `regulation` from rest) kicks the spring modes far harder than a smooth path: the
-Panda's PD loop after a 0.5 rad step needs 10 RK4 substeps for 1e-7 rad, 4 give 3e-6 rad; pass
-`substeps=` where such a transient must be resolved to that level.  The floor keeps
-h omega_max below STABLE[integrator] for the fastest spring mode: RK4 does not amplify an undamped
-oscillation up to 2 sqrt 2 on the imaginary axis, Tsitouras' pair up to 0.478 (beyond it |R(i y)|
-exceeds 1 slightly: 1 + 1.5e-5 at 0.78).  For the same error the fifth-order pair needs fewer plant
-evaluations (6 m) than RK4 (4 m): the Panda at 1 kHz 12 against 16, the planar 2R at 100 Hz 12
-against 24, the single link 6 against 8.  If the PD loop itself diverges at this Ts (two counts in
-a row non-finite), nothing can be estimated and h omega_max <= FALLBACK_OMEGA_H is used.  The choice costs a fraction
-of a second and is kept in memory and in `toolchain.cache_dir()` (keyed by the package's
-functions.py, Ts, K and this module).
+The sampled loop integrates the plant over each sample with m explicit Runge-Kutta steps under the held
+torque (step.py: the seven-stage fifth-order ld7 by default, Tsitouras' fifth-order pair, classical RK4
+for MuJoCo's engine).  A method of order p has the global error C h^p, so Richardson's estimate of the
+error of m substeps is |q_m - q_2m| 2^p / (2^p - 1).  `default_substeps` runs the PD baseline
+(pd_gravity, the true parameters, the description's gains) on the `sines` case for CALIBRATION seconds
+(at most 400 samples) on CasADi's virtual machine, for m = the stability floor, then larger counts, and
+keeps the first m whose estimate over the whole window is below ERROR_TOL rad.  The PD loop forgets old
+errors (it is asymptotically stable), so the estimate of a short window is the estimate of a long run;
+the adaptive laws' switching makes their own comparisons chaotic, so they are not used to calibrate
+(bench/bench_runtime.py measures every law open loop against DOP853).  A step command (q_d jumps at t =
+0, e.g. `regulation` from rest) kicks the spring modes far harder than a smooth path: the Panda's PD
+loop after a 0.5 rad step needs 10 RK4 substeps for 1e-7 rad, 4 give 3e-6 rad; pass `substeps=` where
+such a transient must be resolved to that level.  The floor keeps h omega_max below STABLE[integrator]
+for the fastest spring mode: RK4 does not amplify an undamped oscillation up to 2 sqrt 2 on the
+imaginary axis, ld7 up to 1.764 (its R is e^z's Taylor polynomial to z^7), Tsitouras' pair up to 0.478
+(beyond it |R(i y)| exceeds 1 slightly: 1 + 1.5e-5 at 0.78).  The spring modes set the error, and ld7
+follows them 10 times closer than Tsit5 at the same step (step.py), so for 1e-7 rad (calibration
+estimates) the Panda at 1 kHz needs one ld7 step, 7 plant evaluations (Tsit5: 2 steps, 12; RK4: 16), the
+single link, SCARA and gantry 7 (Tsit5 6), the planar 2R at 100 Hz 14 (Tsit5 12, RK4 24).  If the PD
+loop itself diverges at this Ts (two counts in a row non-finite), nothing can be estimated and h
+omega_max <= FALLBACK_OMEGA_H is used.  The choice costs a fraction of a second and is kept in memory
+and in `toolchain.cache_dir()` (keyed by the package's functions.py, Ts, K and this module).
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ CALIBRATION_SAMPLES = (20, 400)  # ... but no fewer and no more samples than the
 CALIBRATION_CASES = ("sines",)  # a smooth path from rest; a step command excites the springs more (module docstring)
 DIVERGED = 1e3  # |x| beyond this in the calibration run: the PD loop diverges at this Ts
 FALLBACK_OMEGA_H = 0.1  # a calibration loop that diverges: h omega_max <= this (the rule before the estimate)
-STABLE = {"rk4": 2.5, "tsit5": 0.47}  # h omega_max within the stable stretch of the imaginary axis (docstring)
+STABLE = {"ld7": 1.7, "rk4": 2.5, "tsit5": 0.47}  # h omega_max within the imaginary axis' stable stretch (docstring)
 CANDIDATES = (1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 200, 256, 320, 400)
 
 
