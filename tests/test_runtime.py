@@ -314,3 +314,38 @@ def test_prismatic_arms_stay_bounded_with_robot_scaled_defaults(name, cases):
         res = simulate(pkg, reference(case, pkg.N_JOINTS, 6.0, target=0.2, amplitude=0.2), t_end=6.0,
                        progress=False)
         assert not res.metrics["diverged"] and res.metrics["final_error"] < 0.02, (case, res.metrics)
+
+
+def test_first_bad_sample_is_found_past_the_quick_all_clear():
+    """_first_bad's one-pass check (every |x| < the angle bound, logs finite, torques in bound) only clears a
+    run; a sample that fails it is judged by the full rule: a fast velocity is no failure, each bound is."""
+    from flexjoint_gen.runtime.simulate import _first_bad
+
+    rng = np.random.default_rng(7)
+    n, steps = 2, 50
+    xs, logs = rng.normal(size=(steps, 4 * n)), rng.normal(size=(steps, 5 * n + 1))
+    assert _first_bad(xs, logs) is None
+    fast = xs.copy()
+    fast[10, n] = 5e3  # a link velocity beyond the angle bound, within the velocity bound
+    assert _first_bad(fast, logs) is None, "seed 7"
+    for row, (array, column, value) in enumerate([(xs, 2 * n, 2e3), (xs, 3 * n, 2e5), (logs, 0, 2e7),
+                                                   (logs, 3 * n, np.nan), (xs, 1, np.inf)], start=20):
+        bad_xs, bad_logs = xs.copy(), logs.copy()
+        (bad_xs if array is xs else bad_logs)[row, column] = value
+        assert _first_bad(bad_xs, bad_logs) == row, f"seed 7: {value} at column {column}"
+
+
+def test_sum_of_sines_derivatives_match_the_shifted_cosines():
+    """d^k/dt^k a cos(w t + p) = a w^k cos(w t + p + k pi / 2), summed per joint over the waves (3 waves,
+    4 joints, seeded), to 1e-12 relative."""
+    from flexjoint_gen.runtime.references import sum_of_sines
+
+    rng = np.random.default_rng(11)
+    amplitudes, omegas, phases = rng.uniform(0.1, 1, (3, 4)), rng.uniform(0.5, 3, (3, 4)), rng.uniform(0, 6, (3, 4))
+    offset, t = rng.normal(size=4), np.linspace(0.0, 5.0, 101)
+    out = sum_of_sines(offset, amplitudes, omegas, phases)(t)
+    for k in range(5):
+        expected = (k == 0) * offset + sum(amplitudes[i] * omegas[i] ** k
+                                           * np.cos(omegas[i] * t[:, None] + phases[i] + k * np.pi / 2)
+                                           for i in range(3))
+        assert np.allclose(out[k], expected, rtol=1e-12, atol=1e-12 * 3 ** k * 10), f"seed 11, derivative {k}"

@@ -114,7 +114,8 @@ def compute_metrics(res: SimulationResult) -> dict:
     if res.nsamples == 0:
         return {"diverged": res.diverged}
     ts = res.Ts or (float(res.t[1] - res.t[0]) if res.nsamples > 1 else 0.0)
-    abs_e = np.abs(res.e)
+    e = res.e
+    abs_e, e2, abs_tau = np.abs(e), e * e, np.abs(res.tau)
     window = res.t >= res.t[-1] + ts - FINAL_WINDOW - 1e-9
     stage = res.stage.astype(int)
     limit = res.torque_limit if res.torque_limit.size else np.full(res.njoints, np.inf)
@@ -122,8 +123,8 @@ def compute_metrics(res: SimulationResult) -> dict:
     return {
         "final_error": float(np.max(np.mean(abs_e[window], axis=0))),
         "itae": float(np.sum(res.t[:, None] * abs_e) * ts),  # summed over the joints
-        "rms_error": float(np.sqrt(np.mean(res.e**2))),
-        "max_abs_torque": float(np.max(np.abs(res.tau))),
+        "rms_error": float(np.sqrt(np.mean(e2))),
+        "max_abs_torque": float(np.max(abs_tau)),
         "torque_limit": [float(v) if np.isfinite(v) else None for v in limit],
         "time_saturated": float(np.count_nonzero(at_limit) * ts),
         "time_saturated_final": float(np.count_nonzero(at_limit[window]) * ts),
@@ -133,8 +134,8 @@ def compute_metrics(res: SimulationResult) -> dict:
         "diverged": bool(res.diverged),
         "t_end": float(res.t[-1] + ts),
         "final_error_joint": [float(v) for v in np.mean(abs_e[window], axis=0)],
-        "rms_error_joint": [float(v) for v in np.sqrt(np.mean(res.e**2, axis=0))],
-        "peak_torque_joint": [float(v) for v in np.max(np.abs(res.tau), axis=0)],
+        "rms_error_joint": [float(v) for v in np.sqrt(np.mean(e2, axis=0))],
+        "peak_torque_joint": [float(v) for v in np.max(abs_tau, axis=0)],
         **position_limit_metrics(res),
     }
 

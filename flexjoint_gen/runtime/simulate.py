@@ -318,6 +318,9 @@ def divergence_hint(Ts: float, controller: str) -> str:
 def _first_bad(xs: np.ndarray, logs: np.ndarray) -> int | None:
     n4 = xs.shape[1]
     n = n4 // 4
+    if (xs.shape[0] and max(np.max(xs), -np.min(xs)) < BOUNDS["angle"] and np.isfinite(np.sum(logs))
+            and max(np.max(logs[:, :n]), -np.min(logs[:, :n])) < BOUNDS["torque"]):
+        return None  # the usual run: every sample within every bound (NaN fails each comparison), 5 reductions
     angles = np.concatenate([xs[:, :n], xs[:, 2 * n:3 * n]], axis=1)
     ok = (np.all(np.isfinite(xs), axis=1) & np.all(np.isfinite(logs), axis=1)
           & np.all(np.abs(angles) < BOUNDS["angle"], axis=1) & np.all(np.abs(xs) < BOUNDS["velocity"], axis=1)
