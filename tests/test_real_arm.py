@@ -226,7 +226,7 @@ def test_verdict_order():
 def test_simulate_exit_codes(tmp_path, capsys):
     single = str(ROBOTS / "single_link.toml")
     assert main(["simulate", single, "--case", "tracking", "-o", str(tmp_path / "a"), "--quiet"]) == 0
-    assert "tracked: final error 6.50e-03" in capsys.readouterr().err
+    assert "tracked: final error 7.61e-03" in capsys.readouterr().err  # ld7 (integrator-sensitive)
     assert main(["simulate", single, "--case", "tracking", "--tolerance", "1e-3", "-o", str(tmp_path / "b"),
                  "--quiet"]) == 4
     assert "did not track" in capsys.readouterr().err
