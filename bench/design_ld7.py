@@ -10,7 +10,7 @@ Newton projection onto the constraints.  The best start is compared with TABLEAU
 
     python bench/design_ld7.py [--seed 1] [--starts 30] [--quiet]
 
-(each start's outcome on stderr unless --quiet; about 6 minutes on 2 busy cores)
+(each start's outcome on stderr unless --quiet; 3 to 6 minutes on 2 busy cores)
 
 The table: per method, the largest order-condition residual up to its order, ||tau_6||, ||tau_7||, and on
 the imaginary axis (an undamped spring mode, y = h omega) |R(iy)| - 1 and |R(iy) - e^(iy)| at y = 0.47 and
@@ -168,7 +168,7 @@ def main() -> None:
     if x is None:
         print("no start met the constraints to 1e-14")
     else:
-        print(f"\nbest start against TABLEAUS['ld7']: max |coefficient difference| {np.max(np.abs(x - stored)):.1e}\n")
+        print(f"best start against TABLEAUS['ld7']: max |coefficient difference| {np.max(np.abs(x - stored)):.1e}\n")
     print("| method | stages | order | max order residual | norm tau_6 | norm tau_7 "
           "| y = 0.47: abs R - 1 / abs(R - e^iy) | y = 0.78: same | R amplifies beyond y |")
     print("|---|---|---|---|---|---|---|---|---|")
