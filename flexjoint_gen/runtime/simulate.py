@@ -85,8 +85,9 @@ def simulate(package, reference, controller: str | None = None, gains: dict | No
     friction scale; description/conditions.py) or is a profile table itself; `seed` seeds its noise.
     `payload`: an unknown point mass at the tip, kg, or {"mass": kg, "offset": [x, y, z]} (payload.py),
     added to the true plant only.  A reference that leaves a joint's range is refused before the run.
-    `integrator`: the plant's Runge-Kutta method over a sample (step.INTEGRATORS), by default Tsitouras'
-    fifth-order pair ("tsit5"); the mujoco engine is MuJoCo's RK4 ("rk4").  `substeps` default to the
+    `integrator`: the plant's Runge-Kutta method over a sample (step.INTEGRATORS), by default the
+    seven-stage fifth-order "ld7" (step.py), or Tsitouras' pair ("tsit5"); the mujoco engine is MuJoCo's RK4
+    ("rk4").  `substeps` default to the
     integrator's own count for the error target (substeps.py).
     """
     pkg = load_package(package)
@@ -317,6 +318,9 @@ def divergence_hint(Ts: float, controller: str) -> str:
 def _first_bad(xs: np.ndarray, logs: np.ndarray) -> int | None:
     n4 = xs.shape[1]
     n = n4 // 4
+    if (xs.shape[0] and max(np.max(xs), -np.min(xs)) < BOUNDS["angle"] and np.isfinite(np.sum(logs))
+            and max(np.max(logs[:, :n]), -np.min(logs[:, :n])) < BOUNDS["torque"]):
+        return None  # the usual run: every sample within every bound (NaN fails each comparison), 5 reductions
     angles = np.concatenate([xs[:, :n], xs[:, 2 * n:3 * n]], axis=1)
     ok = (np.all(np.isfinite(xs), axis=1) & np.all(np.isfinite(logs), axis=1)
           & np.all(np.abs(angles) < BOUNDS["angle"], axis=1) & np.all(np.abs(xs) < BOUNDS["velocity"], axis=1)
