@@ -35,11 +35,15 @@ $(BENCH_STAMP): pyproject.toml
 demo: $(STAMP)
 	$(PY) -m flexjoint_gen.cli.demo --out out
 
+# pytest-xdist: one worker per core; --dist loadfile keeps a test module on one worker, so its module fixtures
+# (C exports, identification logs, sweeps) are built once (tests/conftest.py: the workers share one cache)
+XDIST := -n auto --dist loadfile
+
 test: $(TEST_STAMP) check lint
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(XDIST)
 
 test-fast: $(TEST_STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" $(XDIST)
 
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check flexjoint_gen tests bench examples

@@ -127,11 +127,13 @@ def cached_package_dir(path: str | Path, report: Report | None = None) -> Path:
     key = f"{description_digest(path)}|{__version__}|{_generator_digest()}|{registry_digest()}"
     digest = hashlib.sha256(key.encode()).hexdigest()
     folder = cache_dir() / "packages" / digest[:16]
-    found = [p.parent for p in folder.glob("*/MANIFEST.json")]
+    # not a dot-named staging directory: another process's package, still being written
+    found = [p.parent for p in folder.glob("*/MANIFEST.json") if not p.parent.name.startswith(".")]
     if found:
         return found[0]
     package = generate(path, report)
-    return write_package(package.files, folder / package.name, package.robot.source, force=True)
+    # a process that derived the same package meanwhile (parallel runs on a fresh cache) wrote it first: keep that
+    return write_package(package.files, folder / package.name, package.robot.source, force=True, keep_existing=True)
 
 
 _GENERATOR_DIGEST: list[str] = []

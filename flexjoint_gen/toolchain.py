@@ -92,12 +92,15 @@ def build_shared_library(sources: list[Path], target: Path) -> Path:
 # ------------------------------------------------------------- atomic writes
 
 
-def write_atomically(target: Path, build: Callable[[Path], None], *, directory: bool = False) -> Path:
+def write_atomically(target: Path, build: Callable[[Path], None], *, directory: bool = False,
+                     keep_existing: bool = False) -> Path:
     """Have `build(staging)` make `target` under a temporary name beside it, then rename it into place.
 
     With `directory`, `staging` is a fresh empty directory (ordinary permissions, not mkdtemp's
     0700) and a previous `target` directory is replaced whole; otherwise `build` writes the file
     `staging`.  If `build` fails or is interrupted, nothing of it is left and `target` is as before.
+    With `keep_existing` (a cache entry, the same whoever writes it), a `target` that another process
+    put there meanwhile wins: `staging` is dropped, and that `target` is never moved under its readers.
     """
     target = Path(target)
     parent = target.parent
@@ -114,11 +117,17 @@ def write_atomically(target: Path, build: Callable[[Path], None], *, directory: 
     old = None
     try:
         build(staging)
+        if keep_existing and target.exists():
+            _remove(staging)
+            return target
         if directory and target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
             os.replace(target, old / target.name)
         os.replace(staging, target)
-    except BaseException:
+    except BaseException as exc:
+        if keep_existing and isinstance(exc, OSError) and target.exists():  # the other rename came first
+            _remove(staging)
+            return target
         if old is not None and not target.exists():
             os.replace(old / target.name, target)  # put the previous directory back
         _remove(staging)

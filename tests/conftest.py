@@ -22,11 +22,15 @@ GENERATED = ROOT / "generated"
 BUNDLED = ("single_link", "planar_2r", "puma560", "panda", "puma560_textbook", "scara_rrpr", "gantry_pppr")
 
 
+_OWN_CACHE: list[str] = []  # the cache folder this process made (pytest-xdist's workers inherit the main one's)
+
+
 def pytest_configure(config):
-    """One temporary package and compiled-chunk cache for the whole session (subprocesses inherit it),
-    so a run never depends on, or fills, the user's real cache."""
+    """One temporary package and compiled-chunk cache for the whole session (subprocesses and pytest-xdist's
+    workers inherit it), so a run never depends on, or fills, the user's real cache."""
     if "FLEXJOINT_GEN_TEST_CACHE" not in os.environ:
         os.environ["FLEXJOINT_GEN_TEST_CACHE"] = tempfile.mkdtemp(prefix="flexjoint_gen_test_cache_")
+        _OWN_CACHE.append(os.environ["FLEXJOINT_GEN_TEST_CACHE"])
     os.environ["FLEXJOINT_GEN_CACHE"] = os.environ["FLEXJOINT_GEN_TEST_CACHE"]
 
 
@@ -51,7 +55,10 @@ pipeline.generate = _generate_once  # before the test modules import it
 
 
 def pytest_unconfigure(config):
-    shutil.rmtree(os.environ.pop("FLEXJOINT_GEN_TEST_CACHE", ""), ignore_errors=True)
+    """The maker removes the cache, after its workers have stopped (a worker that ends first leaves it)."""
+    for folder in _OWN_CACHE:
+        shutil.rmtree(folder, ignore_errors=True)
+        os.environ.pop("FLEXJOINT_GEN_TEST_CACHE", None)
 
 
 def assert_close(actual, expected, rtol: float, what: str, seed: int | None = None, atol_scale: float = 1.0):

@@ -9,6 +9,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -397,3 +398,59 @@ def test_write_package_interrupted_during_swap(tmp_path, monkeypatch):
     monkeypatch.setattr(emit.os, "replace", real_replace)
     assert target.is_dir() and package_files(target) == before
     assert [p.name for p in tmp_path.iterdir()] == ["planar_2r"]
+
+
+
+class OtherWriterFirst(dict):
+    """Package files whose writing lets another process's package land at `target` first."""
+
+    def __init__(self, files, target, other):
+        super().__init__(files)
+        self.target, self.other = target, other
+
+    def items(self):
+        write_package(self.other, self.target, "another process")
+        return super().items()
+
+
+def test_a_package_written_meanwhile_is_kept(tmp_path, monkeypatch):
+    """keep_existing (the package cache): a package another process renamed into place while this one was being
+    written stays, unmoved, whether it landed before the check or between the check and the rename."""
+    import flexjoint_gen.toolchain as emit
+
+    package = generated_in_memory("planar_2r")
+    other = {rel: text + "# the other process\n" for rel, text in package.files.items()}
+    target = tmp_path / "planar_2r"
+    assert write_package(OtherWriterFirst(package.files, target, other), target, "this process",
+                         keep_existing=True) == target
+    assert package_files(target) == {rel: text.encode() for rel, text in other.items()}
+    assert [p.name for p in tmp_path.iterdir()] == ["planar_2r"], "staging directory left behind"
+
+    shutil.rmtree(target)
+    real_replace, calls = os.replace, []
+
+    def other_rename_first(src, dst):  # after the check: the other process's rename lands just before ours
+        if not calls:
+            calls.append(src)
+            write_package(other, target, "another process")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(emit.os, "replace", other_rename_first)
+    assert write_package(package.files, target, "this process", keep_existing=True) == target
+    monkeypatch.setattr(emit.os, "replace", real_replace)
+    assert package_files(target) == {rel: text.encode() for rel, text in other.items()}
+    assert [p.name for p in tmp_path.iterdir()] == ["planar_2r"], "staging directory left behind"
+
+
+def test_package_cache_skips_a_package_still_being_written(tmp_path, monkeypatch):
+    """A dot-named staging directory in the package cache (another process writing) is not a cached package."""
+    from flexjoint_gen.pipeline import cached_package_dir
+
+    monkeypatch.setenv("FLEXJOINT_GEN_CACHE", str(tmp_path))
+    target = cached_package_dir(ROBOTS / "planar_2r.toml")
+    shutil.rmtree(target)
+    staging = target.parent / ".planar_2r.new-other"
+    staging.mkdir()
+    (staging / "MANIFEST.json").write_text("{}", encoding="utf-8")
+    assert cached_package_dir(ROBOTS / "planar_2r.toml") == target
+    assert package_files(target) == package_files(GENERATED / "planar_2r")

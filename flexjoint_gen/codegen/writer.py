@@ -18,11 +18,12 @@ SOURCE_FILE = ".source"  # written beside the generated files: which description
 
 
 def write_package(files: dict[str, str], target: Path, description: str, force: bool = False,
-                  source: Path | None = None) -> Path:
+                  source: Path | None = None, keep_existing: bool = False) -> Path:
     """Write atomically: the previous package stays untouched until the new one is complete.
 
     With `source` (the description file), `SOURCE_FILE` records its path relative to the output
     directory, so that a package is never overwritten from another description of the same name.
+    `keep_existing`: a package already at `target` when this one is complete is kept (the package cache).
     """
     target = Path(target)
     parent = target.parent
@@ -34,7 +35,8 @@ def write_package(files: dict[str, str], target: Path, description: str, force: 
         raise OutputError([f"output: cannot create {parent} ({exc.strerror})"]) from None
     origin = Path(os.path.relpath(Path(source).resolve(), parent.resolve())).as_posix() if source else None
     _refuse_foreign_package(target, description, force, origin)
-    write_atomically(target, lambda staging: _fill(staging, files, origin), directory=True)
+    write_atomically(target, lambda staging: _fill(staging, files, origin), directory=True,
+                     keep_existing=keep_existing)
     return target
 
 
