@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 from contextlib import contextmanager
+from functools import lru_cache
 from pathlib import Path
 
 import flexjoint_gen
@@ -22,7 +23,13 @@ GENERATOR = ("description", "symbolic", "laws", "codegen", "pipeline")
 
 
 def _where(code) -> tuple[str, ...] | None:
-    path = Path(code.co_filename)
+    return _parts(code.co_filename)
+
+
+@lru_cache(maxsize=None)
+def _parts(filename: str) -> tuple[str, ...] | None:
+    """A file's path inside flexjoint_gen as parts, or None (once per file: the hook sees millions of calls)."""
+    path = Path(filename)
     return path.relative_to(ROOT).parts if path.is_relative_to(ROOT) else None
 
 
