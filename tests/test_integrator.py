@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from conftest import generated
 from scipy.integrate import solve_ivp
+from support.ivp import plant_rhs
 
 from flexjoint_gen.runtime import simulate
 from flexjoint_gen.runtime.cases import case_reference
@@ -34,9 +35,7 @@ def _case(pkg, rng):
 
 
 def _dop853(plant, x, tau, truth, ts):
-    def rhs(_t, z):
-        return np.array(plant(x=z, tau=tau, **truth)["dx"]).ravel()
-    return solve_ivp(rhs, (0.0, ts), x, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+    return solve_ivp(plant_rhs(plant, tau, truth), (0.0, ts), x, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
 
 
 @pytest.mark.parametrize("integrator", ["tsit5", "rk4"])

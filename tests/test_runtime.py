@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from conftest import ROBOTS, assert_close, generated
 from scipy.integrate import solve_ivp
+from support.ivp import plant_rhs
 
 from flexjoint_gen.cli import main
 from flexjoint_gen.runtime import ConfigError, SimulationDiverged, simulate
@@ -33,10 +34,9 @@ def planar():
     return generated("planar_2r")
 
 
-def _plant_rhs(pkg, tau, p=None):
-    f = pkg.functions()[f"{pkg.NAME}_plant"]
-    p = pkg.BASE_PARAMETER_VALUES if p is None else p
-    return lambda t, x: np.array(f(x, tau, p, pkg.STIFFNESS, pkg.MOTOR_INERTIA, pkg.MOTOR_DAMPING)).ravel()
+def _plant_rhs(pkg, tau):
+    truth = {"P": pkg.BASE_PARAMETER_VALUES, "K": pkg.STIFFNESS, "Dm": pkg.MOTOR_INERTIA, "Bm": pkg.MOTOR_DAMPING}
+    return plant_rhs(pkg.functions()[f"{pkg.NAME}_plant"], tau, truth)
 
 
 def test_rk4_conserves_energy_without_torque_and_damping(planar):
