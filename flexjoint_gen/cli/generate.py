@@ -13,6 +13,8 @@ from pathlib import Path
 
 from ..codegen.writer import SOURCE_FILE, write_package
 from ..controllers.registry import markdown_table
+from ..description import load_robot
+from ..identification.observation import derive_model
 from ..pipeline import generate
 from ..resources import robots_dir
 
@@ -121,7 +123,6 @@ def cmd_list(args) -> int:
         return 0
     print(f"{'robot':<17} {'joints':>6} {'base params':>11}  description")
     for description in bundled_robots():
-        package = generate(description)
-        print(f"{package.name:<17} {package.robot.n_joints:>6} {len(package.model.base.names):>11}  "
-              f"{description.name}")
+        model = derive_model(load_robot(description))  # the symbolic stage only: a third of generate's time
+        print(f"{model.robot.name:<17} {model.robot.n_joints:>6} {len(model.base.names):>11}  {description.name}")
     return 0
