@@ -26,7 +26,7 @@ import sys
 import casadi as ca
 import numpy as np
 
-from flexjoint_gen.runtime.step import ORDER, TABLEAUS
+from flexjoint_gen.runtime.step import ORDER, butcher_arrays
 
 STAGES = 7
 WEIGHT_7 = 0.1
@@ -129,14 +129,6 @@ def design(seed: int, starts: int, quiet: bool) -> np.ndarray:
     return best[1]
 
 
-def tableau(integrator: str) -> tuple[np.ndarray, np.ndarray]:
-    rows, (d, m) = TABLEAUS[integrator]
-    a = np.zeros((len(rows), len(rows)))
-    for i, (di, mi) in enumerate(rows):
-        a[i, :len(mi)] = np.asarray(mi, dtype=float) / di
-    return a, np.asarray(m, dtype=float) / d
-
-
 def stability(a: np.ndarray, b: np.ndarray, y: float) -> complex:
     return 1 + 1j * y * b @ np.linalg.solve(np.eye(len(b)) - 1j * y * a, np.ones(len(b)))
 
@@ -163,7 +155,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"command: python bench/design_ld7.py --seed {args.seed} --starts {args.starts}; casadi {ca.__version__}\n")
     x = design(args.seed, args.starts, args.quiet)
-    a_stored, b_stored = tableau("ld7")
+    a_stored, b_stored = butcher_arrays("ld7")
     stored = np.concatenate([a_stored[np.tril_indices(STAGES, -1)], b_stored])
     if x is None:
         print("no start met the constraints to 1e-14")
@@ -173,7 +165,7 @@ def main() -> None:
           "| y = 0.47: abs R - 1 / abs(R - e^iy) | y = 0.78: same | R amplifies beyond y |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name in ("ld7", "tsit5", "rk4"):
-        print(row(name, *tableau(name), ORDER[name]))
+        print(row(name, *butcher_arrays(name), ORDER[name]))
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ from support.ivp import plant_rhs
 
 from flexjoint_gen.runtime import simulate
 from flexjoint_gen.runtime.cases import case_reference
-from flexjoint_gen.runtime.step import ORDER, runge_kutta
+from flexjoint_gen.runtime.step import ORDER, butcher_arrays, runge_kutta
 
 SEED = 20261219
 LOCAL_TOL = 1e-8  # rad per sample (the runtime bounds the whole run by ERROR_TOL = 1e-7)
@@ -126,16 +126,6 @@ def _size(tree: tuple) -> int:
     return 1 + sum(_size(c) for c in tree)
 
 
-def _tableau(integrator: str) -> tuple[np.ndarray, np.ndarray]:
-    from flexjoint_gen.runtime.step import TABLEAUS
-
-    rows, (d, m) = TABLEAUS[integrator]
-    a = np.zeros((len(rows), len(rows)))
-    for i, (di, mi) in enumerate(rows):
-        a[i, :len(mi)] = np.asarray(mi, dtype=float) / di
-    return a, np.asarray(m, dtype=float) / d
-
-
 def _order_residual(a: np.ndarray, b: np.ndarray, order: int) -> float:
     """max |b . Phi(t) - 1 / gamma(t)| over the trees of `order` (Phi(t) = prod over subtrees of A Phi)."""
     def phi(tree):
@@ -150,7 +140,7 @@ def test_rooted_trees_are_counted_right():
 @pytest.mark.parametrize("integrator", ["ld7", "tsit5", "rk4"])
 def test_tableau_satisfies_the_order_conditions_of_its_order_only(integrator):
     """To 1e-13 (Tsit5's coefficients reach 13 and are given to 16 digits); the next order fails by > 1e-6."""
-    a, b = _tableau(integrator)
+    a, b = butcher_arrays(integrator)
     p = ORDER[integrator]
     for k in range(1, p + 1):
         assert _order_residual(a, b, k) < 1e-13, f"{integrator}: order {k} residual {_order_residual(a, b, k):.1e}"
@@ -159,7 +149,7 @@ def test_tableau_satisfies_the_order_conditions_of_its_order_only(integrator):
 
 def test_ld7_stability_polynomial_is_the_taylor_polynomial_to_z7():
     """R(z) = 1 + sum_k b A^(k-1) 1 z^k (seven stages: degree 7); its coefficients are 1 / k! up to k = 7."""
-    a, b = _tableau("ld7")
+    a, b = butcher_arrays("ld7")
     coefficients = [float(b @ np.linalg.matrix_power(a, k - 1) @ np.ones(len(b))) for k in range(1, 8)]
     assert np.allclose([c * math.factorial(k) for k, c in enumerate(coefficients, 1)], 1.0, rtol=0, atol=1e-13), \
         coefficients

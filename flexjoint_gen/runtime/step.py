@@ -141,6 +141,15 @@ TABLEAUS = {
 }
 ORDER = {"ld7": 5, "tsit5": 5, "rk4": 4}
 INTEGRATORS = tuple(TABLEAUS)
+
+
+def butcher_arrays(integrator: str) -> tuple[np.ndarray, np.ndarray]:
+    """TABLEAUS[integrator] as its Butcher matrix A and weights b (for checks of its order and stability)."""
+    rows, (d, m) = TABLEAUS[integrator]
+    a = np.zeros((len(rows), len(rows)))
+    for i, (di, mi) in enumerate(rows):
+        a[i, :len(mi)] = np.asarray(mi, dtype=float) / di
+    return a, np.asarray(m, dtype=float) / d
 DEFAULT_INTEGRATOR = "ld7"
 
 
