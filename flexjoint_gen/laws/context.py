@@ -66,8 +66,9 @@ class LawContext:
         return SX.sym(name, self.n if size is None else size)
 
     def matrix_vec(self, name: str, size: int | None = None) -> SX | ca.MX:
-        """An input of a law made of products of n x r matrices (the identification filters): MX in the C form
-        (`inline`), whose C is then loops over the matrices, not one line per scalar; SX otherwise."""
+        """An input of a law made of elementwise and matrix operations (the identification filters, the
+        switching-free steps): MX in the C form (`inline`), whose C is then loops, not one line per scalar;
+        SX otherwise."""
         return (ca.MX if self.inline else SX).sym(name, self.n if size is None else size)
 
     def reference_symbols(self) -> dict[str, SX]:

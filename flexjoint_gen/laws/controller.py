@@ -119,7 +119,7 @@ def adaptive_step(ctx: LawContext, controller: ControllerSpec) -> ca.Function:
     w1 = ca.if_else(first, ca.if_else(blend, blend_weight(norm2, th["eps"], th["eps_hi"]), 1), 0)
     tau1, tau2 = _two_stage_torques(sample, sig, first, z["Kl_hat"], z["Km_hat"])
     rate1 = th["Gamma"] * extended_regressor_term(sig, z["xi"])
-    rate2 = ca.vertcat(th["Lambda"] * sig.ybar_s, ca.DM.zeros(2 * ctx.n))
+    rate2 = ca.vertcat(th["Lambda"] * sig.ybar_s, SX.zeros(2 * ctx.n))
     tau = ca.if_else(blend, w1 * tau1 + (1 - w1) * tau2, ca.if_else(first, tau1, tau2))
     rate = ca.if_else(blend, w1 * rate1 + (1 - w1) * rate2, ca.if_else(first, rate1, rate2))
     pe = ca.vertcat(z["P_hat"], z["Kl_hat"], z["Km_hat"])

@@ -141,6 +141,7 @@ TABLEAUS = {
 }
 ORDER = {"ld7": 5, "tsit5": 5, "rk4": 4}
 INTEGRATORS = tuple(TABLEAUS)
+DEFAULT_INTEGRATOR = "ld7"
 
 
 def butcher_arrays(integrator: str) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +151,6 @@ def butcher_arrays(integrator: str) -> tuple[np.ndarray, np.ndarray]:
     for i, (di, mi) in enumerate(rows):
         a[i, :len(mi)] = np.asarray(mi, dtype=float) / di
     return a, np.asarray(m, dtype=float) / d
-DEFAULT_INTEGRATOR = "ld7"
 
 
 def runge_kutta(plant: ca.Function, x, tau, truth: dict, h, substeps: int, integrator: str = DEFAULT_INTEGRATOR):
