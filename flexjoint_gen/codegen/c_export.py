@@ -20,7 +20,7 @@ they are used: each shared piece compiled once instead of in every controller (b
 In that form the identification filters and the step Functions of the switching-free controllers are
 MX (`LawContext.matrix_vec`): their C is loops over the estimates and the filtered regressor, compiled
 several times faster than the straight-line SX of the same law (a line per scalar).  The default
-adaptive step stays SX: as MX its C compiled 0.4 s sooner but ran 1.6 times the instructions per call.
+adaptive step stays SX: its MX form compiles a little sooner but runs slower per call.
 
 The text is deterministic (no timestamps, no absolute paths; CasADi 3.8's
 output has none, `_normalise` makes sure of it), so `c/` is byte-identical
