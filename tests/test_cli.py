@@ -180,3 +180,12 @@ def test_log_every_decimates_log_csv(tmp_path, capsys):
     assert len((tmp_path / "sim" / "log.csv").read_text().splitlines()) == 1 + 10  # header + 100 samples / 10
     assert main([*args[:-1], "0", "-o", str(tmp_path / "bad")]) == 2
     assert "--log-every" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
+def test_the_cli_starts_without_sympy_or_matplotlib():
+    """Every command pays the CLI's imports (a sweep of 300 single-link runs takes about a second): the symbolic
+    stages' sympy and the figures' matplotlib are imported by the commands that use them, not at start."""
+    code = ("import sys, flexjoint_gen.cli; "
+            "print(sorted(m for m in ('sympy', 'matplotlib', 'scipy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]", f"imported at the CLI's start: {out.stdout.strip()}"

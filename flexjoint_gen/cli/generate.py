@@ -14,7 +14,6 @@ from pathlib import Path
 from ..codegen.writer import SOURCE_FILE, write_package
 from ..controllers.registry import markdown_table
 from ..description import load_robot
-from ..identification.observation import derive_model
 from ..pipeline import generate
 from ..resources import robots_dir
 
@@ -121,6 +120,8 @@ def cmd_list(args) -> int:
     if getattr(args, "controllers", False):
         print(markdown_table())
         return 0
+    from ..identification.observation import derive_model  # sympy: not at the CLI's start
+
     print(f"{'robot':<17} {'joints':>6} {'base params':>11}  description")
     for description in bundled_robots():
         model = derive_model(load_robot(description))  # the symbolic stage only: a third of generate's time
