@@ -10,11 +10,14 @@ Diverged samples stop early and would flatter the rate, so the table counts them
 The machine's own ceiling is printed first: a pure-Python busy loop in 1 and in 2
 processes at once (on a shared or throttled host two processes may not get two cores).
 Last, what a user waits for: `flexjoint-gen sweep robots/single_link.toml` in a fresh process
-(20 s runs, 2 workers, the package cached), 10 and 300 samples, with and without figures; a
-sweep too small to pay for a LocalCluster runs in the CLI's own process (study/cluster.py), its
-figures on two forked processes (study/figures.py).
+(20 s runs, 2 workers, the package cached), 10 and 300 samples, with and without figures, each the
+median of `--fresh-repeats` runs; without a scheduler the batches and then the figures run on
+the sweep's two forked processes (study/local.py).  The CLI runs as an installed package does: with
+its bytecode (an untimed first run writes it, whatever PYTHONDONTWRITEBYTECODE says here), else each
+run would compile flexjoint_gen's sources again (about 0.1 s).
 
     python bench/bench_sweep.py [--samples 2000] [--panda-samples 8] [--panda-t-end 2] [--repeats 3] [--skip-panda]
+                                [--fresh-repeats 3]
     python bench/bench_sweep.py --samples 200 --panda-samples 200 --panda-t-end 10 --panda-batch 25 --repeats 1
 """
 
@@ -94,24 +97,32 @@ estimate_error = {{ uniform = [-0.3, 0.3] }}
 """
 
 
-def fresh_sweeps() -> list[tuple[int, bool, float]]:
-    """(samples, figures, wall seconds) of `flexjoint-gen sweep` in a fresh process, end to end."""
+def fresh_sweeps(repeats: int) -> list[tuple[int, bool, float]]:
+    """(samples, figures, median wall seconds of `repeats`) of `flexjoint-gen sweep` in a fresh process, end to
+    end, with bytecode (module docstring)."""
     import subprocess
 
     cli = Path(sys.executable).parent / "flexjoint-gen"
     cached_package_dir(ROOT / "robots" / "single_link.toml")
-    rows = []
-    for samples in (10, 300):
-        for figures in (False, True):
-            with tempfile.TemporaryDirectory() as tmp:
-                spec = Path(tmp) / "spec.toml"
-                spec.write_text(FRESH_SPEC.format(samples=samples), encoding="utf-8")
-                start = time.perf_counter()
-                subprocess.run([str(cli), "sweep", str(ROOT / "robots" / "single_link.toml"), "--spec", str(spec),
-                                "-o", str(Path(tmp) / "out"), "--quiet", *([] if figures else ["--no-figures"])],
-                               check=True)
-                rows.append((samples, figures, time.perf_counter() - start))
-    return rows
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+    def wall(samples: int, figures: bool) -> float:
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = Path(tmp) / "spec.toml"
+            spec.write_text(FRESH_SPEC.format(samples=samples), encoding="utf-8")
+            start = time.perf_counter()
+            subprocess.run([str(cli), "sweep", str(ROOT / "robots" / "single_link.toml"), "--spec", str(spec),
+                            "-o", str(Path(tmp) / "out"), "--quiet", *([] if figures else ["--no-figures"])],
+                           check=True, env=env)
+            return time.perf_counter() - start
+
+    wall(10, True)  # writes the bytecode; loads or compiles the chunk library
+    settings = [(samples, figures) for samples in (10, 300) for figures in (False, True)]
+    walls = {setting: [] for setting in settings}
+    for _ in range(repeats):  # interleaved: a slow spell of the host spreads over every setting
+        for setting in settings:
+            walls[setting].append(wall(*setting))
+    return [(samples, figures, statistics.median(walls[samples, figures])) for samples, figures in settings]
 
 
 def _busy(_: int) -> float:
@@ -140,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--panda-batch", type=int, default=2, help="Panda samples per dask task")
     parser.add_argument("--repeats", type=int, default=3, help="timed sweeps per setting (median reported)")
     parser.add_argument("--skip-panda", action="store_true")
+    parser.add_argument("--fresh-repeats", type=int, default=3, help="fresh CLI sweeps per setting (median)")
     args = parser.parse_args(argv)
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}")
     alone, ceiling = cpu_ceiling()
@@ -155,9 +167,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {name} | {table['axes']['controller']} | {row['workers']} | {row['samples']} x "
                   f"{row['t_end']:g} s | {row['batch']} | {row['substeps']} | {row['diverged']} | {row['phase']:.2f} "
                   f"| {row['rate']:.1f} | {row['total']:.2f} | {row['client_cpu']:.2f} | {scaling} |", flush=True)
-    print("\n| fresh `flexjoint-gen sweep` (single link, 20 s runs) | figures | wall [s] | sims/s end to end |")
+    print(f"\n| fresh `flexjoint-gen sweep` (single link, 20 s runs, with bytecode; median of {args.fresh_repeats}) "
+          "| figures | wall [s] | sims/s end to end |")
     print("|---|---|---|---|")
-    for samples, figures, wall in fresh_sweeps():
+    for samples, figures, wall in fresh_sweeps(args.fresh_repeats):
         print(f"| {samples} samples | {'yes' if figures else 'no'} | {wall:.2f} | {samples / wall:.0f} |", flush=True)
     print(f"\nload average after {os.getloadavg()[0]:.2f}")
     return 0

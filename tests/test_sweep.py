@@ -75,7 +75,8 @@ def client():
 
 @pytest.fixture(scope="module")
 def reference_run(robot, spec_path, tmp_path_factory):
-    """The small sweep through the command line (its own 2-worker LocalCluster, figures on)."""
+    """The small sweep through the command line (2 workers, figures on; forked processes where this process has
+    no thread, else here: study/local.py)."""
     out = tmp_path_factory.mktemp("cli") / "sweep"
     code = main(["sweep", str(robot), "--spec", str(spec_path), "-o", str(out), "--workers", "2", "--quiet"])
     assert code == 0
@@ -289,10 +290,11 @@ import pyarrow.parquet as pq
 from flexjoint_gen import study as sw
 from flexjoint_gen.runtime.package import load_package
 from flexjoint_gen.study import figures
+from flexjoint_gen.study.local import LocalPool
 out, package, spec_path, folder = sys.argv[1:]
 pkg = load_package(package)
 spec = sw.load_spec(spec_path).for_robot(pkg)
-with figures.FigurePool(2) as pool:
+with LocalPool(2, figures.import_plotting) as pool:
     assert pool.executor is not None, "no fork in a fresh process"
     paths = figures.write_figures(pool, Path(folder), pq.read_table(Path(out) / "results.parquet"), package, spec,
                                   sw.sample_inputs(spec, pkg))
@@ -306,6 +308,7 @@ def test_figures_drawn_on_forked_processes_equal_those_drawn_here(reference_run,
     """The sweep's figures from its forked figure processes (a fresh process, no thread: it forks) are byte
     for byte those drawn in this process (threads, e.g. a dask Client's, or none: drawn here)."""
     from flexjoint_gen.study import figures as study_figures
+    from flexjoint_gen.study import local
 
     out, table = reference_run
     pkg = cached_package(robot)
@@ -314,13 +317,44 @@ def test_figures_drawn_on_forked_processes_equal_those_drawn_here(reference_run,
     run = subprocess.run([sys.executable, "-c", FORKED_FIGURES, str(out), package, str(spec_path),
                           str(tmp_path / "forked")], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
-    monkeypatch.setattr(study_figures.threading, "active_count", lambda: 2)  # as if a Client ran: no fork
-    with study_figures.FigurePool(2) as pool:
+    monkeypatch.setattr(local.threading, "active_count", lambda: 2)  # as if a Client ran: no fork
+    with local.LocalPool(2) as pool:
         assert pool.executor is None
         here = study_figures.write_figures(pool, tmp_path / "here", table, package, spec, sw.sample_inputs(spec, pkg))
     assert run.stdout.split() == [p.name for p in here] and len(here) >= 6, (run.stdout, here)
     for path in here:
         assert (tmp_path / "forked" / path.name).read_bytes() == path.read_bytes(), path.name
+
+
+FORKED_BATCHES = """
+import sys
+from flexjoint_gen import study as sw
+from flexjoint_gen.study import local
+robot, spec_path, out = sys.argv[1:]
+forks = []
+fork = local.LocalPool.__init__
+def counted(self, *args):
+    fork(self, *args)
+    forks.append(self.size)
+local.LocalPool.__init__ = counted
+sw.sweep(robot, spec_path, out, workers=2, quiet=True, figures=False)
+assert forks == [2], f"not run on 2 forked processes: {forks}"
+"""
+
+
+@pytest.mark.slow
+def test_batches_on_forked_processes_give_the_table_of_one_process(reference_run, robot, spec_path, tmp_path,
+                                                                    monkeypatch):
+    """The sweep's batches on its 2 forked processes (a fresh process, no thread: it forks) give the table of
+    the batches run one after the other in this process (threads, e.g. a dask Client's: no fork)."""
+    from flexjoint_gen.study import local
+
+    run = subprocess.run([sys.executable, "-c", FORKED_BATCHES, str(robot), str(spec_path), str(tmp_path / "forked")],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    monkeypatch.setattr(local.threading, "active_count", lambda: 2)
+    here = sw.sweep(robot, spec_path, tmp_path / "here", workers=2, quiet=True, figures=False)
+    assert pq.read_table(tmp_path / "forked" / "results.parquet").equals(here.table)
 
 
 @pytest.mark.slow

@@ -12,9 +12,10 @@ number of workers or on how a resumed run regroups the samples.  Rerunning
 with the same spec and output skips the samples already on disk.
 
 Each task advances a batch of samples that share controller and substeps
-through the runtime's chunk engine (batches.py); dask runs the tasks (cluster.py; a
-sweep too small to pay for starting a LocalCluster runs in this process) and the table
-is stored part by part (store.py); the figures are drawn on forked processes (figures.py).
+through the runtime's chunk engine (batches.py); the sweep's own forked processes run them (local.py),
+or dask where that pays (cluster.py: a scheduler given, or no fork and enough work for a LocalCluster),
+and the table is stored part by part (store.py); the figures are drawn on the same forked processes
+(figures.py).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ from ..errors import OutputError, SpecError
 from ..runtime.package import load_package
 from .batches import batch_jobs, run_batch, table_schema
 from .cluster import Progress, connect, run_here, run_jobs
-from .figures import WORST_CASES, FigurePool, replay, replay_figures, worst_samples, write_figures
+from .figures import WORST_CASES, import_plotting, replay, replay_figures, worst_samples, write_figures
+from .local import LocalPool
 from .samples import SampleInputs, sample_config, sample_inputs, sample_profile, substeps_for
 from .spec import SweepSpec, load_spec, parse_spec
 from .store import claim_output, combine_parts, finished_samples
@@ -88,26 +90,24 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     todo = [s for s in samples if s.index not in done]
     schema = table_schema(spec)
     package = str(Path(pkg.__file__).parent)
-    pool = FigurePool(workers) if figures else None  # forked now: it imports matplotlib while this simulates
-    try:
+    # forked now, before any thread: it runs the batches, and imports matplotlib for the figures meanwhile
+    with LocalPool(workers, import_plotting if figures else None) as pool:
         seconds = _simulate(batch_jobs(spec, package, todo), out, schema, scheduler, workers,
-                            (len(samples), len(samples) - len(todo), not quiet and sys.stderr.isatty()), on_part)
+                            (len(samples), len(samples) - len(todo), not quiet and sys.stderr.isatty()), on_part, pool)
         table = combine_parts(out, schema)
         paths = write_figures(pool, out / "figures", table, package, spec, samples) if figures else ()
-    finally:
-        if pool is not None:
-            pool.close()
     return SweepResult(table, out, len(todo), len(samples) - len(todo), seconds, paths)
 
 
-def _simulate(jobs, out: Path, schema, scheduler, workers: int, bar: tuple[int, int, bool], on_part) -> float:
-    """Run the batches (here while that is quicker than starting a LocalCluster: cluster.py) with a progress
-    `bar` (total, done, shown); seconds."""
+def _simulate(jobs, out: Path, schema, scheduler, workers: int, bar: tuple[int, int, bool], on_part,
+              pool: LocalPool) -> float:
+    """Run the batches (on `pool` while that is quicker than starting a LocalCluster: cluster.py) with a
+    progress `bar` (total, done, shown); seconds."""
     if not jobs:
         return 0.0
     progress, seconds = Progress(*bar), 0.0
     if scheduler is None:
-        jobs, seconds = run_here(jobs, out, schema, progress, workers, on_part)
+        jobs, seconds = run_here(jobs, out, schema, progress, workers, on_part, pool)
     if jobs:
         with connect(scheduler, workers) as client:
             seconds += run_jobs(client, jobs, out, schema, progress, on_part)

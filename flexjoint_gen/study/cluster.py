@@ -3,10 +3,12 @@
 Each batch is retried if it fails or its worker dies; each finished batch is
 written as a part file at once, so an interrupted sweep resumes where it stopped.
 
-Without a scheduler, `run_here` first runs batches in this process and starts the LocalCluster
-only once the batches left would take longer here than the cluster's fixed cost
-(`CLUSTER_START_S`: starting the workers, their imports, closing them) plus their share on
-the workers: a sweep of a few seconds' work pays no cluster at all.
+Without a scheduler, `run_here` first runs batches on the sweep's own forked processes (local.py:
+`workers` of them, or this process alone where there is no fork) and starts the LocalCluster only once the
+batches left would take longer there than the cluster's fixed cost (`CLUSTER_START_S`: starting the
+workers, their imports, closing them) plus their share on the cluster's workers: a sweep of a few seconds'
+work pays no cluster at all, and with `workers` forked processes a LocalCluster of as many workers would be
+no faster, so only a sweep without fork moves to one.
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -22,6 +26,7 @@ import pyarrow as pa
 
 from ..errors import SpecError
 from .batches import BatchJob, run_batch
+from .local import LocalPool
 from .store import write_part
 
 
@@ -49,20 +54,30 @@ CLUSTER_START_S = 3.0  # LocalCluster start + workers' first imports + close, 2 
 
 
 def run_here(jobs: list[BatchJob], out: Path, schema: pa.Schema, progress: Progress, workers: int,
-             on_part: Callable[[int, int], None] | None) -> tuple[list[BatchJob], float]:
-    """Run batches in this process while the rest would take less than `CLUSTER_START_S` plus its time on
-    `workers` workers (at the rate measured so far); (the batches left for a cluster, seconds spent)."""
+             on_part: Callable[[int, int], None] | None, pool: LocalPool) -> tuple[list[BatchJob], float]:
+    """Run batches on `pool`, `pool.size` at a time, each part written in the batches' order, while the rest
+    would take less than `CLUSTER_START_S` plus its time on `workers` cluster workers (at the rate measured
+    so far); (the batches left for a cluster, seconds spent)."""
     start, done = time.perf_counter(), 0
-    for k, job in enumerate(jobs):
-        rows = run_batch(job)
+    running: deque = deque()
+    submitted = 0
+    while submitted < len(jobs) or running:
+        while submitted < len(jobs) and len(running) < pool.size:
+            running.append(pool.run(run_batch, jobs[submitted]))
+            submitted += 1
+        try:
+            rows = running.popleft().result()
+        except BrokenProcessPool as exc:
+            raise RuntimeError("sweep: one of its processes stopped abruptly (killed, or out of memory); the parts "
+                               "written so far are kept: run the same command again to resume") from exc
         write_part(out, rows, schema)
         progress.advance(len(rows))
         if on_part is not None:
             on_part(progress.done, progress.total)
-        done += len(job.samples)
-        left = sum(len(j.samples) for j in jobs[k + 1:]) * (time.perf_counter() - start) / done
-        if left * (1 - 1 / workers) > CLUSTER_START_S:
-            return jobs[k + 1:], time.perf_counter() - start
+        done += len(rows)
+        left = sum(len(j.samples) for j in jobs[submitted:]) * (time.perf_counter() - start) / done
+        if not running and left * (1 - pool.size / workers) > CLUSTER_START_S:
+            return jobs[submitted:], time.perf_counter() - start
     return [], time.perf_counter() - start
 
 

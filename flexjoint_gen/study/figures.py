@@ -1,21 +1,17 @@
-"""Study: a sweep's figures, drawn on forked processes while the simulations run.
+"""Study: a sweep's figures, drawn on the sweep's forked processes (local.py) after the simulations.
 
 `summary.png` (plotting/sweep_figures.py) and the WORST_CASES worst samples replayed by
 `simulate` as paper-style figures (positions, errors and the controller's own panels).
 matplotlib draws one figure at a time in a process (a quarter of a second each, about
-16 per sweep: most of a small sweep's wall time), so `FigurePool` forks `workers`
-processes when the sweep starts, before any thread exists (a fork copies the package
-and its Functions already loaded); they import matplotlib while the simulations run and
-then draw one figure each at a time, each sample replayed once per process.  Where
-there is no fork (or the caller already runs threads, e.g. a dask Client) the figures
-are drawn here, one after the other: the same files either way.
+16 per sweep: most of a small sweep's wall time), so the figures are drawn on the
+`LocalPool` the sweep forked at its start: its processes import matplotlib (`import_plotting`)
+while the simulations run, then draw one figure each at a time, each sample replayed once
+per process.  Without fork (or next to a dask Client's threads) they are drawn here, one
+after the other: the same files either way.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import threading
-from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +22,7 @@ from ..runtime.cases import case_reference
 from ..runtime.package import load_package
 from ..runtime.simulate import SimulationDiverged, simulate
 from .batches import sample_noise_seed
+from .local import LocalPool
 from .samples import SampleInputs, sample_config, sample_profile
 from .spec import SweepSpec
 
@@ -61,40 +58,13 @@ def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
     return kinds + controller_spec(sample.controller).panels
 
 
-def _import_plotting() -> None:
-    """A figure process's start: matplotlib and the plotting modules, while the sweep simulates."""
+def import_plotting() -> None:
+    """A sweep process's start when the sweep draws figures (local.py): matplotlib and the plotting modules,
+    while the sweep simulates."""
     from ..plotting import figures, sweep_figures  # noqa: F401
 
 
-class FigurePool:
-    """`workers` forked figure processes (or none: the figures are then drawn in this process)."""
-
-    def __init__(self, workers: int):
-        self.executor = None
-        if threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
-            self.executor = ProcessPoolExecutor(workers, multiprocessing.get_context("fork"),
-                                                initializer=_import_plotting)
-            self.executor.submit(int)  # forks every process now, before the sweep starts any thread
-
-    def run(self, fn, *args) -> Future:
-        if self.executor is not None:
-            return self.executor.submit(fn, *args)
-        done = Future()
-        done.set_result(fn(*args))
-        return done
-
-    def close(self) -> None:
-        if self.executor is not None:
-            self.executor.shutdown(cancel_futures=True)
-
-    def __enter__(self) -> FigurePool:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-def write_figures(pool: FigurePool, folder: Path, table: pa.Table, package: str, spec: SweepSpec,
+def write_figures(pool: LocalPool, folder: Path, table: pa.Table, package: str, spec: SweepSpec,
                   samples: list[SampleInputs]) -> tuple[Path, ...]:
     """summary.png (sweep_plots) and the worst cases replayed as paper-style figures; the paths written."""
     folder.mkdir(parents=True, exist_ok=True)

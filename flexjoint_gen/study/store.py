@@ -51,7 +51,7 @@ def finished_samples(out: Path) -> set[int]:
     done: set[int] = set()
     for part in sorted((out / "parts").glob(PART_GLOB)):
         try:
-            done.update(pq.read_table(part, columns=["sample"]).column("sample").to_pylist())
+            done.update(pq.ParquetFile(part).read(columns=["sample"]).column("sample").to_pylist())
         except (OSError, pa.ArrowException):
             print(f"note: {part} is unreadable; its samples are simulated again", file=sys.stderr)
     return done
@@ -65,11 +65,14 @@ def write_part(out: Path, rows: list[dict], schema: pa.Schema) -> Path:
 
 
 def combine_parts(out: Path, schema: pa.Schema) -> pa.Table:
-    """Every part's rows, one per sample, sorted by sample index; written to results.parquet."""
+    """Every part's rows, one per sample, sorted by sample index; written to results.parquet.
+
+    Parts are read by `pq.ParquetFile`, not `pq.read_table`: the latter imports pyarrow.dataset, a tenth of a
+    second of a small sweep's wall time, for nothing a single file needs."""
     tables = []
     for part in sorted((out / "parts").glob(PART_GLOB)):
         try:
-            tables.append(pq.read_table(part, schema=schema))
+            tables.append(pq.ParquetFile(part).read().cast(schema))
         except (OSError, pa.ArrowException):
             continue
     table = pa.concat_tables(tables) if tables else schema.empty_table()
