@@ -45,14 +45,38 @@ CAPTIONS = {
 FIGURES = tuple(CAPTIONS)
 RATIO_RANGE = 10.0  # an estimate whose |P^ / P| leaves [0, 10] (or P ~ 0) is drawn in absolute value instead
 NEAR_ZERO = 1e-3  # |P| below this fraction of max |P|: a ratio to it means nothing
-DPI = 110  # of the saved PNGs; figures are made at it, so the layout's text metrics serve the saved draw too
+DPI = 110  # of the saved PNGs; figures are made at it, so the text metrics of a legend measured serve the draw too
+# Titles at a fixed height over the axes (there are no top ticks to clear): matplotlib would otherwise measure
+# the y tick labels once more per title at each draw, to see whether an offset text ("1e-5") reaches the title.
+STYLE = {"axes.titley": 1.0}
+PNG = {"compress_level": 1}  # zlib's fastest level: the encoding in ~2/3 of the time for ~8 % more bytes
 
 
-def lay_out(fig, **tight) -> None:
-    """`tight_layout` once, then no layout engine: savefig would otherwise run a second, draw-free layout pass
-    (matplotlib keeps a placeholder engine after tight_layout): a quarter of a figure's time, same pixels."""
-    fig.tight_layout(**tight)
-    fig.set_layout_engine(None)
+# The layout, in inches: the figures' structure is fixed (a title of one or two lines, 1-2 data panels, the
+# stage strip), so fixed margins replace a measured layout (tight_layout measured every tick label twice a
+# figure, most of its time).  LEFT holds 8-character tick labels ("-0.00004", ScalarFormatter's longest before
+# it switches to an offset) and the y label; BOTTOM the strip's tick labels and x label; GAP a panel's title
+# of one line over the upper panel's tick marks; a legend beside the axes is measured (its labels only).
+LEFT, RIGHT, BOTTOM, GAP, EDGE = 1.1, 0.3, 0.55, 0.42, 0.1
+LINE = 1.2 / 72  # a text line, inches per point of font size
+TITLE_PAD = 6 / 72  # rcParams["axes.titlepad"]
+
+
+def _place(fig, heading: str, panels: int, beside: list) -> None:
+    """Margins for the heading's lines (over two data panels: the suptitle over their one-line titles) and the
+    legends `beside` the axes."""
+    width, height = fig.get_size_inches()
+    top = EDGE + TITLE_PAD + 9 * LINE * (heading.count("\n") + 1)
+    if panels == 2:
+        top += 8 / 72 + 8 * LINE
+    right = RIGHT
+    if beside:
+        renderer = fig.canvas.get_renderer()
+        legend = max(lg.get_window_extent(renderer).width for lg in beside) / fig.dpi
+        right = max(right, (0.01 * (width - LEFT) + legend + EDGE) / 1.01)  # anchored at 1.01 axes widths
+    axes_height = height - top - BOTTOM - panels * GAP
+    fig.subplots_adjust(left=LEFT / width, right=1 - right / width, top=1 - top / height, bottom=BOTTOM / height,
+                        hspace=GAP * (panels + 1) / axes_height)  # hspace: of the mean axes height
 
 
 def caption(kind: str, case: str | None = None) -> str:
@@ -167,16 +191,16 @@ def _draw(kind: str, ax, res) -> None:
         raise ValueError(f"unknown figure kind {kind!r}; choose from {', '.join(FIGURES)}")
 
 
-def _legend(ax) -> None:
-    """Inside the axes when it is small, else beside them (off the data)."""
+def _legend(ax):
+    """Inside the axes when it is small, else beside them (off the data): the legend if beside, else None."""
     _, labels = ax.get_legend_handles_labels()
     if not labels:
-        return
+        return None
     if len(labels) <= 6:
         ax.legend(loc="best", fontsize=8)
-    else:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + len(labels) // 18,
-                  borderaxespad=0.0)
+        return None
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + len(labels) // 18,
+                     borderaxespad=0.0)
 
 
 def plot(res, kind: str, path: str | Path | None = None, title: str | None = None, case: str | None = None):
@@ -188,23 +212,31 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
     heading = title or caption(kind, case)
     ratio, absolute = estimate_groups(res) if kind == "estimates" else ([], [])
     panels = 2 if ratio and absolute else 1
-    fig, axes = plt.subplots(panels + 1, 1, sharex=True, figsize=(8.5, 3.0 + 2.0 * panels), dpi=DPI,
-                             gridspec_kw={"height_ratios": [4] * panels + [1]})
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(panels + 1, 1, sharex=True, figsize=(8.5, 3.0 + 2.0 * panels), dpi=DPI,
+                                 gridspec_kw={"height_ratios": [4] * panels + [1]})
     data_axes = list(axes[:-1])
     if kind == "estimates":
         _draw_estimates(data_axes, res, ratio, absolute)
     else:
         _draw(kind, data_axes[0], res)
+    beside = []
     for ax in data_axes:
         ax.grid(True, alpha=0.3)
-        _legend(ax)
-    data_axes[0].set_title(heading, fontsize=9)
-    if panels == 2:
-        fig.suptitle(heading, fontsize=9)
+        beside += [legend] if (legend := _legend(ax)) else []
+    if panels == 1:
+        data_axes[0].set_title(heading, fontsize=9)
+    else:
+        fig.suptitle(heading, fontsize=9, y=1 - EDGE / fig.get_figheight(), va="top")
         data_axes[0].set_title("P^ / P (1: the true value)", fontsize=8)
     _stage_strip(axes[-1], res)
-    lay_out(fig)
+    _place(fig, heading, panels, beside)
     if path is not None:
-        fig.savefig(path, dpi=DPI)
-        plt.close(fig)
+        save(fig, path)
     return fig
+
+
+def save(fig, path: str | Path) -> None:
+    """`fig` written to `path` (a .png with zlib's fastest level), then closed."""
+    fig.savefig(path, dpi=DPI, **({"pil_kwargs": PNG} if Path(path).suffix.lower() == ".png" else {}))
+    plt.close(fig)

@@ -24,7 +24,12 @@ import numpy as np
 import pyarrow as pa
 from matplotlib import ticker
 
-from .figures import DPI, lay_out
+from .figures import DPI, STYLE, save
+
+# The layout, in inches (fixed margins, no measured layout: see figures.py): LEFT and WSPACE hold log tick
+# labels (10^-4) and a y label; HSPACE a row's x tick labels (the rate panel's two lines) and x label over
+# the next row's title; TOP the suptitle and a title; BOTTOM the x labels over a legend of LEGEND_ROW rows.
+WIDTH, LEFT, RIGHT, WSPACE, HSPACE, TOP, BOTTOM, LEGEND_ROW = 15.0, 0.85, 0.25, 0.85, 0.95, 0.85, 0.75, 0.17
 
 MARKERS = ("o", "^", "s", "D")  # one per reference
 HATCHES = ("", "//", "..", "xx")
@@ -78,7 +83,15 @@ def _scatter(ax, x: np.ndarray, cols: dict, groups: list, converged_below: float
     ax.xaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))  # a narrow log range: 0.3 ... 3
     ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
     ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+    _minor_ticks(ax.xaxis)
+    _minor_ticks(ax.yaxis)
     ax.grid(True, alpha=0.3)
+
+
+def _minor_ticks(axis) -> None:
+    """A log axis's minor ticks at 2 and 5 times each decade, not 2 ... 9: a quarter of the minor Tick objects
+    (matplotlib makes ~48 per shared log axis over five decades, most of the summary's drawing time)."""
+    axis.set_minor_locator(ticker.LogLocator(subs=(2.0, 5.0)))
 
 
 def summary_figure(table: pa.Table, path: str | Path, converged_below: float, robot: str = "") -> Path:
@@ -86,9 +99,13 @@ def summary_figure(table: pa.Table, path: str | Path, converged_below: float, ro
     cols = _columns(table)
     swept, fixed = _swept_gains(cols)
     gain_rows = math.ceil(len(swept) / GAIN_COLUMNS)
-    fig = plt.figure(figsize=(15, 4.4 + 3.4 * gain_rows), dpi=DPI)
-    grid = fig.add_gridspec(1 + gain_rows, GAIN_COLUMNS, height_ratios=[1.2] + [1.0] * gain_rows)
-    error_ax, rate_ax, hist_ax = (fig.add_subplot(grid[0, k]) for k in range(3))
+    height = 4.4 + 3.4 * gain_rows
+    with plt.rc_context(STYLE):
+        fig = plt.figure(figsize=(WIDTH, height), dpi=DPI)
+        grid = fig.add_gridspec(1 + gain_rows, GAIN_COLUMNS, height_ratios=[1.2] + [1.0] * gain_rows)
+        error_ax, rate_ax, hist_ax = (fig.add_subplot(grid[0, k]) for k in range(3))
+        gain_axes = [fig.add_subplot(grid[1 + k // GAIN_COLUMNS, k % GAIN_COLUMNS], sharey=error_ax)
+                     for k in range(len(swept))]
     controllers = list(dict.fromkeys(cols["controller"].tolist()))
     references = list(dict.fromkeys(cols["reference"].tolist()))
     groups, handles = [], []
@@ -130,18 +147,21 @@ def summary_figure(table: pa.Table, path: str | Path, converged_below: float, ro
                      linestyle=("-", "--", ":", "-.")[MARKERS.index(style["marker"])])
     hist_ax.axvline(converged_below, color="k", linestyle=":", linewidth=1)
     hist_ax.set(xscale="log", xlabel="final error [rad]", ylabel="simulations", title="final error histogram")
+    _minor_ticks(hist_ax.xaxis)
     hist_ax.grid(True, alpha=0.3)
 
-    for k, name in enumerate(swept):
-        ax = fig.add_subplot(grid[1 + k // GAIN_COLUMNS, k % GAIN_COLUMNS], sharey=error_ax)
+    for ax, name in zip(gain_axes, swept):
         _scatter(ax, cols[name], cols, groups, converged_below)
         ax.set(xlabel=f"{name[5:]} (swept gain)", title=f"final error vs {name[5:]}")
     held = ", ".join(f"{k} = {v:.3g}" for k, v in fixed.items())
-    fig.suptitle(f"{robot} sweep: {table.num_rows} simulations" + (f" (held: {held})" if held else ""), fontsize=10)
+    fig.suptitle(f"{robot} sweep: {table.num_rows} simulations" + (f" (held: {held})" if held else ""), fontsize=10,
+                 y=1 - 0.12 / height, va="top")
     fig.legend(handles=handles, loc="lower center", ncol=min(3, len(handles)), fontsize=8, frameon=False)
-    height = fig.get_size_inches()[1]
-    lay_out(fig, rect=(0, (0.2 + 0.17 * math.ceil(len(handles) / 3)) / height, 1, 1 - 0.35 / height))
+    bottom = BOTTOM + LEGEND_ROW * math.ceil(len(handles) / 3)
+    axes_width = (WIDTH - LEFT - RIGHT - (GAIN_COLUMNS - 1) * WSPACE) / GAIN_COLUMNS
+    axes_height = (height - TOP - bottom - gain_rows * HSPACE) / (1 + gain_rows)
+    fig.subplots_adjust(left=LEFT / WIDTH, right=1 - RIGHT / WIDTH, top=1 - TOP / height, bottom=bottom / height,
+                        wspace=WSPACE / axes_width, hspace=HSPACE / axes_height)  # spaces: of the mean axes size
     path = Path(path)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    save(fig, path)
     return path

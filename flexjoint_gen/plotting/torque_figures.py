@@ -8,7 +8,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .figures import DPI, lay_out  # noqa: E402
+from .figures import DPI  # noqa: E402
+
+
+def _lay_out(fig) -> None:
+    """`tight_layout` once, then no layout engine: savefig would otherwise run a second, draw-free layout pass
+    (matplotlib keeps a placeholder engine after tight_layout): a quarter of a figure's time, same pixels."""
+    fig.tight_layout()
+    fig.set_layout_engine(None)
 
 
 def torque_figure(t: np.ndarray, measured: np.ndarray, predicted: np.ndarray, joints: list[str], which: str,
@@ -29,6 +36,6 @@ def torque_figure(t: np.ndarray, measured: np.ndarray, predicted: np.ndarray, jo
     axes[0, 0].set_title(f"joint torques on the {which}", fontsize=9)
     axes[-1, 0].set_xlabel("t (s)")
     axes[-1, 1].set_xlabel("t (s)")
-    lay_out(fig)
+    _lay_out(fig)
     fig.savefig(path, format="png", dpi=DPI)
     plt.close(fig)
