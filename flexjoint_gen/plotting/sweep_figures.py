@@ -26,10 +26,11 @@ from matplotlib import ticker
 
 from .figures import DPI, STYLE, save
 
-# The layout, in inches (fixed margins, no measured layout: see figures.py): LEFT and WSPACE hold log tick
-# labels (10^-4) and a y label; HSPACE a row's x tick labels (the rate panel's two lines) and x label over
-# the next row's title; TOP the suptitle and a title; BOTTOM the x labels over a legend of LEGEND_ROW rows.
-WIDTH, LEFT, RIGHT, WSPACE, HSPACE, TOP, BOTTOM, LEGEND_ROW = 15.0, 0.85, 0.25, 0.85, 0.95, 0.85, 0.75, 0.17
+# The layout, in inches (fixed margins, no measured layout: see figures.py): LEFT and WSPACE hold a y label
+# and log tick labels (2 x 10^-12: a range under a decade labels the minor ticks too); HSPACE a row's x tick
+# labels (the rate panel's two lines) and x label over the next row's title; TOP the suptitle and a title;
+# BOTTOM the x labels over a legend of LEGEND_ROW rows.
+WIDTH, LEFT, RIGHT, WSPACE, HSPACE, TOP, BOTTOM, LEGEND_ROW = 15.0, 1.1, 0.3, 1.1, 0.95, 0.85, 0.75, 0.17
 
 MARKERS = ("o", "^", "s", "D")  # one per reference
 HATCHES = ("", "//", "..", "xx")
