@@ -3,15 +3,19 @@ sweep summaries as scatters and binned rates with the swept gains."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pyarrow as pa
 import pytest
 from conftest import generated
 
+from flexjoint_gen.plotting import sweep_figures
+from flexjoint_gen.plotting.figures import FIGURES as KINDS
 from flexjoint_gen.plotting.figures import caption, estimate_groups
 from flexjoint_gen.plotting.sweep_figures import _scale_bins, _swept_gains, summary_figure
 from flexjoint_gen.runtime import simulate
-from flexjoint_gen.runtime.cases import CASES, FIGURES
+from flexjoint_gen.runtime.cases import CASES, FIGURES, case_reference
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -38,16 +42,73 @@ def test_near_zero_parameters_get_their_own_axis(tmp_path):
     assert fig.axes[0].get_ylabel() == "P^ / P [-]" and "absolute" in fig.axes[1].get_title()
 
 
-def _table(rows: int, seed: int = 0) -> pa.Table:
+def _table(rows: int, seed: int = 0, gains: int = 1, errors: tuple[float, float] = (-3, 0)) -> pa.Table:
+    """A sweep's table: `gains` swept gains, final errors log-uniform over 10 ** `errors`."""
     rng = np.random.default_rng(seed)
-    final = 10 ** rng.uniform(-3, 0, rows)
+    final = 10 ** rng.uniform(*errors, rows)
     diverged = rng.uniform(size=rows) < 0.1
+    swept = {f"gain_kd{k + 1}": (10 ** rng.uniform(0.3, 0.9, rows)).tolist() for k in range(gains)}
     return pa.table({"controller": rng.choice(["adaptive", "pd_gravity"], rows).tolist(),
                      "reference": rng.choice(["regulation", "tracking"], rows).tolist(),
                      "stiffness_scale": (10 ** rng.uniform(-0.5, 0.5, rows)).tolist(),
-                     "gain_kd1": (10 ** rng.uniform(0.3, 0.9, rows)).tolist(), "gain_kv1": [0.7] * rows,
+                     **swept, "gain_kv1": [0.7] * rows,
                      "final_error": [None if d else f for f, d in zip(final, diverged)], "diverged": diverged.tolist(),
                      "converged": ((final < 1e-2) & ~diverged).tolist()})
+
+
+def _layout_faults(fig) -> list[str]:
+    """What the fixed margins (plotting/figures.py) can get wrong: an axes' drawn extent (tick labels, labels,
+    title), a legend or the suptitle leaving the figure, or two of them overlapping (an axes and its own
+    legend aside: a small one sits inside)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = []  # (name, owner axes, extent)
+    for k, ax in enumerate(fig.axes):
+        inside = [a for a in ax.get_default_bbox_extra_artists() if a is not ax.get_legend()]
+        boxes.append((f"axes {k} ({ax.get_ylabel()})", k, ax.get_tightbbox(renderer, bbox_extra_artists=inside)))
+        if ax.get_legend() is not None:
+            boxes.append((f"legend of axes {k}", k, ax.get_legend().get_window_extent(renderer)))
+    boxes += [("suptitle", None, t.get_window_extent(renderer)) for t in fig.texts if t.get_text()]
+    boxes += [("figure legend", None, legend.get_window_extent(renderer)) for legend in fig.legends]
+    page = fig.bbox
+    faults = [f"{name} leaves the figure" for name, _, box in boxes
+              if box.x0 < page.x0 or box.y0 < page.y0 or box.x1 > page.x1 or box.y1 > page.y1]
+    return faults + [f"{a} overlaps {b}" for (a, i, p), (b, j, q) in itertools.combinations(boxes, 2)
+                     if (i is None or i != j) and p.overlaps(q)]
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """A 1-joint and a 7-joint run (the latter's legends beside the axes, two estimate panels)."""
+    out = {}
+    for robot, t_end in (("single_link", 2.0), ("panda", 0.3)):
+        pkg = generated(robot)
+        out[robot] = simulate(pkg, case_reference(pkg, "tracking", t_end), "adaptive", t_end=t_end, engine="vm",
+                              progress=False)
+    return out
+
+
+WORST = "worst 1: sample 1234 (adaptive, table, K x 0.731): final error 1.00e-03 rad"  # a sweep's second line
+
+
+@pytest.mark.parametrize("robot", ["single_link", "panda"])
+def test_figures_keep_their_text_inside_and_apart(runs, robot):
+    """Each kind with a sweep's two-line title: nothing clipped at the figure's edge, no panel over another."""
+    res = runs[robot]
+    for kind in KINDS:
+        if kind == "fig2_4" and "ZZ1" not in res.parameter_names:
+            continue
+        fig = res.plot(kind, title=f"{caption(kind, 'tracking')}\n{WORST}")
+        assert not _layout_faults(fig), (kind, _layout_faults(fig))
+
+
+@pytest.mark.parametrize("gains, errors", [(0, (-3, 0)), (4, (-4, 0)), (1, (-2.7, -1.9))])
+def test_sweep_summary_keeps_its_text_inside_and_apart(monkeypatch, tmp_path, gains, errors):
+    """Gain panels in rows, and final errors within a decade (whose log axes label their minor ticks too)."""
+    drawn = []
+    monkeypatch.setattr(sweep_figures, "save", lambda fig, path: drawn.append(fig))
+    summary_figure(_table(120, seed=2, gains=gains, errors=errors), tmp_path / "summary.png", 1e-2, "panda")
+    assert not _layout_faults(drawn[0]), _layout_faults(drawn[0])
 
 
 def test_sweep_summary_bins_random_axes_and_shows_swept_gains(tmp_path):

@@ -59,6 +59,7 @@ PNG = {"compress_level": 1}  # zlib's fastest level: the encoding in ~2/3 of the
 # of one line over the upper panel's tick marks; a legend beside the axes is measured (its labels only).
 LEFT, RIGHT, BOTTOM, GAP, EDGE = 1.1, 0.3, 0.55, 0.42, 0.1
 LINE = 1.2 / 72  # a text line, inches per point of font size
+LEGEND_ROWS = {1: 18, 2: 13}  # rows of 7 pt labels a data panel of a 1- or 2-panel figure holds (~10.4 pt each)
 TITLE_PAD = 6 / 72  # rcParams["axes.titlepad"]
 
 
@@ -191,15 +192,16 @@ def _draw(kind: str, ax, res) -> None:
         raise ValueError(f"unknown figure kind {kind!r}; choose from {', '.join(FIGURES)}")
 
 
-def _legend(ax):
-    """Inside the axes when it is small, else beside them (off the data): the legend if beside, else None."""
+def _legend(ax, rows: int):
+    """Inside the axes when it is small, else beside them (off the data) in columns of at most `rows`: the
+    legend if beside, else None."""
     _, labels = ax.get_legend_handles_labels()
     if not labels:
         return None
     if len(labels) <= 6:
         ax.legend(loc="best", fontsize=8)
         return None
-    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + len(labels) // 18,
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=-(-len(labels) // rows),
                      borderaxespad=0.0)
 
 
@@ -223,7 +225,7 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
     beside = []
     for ax in data_axes:
         ax.grid(True, alpha=0.3)
-        beside += [legend] if (legend := _legend(ax)) else []
+        beside += [legend] if (legend := _legend(ax, LEGEND_ROWS[panels])) else []
     if panels == 1:
         data_axes[0].set_title(heading, fontsize=9)
     else:
