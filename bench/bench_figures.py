@@ -2,13 +2,16 @@
 
 What a sweep's figure processes draw (study/figures.py): each paper-style kind of a
 1-joint and a 7-joint run, titled as a sweep's worst case (two lines), and the summary
-of a sweep table with several swept gains.  Each figure is drawn and saved as PNG
-`--repeats` times in this process; the table gives the best CPU time
-(time.process_time) in ms.  The first draw of each figure (fonts, imports) is not timed.
-The runs are the bundled generated packages' (single_link: the paper's 20 s tracking;
-panda: 2 s point-to-point, adaptive),
-simulated once before the timing.  For an A/B against another checkout, run it with that
-checkout first on the path (PYTHONPATH=/path/to/checkout).
+of a sweep table with 1 and 4 swept gains.  Each figure is drawn and saved as PNG
+`--repeats` times in this process; the table gives the best CPU time (time.process_time)
+in ms, for a new figure and for `plot(..., reuse=True)` (the process's kept figure of that
+structure, as a sweep's figure processes draw the worst cases; "-" where the code run has no
+such option, and for the summary, drawn once a sweep).  The first draw of each figure
+(fonts, imports) is not timed.  The runs, simulated once before the timing, are the bundled
+generated packages' (single_link: the paper's 20 s tracking; panda: 2 s point-to-point,
+adaptive).  For an A/B against another checkout, run this script with that checkout first
+on the path (PYTHONPATH=/path/to/checkout; the script's folder, not the working directory,
+comes first on sys.path, so the checkout's flexjoint_gen is the one imported, as printed).
 
     python bench/bench_figures.py [--repeats 5]
 """
@@ -16,6 +19,7 @@ checkout first on the path (PYTHONPATH=/path/to/checkout).
 from __future__ import annotations
 
 import argparse
+import inspect
 import tempfile
 import time
 from pathlib import Path
@@ -71,6 +75,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     print(f"flexjoint_gen from {Path(flexjoint_gen.__file__).parent}, best of {args.repeats}\n")
+    reusable = "reuse" in inspect.signature(plot).parameters
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         png = Path(tmp) / "figure.png"
@@ -80,15 +85,17 @@ def main() -> None:
                 if kind == "fig2_4" and "ZZ1" not in res.parameter_names:
                     continue
                 title = f"{caption(kind, case)}\n{WORST}"
-                ms = best_ms(lambda: plot(res, kind, png, title=title), args.repeats)
-                rows.append((f"{kind} ({robot}, {res.njoints} joint{'s' * (res.njoints > 1)})", ms))
+                new = best_ms(lambda: plot(res, kind, png, title=title), args.repeats)
+                kept = (best_ms(lambda: plot(res, kind, png, title=title, reuse=True), args.repeats) if reusable
+                        else None)
+                rows.append((f"{kind} ({robot}, {res.njoints} joint{'s' * (res.njoints > 1)})", new, kept))
         for gains in (1, 4):
             table = sweep_table(300, gains)
             ms = best_ms(lambda: summary_figure(table, png, 1e-2, "bench"), args.repeats)
-            rows.append((f"summary (300 rows, {gains} swept gain{'s' * (gains > 1)})", ms))
-    print("| figure | CPU ms (best) |\n|---|---:|")
-    for name, ms in rows:
-        print(f"| {name} | {ms:.0f} |")
+            rows.append((f"summary (300 rows, {gains} swept gain{'s' * (gains > 1)})", ms, None))
+    print("| figure | CPU ms, new figure | CPU ms, reused |\n|---|---:|---:|")
+    for name, new, kept in rows:
+        print(f"| {name} | {new:.0f} | {'-' if kept is None else f'{kept:.0f}'} |")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ from conftest import generated
 
 from flexjoint_gen.plotting import sweep_figures
 from flexjoint_gen.plotting.figures import FIGURES as KINDS
-from flexjoint_gen.plotting.figures import caption, estimate_groups
+from flexjoint_gen.plotting.figures import caption, estimate_groups, plot
 from flexjoint_gen.plotting.sweep_figures import _scale_bins, _swept_gains, summary_figure
 from flexjoint_gen.runtime import simulate
 from flexjoint_gen.runtime.cases import CASES, FIGURES, case_reference
@@ -100,6 +100,20 @@ def test_figures_keep_their_text_inside_and_apart(runs, robot):
             continue
         fig = res.plot(kind, title=f"{caption(kind, 'tracking')}\n{WORST}")
         assert not _layout_faults(fig), (kind, _layout_faults(fig))
+
+
+def test_a_reused_figure_draws_the_pixels_of_a_new_one(runs, tmp_path):
+    """plot(..., reuse=True) after other kinds, runs and structures (1 or 2 data panels, legends inside or beside)
+    writes the bytes a new figure writes: a sweep's figures are the same whichever process drew which."""
+    jobs = [(res, kind) for kind in KINDS for res in runs.values()  # each after another run's, another kind
+            if not (kind == "fig2_4" and "ZZ1" not in res.parameter_names)]
+
+    def png(res, kind, reuse):
+        plot(res, kind, tmp_path / "figure.png", title=f"{kind}\n{WORST}", reuse=reuse)
+        return (tmp_path / "figure.png").read_bytes()
+
+    reused = [png(res, kind, True) for res, kind in jobs]
+    assert [png(res, kind, False) for res, kind in jobs] == reused
 
 
 @pytest.mark.parametrize("gains, errors", [(0, (-3, 0)), (4, (-4, 0)), (1, (-2.7, -1.9))])

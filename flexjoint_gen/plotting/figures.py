@@ -24,6 +24,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 from ..controllers import spec  # noqa: E402
 
@@ -205,18 +207,49 @@ def _legend(ax, rows: int):
                      borderaxespad=0.0)
 
 
-def plot(res, kind: str, path: str | Path | None = None, title: str | None = None, case: str | None = None):
+_KEPT: dict[int, Figure] = {}  # this process's figures for plot(..., reuse=True), by their number of data panels
+
+
+def _figure(panels: int, reuse: bool):
+    """(figure, axes): `panels` data panels over the stage strip, new or (`reuse`) this process's kept one of
+    that structure, cleared of what the kinds draw (lines, legends, the colour cycle, data limits) with its
+    axes and their Tick objects kept: making those is about half of a figure's drawing time."""
+    if reuse and panels in _KEPT:
+        fig = _KEPT[panels]
+        for ax in fig.axes:
+            for artist in [*ax.lines, *ax.collections]:
+                artist.remove()
+            if ax.get_legend() is not None:
+                ax.get_legend().remove()
+            ax.set_prop_cycle(None)
+            ax.relim()
+            ax.autoscale(True)
+        return fig, fig.axes
+    size = {"figsize": (8.5, 3.0 + 2.0 * panels), "dpi": DPI}
+    with plt.rc_context(STYLE):
+        if reuse:  # kept here, not among pyplot's open figures
+            fig = _KEPT[panels] = Figure(**size)
+            FigureCanvasAgg(fig)
+        else:
+            fig = plt.figure(**size)
+        axes = fig.subplots(panels + 1, 1, sharex=True, gridspec_kw={"height_ratios": [4] * panels + [1]})
+    return fig, list(axes)
+
+
+def plot(res, kind: str, path: str | Path | None = None, title: str | None = None, case: str | None = None,
+         reuse: bool = False):
     """One figure of `kind` with its stage strip; saved as PNG if `path` is given.
 
     The title is `title`, else `caption(kind, case)`; `estimates` has one panel of ratios P^ / P
     and, when some parameters are near zero or far off, one of those in absolute value.
+    `reuse`: draw into this process's kept figure of the same structure, the same pixels as a new one in
+    about half the time, for many figures in a row (a sweep's worst cases); the Figure returned is then
+    redrawn by the next such call.
     """
     heading = title or caption(kind, case)
     ratio, absolute = estimate_groups(res) if kind == "estimates" else ([], [])
     panels = 2 if ratio and absolute else 1
-    with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(panels + 1, 1, sharex=True, figsize=(8.5, 3.0 + 2.0 * panels), dpi=DPI,
-                                 gridspec_kw={"height_ratios": [4] * panels + [1]})
+    fig, axes = _figure(panels, reuse)
     data_axes = list(axes[:-1])
     if kind == "estimates":
         _draw_estimates(data_axes, res, ratio, absolute)
@@ -239,6 +272,7 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
 
 
 def save(fig, path: str | Path) -> None:
-    """`fig` written to `path` (a .png with zlib's fastest level), then closed."""
+    """`fig` written to `path` (a .png with zlib's fastest level), then closed (a figure kept for reuse is
+    not pyplot's: it stays)."""
     fig.savefig(path, dpi=DPI, **({"pil_kwargs": PNG} if Path(path).suffix.lower() == ".png" else {}))
     plt.close(fig)

@@ -121,8 +121,9 @@ _REPLAYS: dict[int, object] = {}  # per process and sweep: a worst sample's repl
 
 
 def _replay_figure(package: str, spec: SweepSpec, sample: SampleInputs, rank: int, kind: str, path: Path):
-    """One paper-style figure of a worst sample (None when its run stopped before a second sample)."""
-    from ..plotting.figures import caption
+    """One paper-style figure of a worst sample (None when its run stopped before a second sample), drawn into
+    the process's kept figure of its structure (plotting/figures.py `plot(..., reuse=True)`: the same pixels)."""
+    from ..plotting.figures import caption, plot
 
     if sample.index not in _REPLAYS:
         _REPLAYS[sample.index] = replay(load_package(package), spec, sample)
@@ -133,5 +134,5 @@ def _replay_figure(package: str, spec: SweepSpec, sample: SampleInputs, rank: in
               else f"final error {res.metrics['final_error']:.2e} rad")
     title = (f"worst {rank}: sample {sample.index} ({sample.controller}, {sample.switching}, "
              f"K x {sample.stiffness_scale:.3g}): {status}")
-    res.plot(kind, path, title=f"{caption(kind, sample.reference)}\n{title}")
+    plot(res, kind, path, title=f"{caption(kind, sample.reference)}\n{title}", reuse=True)
     return path
