@@ -48,13 +48,15 @@ def write_simulation(res, case: str, out: Path, log_every: int = 1, extra: dict 
 
 
 def _write_outputs(res, case: str, staging: Path, log_every: int, extra: dict) -> None:
+    from ..plotting.figures import plot  # matplotlib: when figures are written, not at the CLI's start
+
     metrics = dict(res.metrics) | {"controller": res.controller, "switching": res.switching, "case": case} | extra
     (staging / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     res.to_csv(staging / "log.csv", every=log_every)
     for kind in FIGURES[case]:
         if kind == "fig2_4" and "ZZ1" not in res.parameter_names:
             continue
-        res.plot(kind, staging / f"{kind}.png", case=case)
+        plot(res, kind, staging / f"{kind}.png", case=case, reuse=True)  # one figure redrawn: the same pixels
 
 
 def cmd_simulate(args) -> int:
