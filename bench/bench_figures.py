@@ -11,7 +11,7 @@ such option, and for the summary, drawn once a sweep).  The first draw of each f
 generated packages' (single_link: the paper's 20 s tracking; panda: 2 s point-to-point,
 adaptive).  For an A/B against another checkout, run this script with that checkout first
 on the path (PYTHONPATH=/path/to/checkout; the script's folder, not the working directory,
-comes first on sys.path, so the checkout's flexjoint_gen is the one imported, as printed).
+comes first on sys.path, so the checkout's flexjoint_gen is the one imported: its path is printed).
 
     python bench/bench_figures.py [--repeats 5]
 """
@@ -74,7 +74,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    print(f"flexjoint_gen from {Path(flexjoint_gen.__file__).parent}, best of {args.repeats}\n")
+    package = Path(flexjoint_gen.__file__).parent
+    print(f"best of {args.repeats}" + ("" if package == ROOT / "flexjoint_gen" else f", flexjoint_gen from {package}"))
+    print()
     reusable = "reuse" in inspect.signature(plot).parameters
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

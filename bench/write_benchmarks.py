@@ -24,8 +24,8 @@ from flexjoint_gen.toolchain import write_atomically
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = ("bench_derivation.py", "bench_functions.py", "bench_package_load.py", "bench_runtime.py",
-           "design_ld7.py", "bench_sweep.py", "bench_figures.py", "bench_c_export.py", "bench_compiled.py", "bench_mujoco.py",
-           "identification.py", "bench_dynamics_peers.py")
+           "design_ld7.py", "bench_sweep.py", "bench_figures.py", "bench_c_export.py", "bench_compiled.py",
+           "bench_mujoco.py", "identification.py", "bench_dynamics_peers.py")
 # the peers' Pinocchio clashes with the test extra's: that script runs in the bench venv `make bench` makes
 INTERPRETER = {"bench_dynamics_peers.py": ROOT / ".venv-bench" / "bin" / "python"}
 # the excitation search: 10 iterations, not 40; the integrator's derivation without its per-start lines
