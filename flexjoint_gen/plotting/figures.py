@@ -243,7 +243,7 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
     The title is `title`, else `caption(kind, case)`; `estimates` has one panel of ratios P^ / P
     and, when some parameters are near zero or far off, one of those in absolute value.
     `reuse`: draw into this process's kept figure of the same structure, the same pixels as a new one in
-    about half the time, for many figures in a row (a sweep's worst cases); the Figure returned is then
+    about 0.6x its CPU time, for many figures in a row (a sweep's worst cases); the Figure returned is then
     redrawn by the next such call (from one thread at a time, as all of matplotlib).
     """
     heading = title or caption(kind, case)
