@@ -2,8 +2,8 @@
 
 `summary.png` (plotting/sweep_figures.py) and the WORST_CASES worst samples replayed by
 `simulate` as paper-style figures (positions, errors and the controller's own panels).
-matplotlib draws one figure at a time in a process (a quarter of a second each, about
-16 per sweep: most of a small sweep's wall time), so the figures are drawn on the
+matplotlib draws one figure at a time in a process (a tenth of a second of CPU each, the summary
+three to five times that; 16 per sweep: most of a small sweep's wall time), so the figures are drawn on the
 `LocalPool` the sweep forked at its start: its processes import matplotlib (`import_plotting`)
 while the simulations run, then draw one figure each at a time, each sample replayed once
 per process.  Without fork (or next to a dask Client's threads) they are drawn here, one
@@ -91,8 +91,9 @@ _REPLAYS: dict[int, object] = {}  # per process and sweep: a worst sample's repl
 
 
 def _replay_figure(package: str, spec: SweepSpec, sample: SampleInputs, rank: int, kind: str, path: Path):
-    """One paper-style figure of a worst sample (None when its run stopped before a second sample)."""
-    from ..plotting.figures import caption
+    """One paper-style figure of a worst sample (None when its run stopped before a second sample), drawn into
+    the process's kept figure of its structure (plotting/figures.py `plot(..., reuse=True)`: the same pixels)."""
+    from ..plotting.figures import caption, plot
 
     if sample.index not in _REPLAYS:
         _REPLAYS[sample.index] = replay(load_package(package), spec, sample)
@@ -103,5 +104,5 @@ def _replay_figure(package: str, spec: SweepSpec, sample: SampleInputs, rank: in
               else f"final error {res.metrics['final_error']:.2e} rad")
     title = (f"worst {rank}: sample {sample.index} ({sample.controller}, {sample.switching}, "
              f"K x {sample.stiffness_scale:.3g}): {status}")
-    res.plot(kind, path, title=f"{caption(kind, sample.reference)}\n{title}")
+    plot(res, kind, path, title=f"{caption(kind, sample.reference)}\n{title}", reuse=True)
     return path
