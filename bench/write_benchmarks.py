@@ -1,10 +1,11 @@
 """`make bench`: run every benchmark script and write docs/benchmarks.md from what they print.
 
 Each script runs in a fresh process; its table goes into the page under a heading with the command
-that reproduces it, the machine line (processor, cores, Python, load when it started) and its wall
-time.  A script that fails is reported on the page and makes this command exit 1 (the page is still
-written, atomically, so a failed run never leaves half a page).  `--only` reruns some scripts and
-replaces their sections in the existing page, keeping every other section as it was.
+that reproduces it, the machine line (processor, cores, Python, load and the host's speed when it
+started: `host_speed`) and its wall time.  A script that fails is reported on the page and makes this
+command exit 1 (the page is still written, atomically, so a failed run never leaves half a page).
+`--only` reruns some scripts and replaces their sections in the existing page, keeping every other
+section as it was.
 
     python bench/write_benchmarks.py [--only bench_runtime.py ...] [-o docs/benchmarks.md]
 """
@@ -34,15 +35,29 @@ INTRO = """# Benchmarks
 
 Written by `make bench` (`bench/write_benchmarks.py`): every script under `bench/` that measures speed
 or memory, run in a fresh process on this machine, its output as it printed it. The numbers carry tens
-of percent with the machine's load (the load average is on each section's machine line). The real-arm
+of percent with the machine's load, and a shared host's speed drifts by 2-3x over hours: each section's
+machine line has the load average and the seconds a pure-Python loop of 10^7 additions took when it
+started (about 0.4 s on a fast spell of this machine class, over 1 s on a slow one). The real-arm
 gauntlet is in [real-arm.md](real-arm.md), the controller comparisons in [evidence.md](evidence.md).
 """
+
+
+SPEED_LOOP = 10_000_000  # additions of a pure-Python loop: the host's speed when a section starts
+
+
+def host_speed() -> float:
+    """Seconds of SPEED_LOOP additions in this process: a shared host's speed drifts by 2-3x over hours (0.4 s
+    on a quiet fast spell of this machine class, over 1 s on a slow one), so each section says what it ran on."""
+    start, total = time.perf_counter(), 0
+    for i in range(SPEED_LOOP):
+        total += i
+    return time.perf_counter() - start
 
 
 def machine_line() -> str:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     return (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
-            f"{platform.python_version()}, load {load:.1f}")
+            f"{platform.python_version()}, load {load:.1f}, Python loop of 10^7 additions {host_speed():.2f} s")
 
 
 def run(script: str) -> tuple[str, bool]:
