@@ -3,8 +3,10 @@ sweep summaries as scatters and binned rates with the swept gains."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pyarrow as pa
 import pytest
@@ -102,11 +104,43 @@ def test_figures_keep_their_text_inside_and_apart(runs, robot):
         assert not _layout_faults(fig), (kind, _layout_faults(fig))
 
 
+def _crowded(res, copies: int = 3):
+    """`res` with its estimates `copies` times over (a 15-joint arm's ~150 labels beside the axes)."""
+    r = len(res.parameter_names)
+    return dataclasses.replace(res, P_hat=np.tile(res.P_hat, copies), true_parameters=np.tile(res.true_parameters,
+                               copies), parameter_names=tuple(f"P{k + 1}" for k in range(copies * r)))
+
+
+def _offset(res):
+    """`res` about 1234.5 rad with micro-radian motion: its position axis prints an offset ("1e-6+1.2345e3")
+    over its top left, under the title."""
+    return dataclasses.replace(res, q=1234.5 + 1e-6 * res.q, qd=1234.5 + 1e-6 * res.qd)
+
+
+def test_crowded_legends_widen_the_figure_and_offsets_lift_the_title(runs):
+    """~150 estimates beside the axes: the figure grows (a legend wider than the figure would leave no axes);
+    an offset text over the axes: the title is lifted over it, the heading still inside the figure."""
+    crowded = _crowded(runs["panda"]).plot("estimates", title=f"estimates\n{WORST}")
+    assert crowded.get_figwidth() > 8.5 and not _layout_faults(crowded), _layout_faults(crowded)
+    plt.close(crowded)
+    for res in (_offset(runs["single_link"]), _offset(runs["panda"])):
+        fig = res.plot("fig2_1", title=f"{caption('fig2_1', 'tracking')}\n{WORST}")
+        assert not _layout_faults(fig), _layout_faults(fig)
+        renderer, ax = fig.canvas.get_renderer(), fig.axes[0]
+        offset = ax.yaxis.get_offset_text()
+        assert offset.get_text(), "no offset text drawn: the case tests nothing"
+        assert not offset.get_window_extent(renderer).overlaps(ax.title.get_window_extent(renderer))
+        plt.close(fig)
+
+
 def test_a_reused_figure_draws_the_pixels_of_a_new_one(runs, tmp_path):
-    """plot(..., reuse=True) after other kinds, runs and structures (1 or 2 data panels, legends inside or beside)
-    writes the bytes a new figure writes: a sweep's figures are the same whichever process drew which."""
+    """plot(..., reuse=True) after other kinds, runs and structures (1 or 2 data panels, legends inside or beside,
+    a widened figure, a lifted title) writes the bytes a new figure writes: a sweep's figures are the same whichever
+    process drew which."""
     jobs = [(res, kind) for kind in KINDS for res in runs.values()  # each after another run's, another kind
             if not (kind == "fig2_4" and "ZZ1" not in res.parameter_names)]
+    panda = runs["panda"]
+    jobs += [(_crowded(panda), "estimates"), (_offset(panda), "fig2_1"), (panda, "estimates"), (panda, "fig2_1")]
 
     def png(res, kind, reuse):
         plot(res, kind, tmp_path / "figure.png", title=f"{kind}\n{WORST}", reuse=reuse)

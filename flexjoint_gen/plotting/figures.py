@@ -60,26 +60,51 @@ PNG = {"compress_level": 1}  # zlib's fastest level: the encoding in ~2/3 of the
 # it switches to an offset) and the y label; BOTTOM the strip's tick labels and x label; GAP a panel's title
 # of one line over the upper panel's tick marks; a legend beside the axes is measured (its labels only).
 LEFT, RIGHT, BOTTOM, GAP, EDGE = 1.1, 0.3, 0.55, 0.42, 0.1
+WIDTH = 8.5  # of a figure, unless a legend beside the axes would leave them less than MIN_AXES ...
+MIN_AXES = 3.5  # ... (a 15-joint arm's ~150 estimates; a two-line heading fits over it): the figure is widened
 LINE = 1.2 / 72  # a text line, inches per point of font size
+OFFSET = 10 * LINE  # an axis's offset text ("1e-6+1"), over which its title is raised
+SUBPLOT_PARAMETERS = ("left", "right", "bottom", "top", "wspace", "hspace")
 LEGEND_ROWS = {1: 18, 2: 13}  # rows of 7 pt labels a data panel of a 1- or 2-panel figure holds (~10.4 pt each)
 TITLE_PAD = 6 / 72  # rcParams["axes.titlepad"]
 
 
-def _place(fig, heading: str, panels: int, beside: list) -> None:
-    """Margins for the heading's lines (over two data panels: the suptitle over their one-line titles) and the
-    legends `beside` the axes."""
-    width, height = fig.get_size_inches()
+def _offset_shown(ax) -> bool:
+    """Whether the y axis will print an offset or a multiplier over its top left ("1e-6+1"), at its data's
+    limits: it would reach the axis's title, which sits at a fixed height (STYLE)."""
+    formatter = ax.yaxis.get_major_formatter()
+    formatter.set_locs(ax.yaxis.get_majorticklocs())
+    return bool(formatter.get_offset())
+
+
+def _place(fig, heading: str, panels: int, beside: list, raised: list) -> None:
+    """Margins for the heading's lines (over two data panels: the suptitle over their one-line titles), the
+    legends `beside` the axes (the figure widened where they would leave the axes less than MIN_AXES) and an
+    offset text under the titles of the `raised` axes (those titles lifted over it)."""
+    width, height = WIDTH, fig.get_figheight()
     top = EDGE + TITLE_PAD + 9 * LINE * (heading.count("\n") + 1)
     if panels == 2:
         top += 8 / 72 + 8 * LINE
+    axes = fig.axes[:panels]
+    top += OFFSET if axes[0] in raised else 0.0
+    gap = GAP + (OFFSET if any(ax in raised for ax in axes[1:]) else 0.0)  # each of the `panels` gaps
     right = RIGHT
-    if beside:
+    if beside:  # measured on the figure as plt.figure makes it (a kept figure: as the last plot left it)
+        fig.set_size_inches(WIDTH, height)
+        fig.subplots_adjust(**{k: matplotlib.rcParams[f"figure.subplot.{k}"] for k in SUBPLOT_PARAMETERS})
         renderer = fig.canvas.get_renderer()
         legend = max(lg.get_window_extent(renderer).width for lg in beside) / fig.dpi
         right = max(right, (0.01 * (width - LEFT) + legend + EDGE) / 1.01)  # anchored at 1.01 axes widths
-    axes_height = height - top - BOTTOM - panels * GAP
+        if width - LEFT - right < MIN_AXES:
+            right = 0.01 * MIN_AXES + legend + EDGE
+            width = LEFT + MIN_AXES + right
+    fig.set_size_inches(width, height)
+    axes_height = height - top - BOTTOM - panels * gap
     fig.subplots_adjust(left=LEFT / width, right=1 - right / width, top=1 - top / height, bottom=BOTTOM / height,
-                        hspace=GAP * (panels + 1) / axes_height)  # hspace: of the mean axes height
+                        hspace=gap * (panels + 1) / axes_height)  # hspace: of the mean axes height
+    panel_height = axes_height / (4 * panels + 1)  # height ratios 4 .. 4, 1
+    for ax in raised:
+        ax.title.set_y(1 + OFFSET / (4 * panel_height))
 
 
 def caption(kind: str, case: str | None = None) -> str:
@@ -225,7 +250,7 @@ def _figure(panels: int, reuse: bool):
             ax.relim()
             ax.autoscale(True)
         return fig, fig.axes
-    size = {"figsize": (8.5, 3.0 + 2.0 * panels), "dpi": DPI}
+    size = {"figsize": (WIDTH, 3.0 + 2.0 * panels), "dpi": DPI}
     with plt.rc_context(STYLE):
         if reuse:  # kept here, not among pyplot's open figures
             fig = _KEPT[panels] = Figure(**size)
@@ -265,7 +290,7 @@ def plot(res, kind: str, path: str | Path | None = None, title: str | None = Non
         fig.suptitle(heading, fontsize=9, y=1 - EDGE / fig.get_figheight(), va="top")
         data_axes[0].set_title("P^ / P (1: the true value)", fontsize=8)
     _stage_strip(axes[-1], res)
-    _place(fig, heading, panels, beside)
+    _place(fig, heading, panels, beside, [ax for ax in data_axes if _offset_shown(ax)])
     if path is not None:
         save(fig, path)
     return fig
