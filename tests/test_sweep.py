@@ -333,8 +333,8 @@ from flexjoint_gen.study import local
 robot, spec_path, out = sys.argv[1:]
 forks = []
 fork = local.LocalPool.__init__
-def counted(self, *args):
-    fork(self, *args)
+def counted(self, *args, **kwargs):
+    fork(self, *args, **kwargs)
     forks.append(self.size)
 local.LocalPool.__init__ = counted
 sw.sweep(robot, spec_path, out, workers=2, quiet=True, figures=False)
@@ -490,3 +490,43 @@ def _wait_for_port(port: int, timeout: float = 30.0) -> None:
                 return
         time.sleep(0.1)
     raise TimeoutError(f"dask scheduler did not listen on 127.0.0.1:{port} within {timeout} s")
+
+
+def test_a_part_without_a_newer_column_gets_it_as_nulls(tmp_path):
+    """A sweep resumed by a version whose table gained a column: the old parts' rows get nulls there, not an
+    error (and results.parquet has every column)."""
+    import pyarrow as pa
+
+    from flexjoint_gen.study import store
+
+    schema = pa.schema([("sample", pa.int64()), ("final_error", pa.float64()), ("verdict", pa.string())])
+    (tmp_path / "parts").mkdir()
+    old = pa.table({"sample": [3, 1], "final_error": [0.5, 0.25]})  # no verdict column
+    pq.write_table(old, tmp_path / "parts" / "part-0000001.parquet")
+    store.write_part(tmp_path, [{"sample": 2, "final_error": 0.125, "verdict": "tracked"}], schema)
+    table = store.combine_parts(tmp_path, schema)
+    assert table.schema == schema
+    assert table.to_pydict() == {"sample": [1, 2, 3], "final_error": [0.25, 0.125, 0.5],
+                                 "verdict": [None, "tracked", None]}
+
+
+DYING_PROCESS = """
+import os, signal
+from flexjoint_gen.study.local import LocalPool, PoolProcessDied
+def die(_):
+    os.kill(os.getpid(), signal.SIGKILL)
+with LocalPool(2) as pool:
+    assert pool.executor is not None, "no fork in a fresh process"
+    try:
+        pool.wait(pool.run(die, 0))
+    except PoolProcessDied as exc:
+        print(exc)
+"""
+
+
+def test_a_process_of_the_sweep_that_dies_is_a_clear_error():
+    """A pool process killed (e.g. out of memory) surfaces as PoolProcessDied with what to do, which the CLI
+    prints as one `error:` line (exit 1), not as concurrent.futures' BrokenProcessPool traceback."""
+    run = subprocess.run([sys.executable, "-c", DYING_PROCESS], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "stopped abruptly" in run.stdout and "run the same command again to resume" in run.stdout, run.stdout

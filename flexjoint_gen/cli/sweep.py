@@ -10,15 +10,16 @@ from ..errors import SpecError
 
 def add_parser(subparsers) -> None:
     """Register `flexjoint-gen sweep` on an argparse subparsers object."""
-    p = subparsers.add_parser("sweep", help="run a parameter sweep on dask and write a Parquet table and figures",
+    p = subparsers.add_parser("sweep", help="run a parameter sweep and write a Parquet table and figures",
                               epilog="example: flexjoint-gen sweep robots/single_link.toml --spec "
                                      "sweeps/stiffness.toml -o out/sweep/")
     p.add_argument("robot", help="robot description TOML")
     p.add_argument("--spec", required=True, help="sweep spec TOML (axes and settings, docs/sweep.md)")
     p.add_argument("-o", "--output", default="out/sweep", help="output folder; rerun to resume (default out/sweep/)")
-    p.add_argument("--scheduler", default=None, help="address of a running dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2; ignored with "
-                                                          "--scheduler)")
+    p.add_argument("--scheduler", default=None, help="address of a running dask scheduler (default: the sweep's "
+                                                     "own processes)")
+    p.add_argument("--workers", type=int, default=2, help="processes that run the batches and draw the figures "
+                                                          "(default 2; with --scheduler: its workers run the batches)")
     p.add_argument("--no-figures", action="store_true", help="write the table only")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=cmd_sweep)
@@ -29,10 +30,14 @@ def cmd_sweep(args) -> int:
     if missing:
         raise SpecError(f"sweep: needs {' and '.join(missing)}: pip install 'flexjoint_gen[sweep]' "
                         "(the test extra includes it)")
-    from ..study import sweep  # dask and pyarrow only for sweeps
+    from ..study import PoolProcessDied, sweep  # dask and pyarrow only for sweeps
 
-    result = sweep(args.robot, args.spec, args.output, scheduler=args.scheduler, workers=args.workers,
-                   quiet=args.quiet, figures=not args.no_figures)
+    try:
+        result = sweep(args.robot, args.spec, args.output, scheduler=args.scheduler, workers=args.workers,
+                       quiet=args.quiet, figures=not args.no_figures)
+    except PoolProcessDied as exc:  # not an input to fix (exit 2): a run that did not finish
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     if not args.quiet:
         rate = f" at {result.computed / result.seconds:.0f}/s" if result.computed else ""
         print(f"{result.table.num_rows} samples ({result.computed} simulated{rate}, {result.skipped} already done) "

@@ -20,6 +20,7 @@ and the table is stored part by part (store.py); the figures are drawn on the sa
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -33,14 +34,14 @@ from ..runtime.package import load_package
 from .batches import batch_jobs, run_batch, table_schema
 from .cluster import Progress, connect, run_here, run_jobs
 from .figures import WORST_CASES, import_plotting, replay, replay_figures, worst_samples, write_figures
-from .local import LocalPool
+from .local import LocalPool, PoolProcessDied
 from .samples import SampleInputs, sample_config, sample_inputs, sample_profile, substeps_for
 from .spec import SweepSpec, load_spec, parse_spec
 from .store import claim_output, combine_parts, finished_samples
 
 __all__ = ["sweep", "SweepResult", "SweepSpec", "load_spec", "parse_spec", "sample_inputs", "substeps_for",
            "batch_jobs", "run_batch", "table_schema", "replay", "replay_figures", "worst_samples", "WORST_CASES",
-           "SampleInputs", "sample_config", "sample_profile"]
+           "SampleInputs", "sample_config", "sample_profile", "PoolProcessDied"]
 
 
 @dataclass
@@ -68,9 +69,10 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
           on_part: Callable[[int, int], None] | None = None) -> SweepResult:
     """Run (or resume) a sweep of a robot description; see the module docstring.
 
-    `scheduler`: None for a LocalCluster of `workers` processes, a scheduler address
-    ("tcp://host:port"), or a connected `distributed.Client`.  `on_part(done, total)` is
-    called after each part file is written (done/total samples).
+    `scheduler`: None for `workers` processes of the sweep's own (forked, local.py; a LocalCluster where
+    there is no fork: cluster.py), a scheduler address ("tcp://host:port"), or a connected
+    `distributed.Client`.  `on_part(done, total)` is called after each part file is written (done/total
+    samples).  A process of its own that dies raises `PoolProcessDied` (the parts so far are kept).
     """
     if not isinstance(workers, int) or workers < 1:
         raise SpecError([f"workers: must be an integer >= 1, got {workers!r}"])
@@ -90,8 +92,10 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     todo = [s for s in samples if s.index not in done]
     schema = table_schema(spec)
     package = str(Path(pkg.__file__).parent)
-    # forked now, before any thread: it runs the batches, and imports matplotlib for the figures meanwhile
-    with LocalPool(workers, import_plotting if figures else None) as pool:
+    # forked now, before any thread: it runs the batches (none on a scheduler: then only figures, on no more
+    # processes than cores), and imports matplotlib for the figures meanwhile
+    size = workers if scheduler is None else min(workers, os.cpu_count() or 1)
+    with LocalPool(size, import_plotting if figures else None, fork=scheduler is None or figures) as pool:
         seconds = _simulate(batch_jobs(spec, package, todo), out, schema, scheduler, workers,
                             (len(samples), len(samples) - len(todo), not quiet and sys.stderr.isatty()), on_part, pool)
         table = combine_parts(out, schema)

@@ -1,7 +1,8 @@
 """Study: running batch jobs on dask.distributed (a LocalCluster or a scheduler) with a progress bar.
 
-Each batch is retried if it fails or its worker dies; each finished batch is
-written as a part file at once, so an interrupted sweep resumes where it stopped.
+On dask each batch is retried if it fails or its worker dies (on the sweep's own processes a failure
+stops the sweep); each finished batch is written as a part file at once, so an interrupted sweep
+resumes where it stopped.
 
 Without a scheduler, `run_here` first runs batches on the sweep's own forked processes (local.py:
 `workers` of them, or this process alone where there is no fork) and starts the LocalCluster only once the
@@ -18,7 +19,6 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
-from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -65,11 +65,7 @@ def run_here(jobs: list[BatchJob], out: Path, schema: pa.Schema, progress: Progr
         while submitted < len(jobs) and len(running) < pool.size:
             running.append(pool.run(run_batch, jobs[submitted]))
             submitted += 1
-        try:
-            rows = running.popleft().result()
-        except BrokenProcessPool as exc:
-            raise RuntimeError("sweep: one of its processes stopped abruptly (killed, or out of memory); the parts "
-                               "written so far are kept: run the same command again to resume") from exc
+        rows = pool.wait(running.popleft())
         write_part(out, rows, schema)
         progress.advance(len(rows))
         if on_part is not None:

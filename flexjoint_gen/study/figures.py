@@ -76,7 +76,7 @@ def write_figures(pool: LocalPool, folder: Path, table: pa.Table, package: str, 
         for kind in replay_figures(sample):
             path = folder / f"worst{rank}-sample{index:07d}-{kind}.png"
             futures.append(pool.run(_replay_figure, package, spec, sample, rank, kind, path))
-    paths = tuple(path for path in (future.result() for future in futures) if path is not None)
+    paths = tuple(path for path in (pool.wait(future) for future in futures) if path is not None)
     _REPLAYS.clear()
     return paths
 

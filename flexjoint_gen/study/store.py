@@ -57,6 +57,13 @@ def finished_samples(out: Path) -> set[int]:
     return done
 
 
+def _as_schema(table: pa.Table, schema: pa.Schema) -> pa.Table:
+    """`table`'s columns in `schema`'s order and types, nulls for those it lacks."""
+    columns = [table.column(f.name).cast(f.type) if f.name in table.column_names else pa.nulls(table.num_rows, f.type)
+               for f in schema]
+    return pa.Table.from_arrays(columns, schema=schema)
+
+
 def write_part(out: Path, rows: list[dict], schema: pa.Schema) -> Path:
     table = pa.Table.from_pylist(rows, schema=schema)
     path = out / "parts" / f"part-{min(r['sample'] for r in rows):07d}.parquet"
@@ -68,13 +75,14 @@ def combine_parts(out: Path, schema: pa.Schema) -> pa.Table:
     """Every part's rows, one per sample, sorted by sample index; written to results.parquet.
 
     Parts are read by `pq.ParquetFile`, not `pq.read_table`: the latter imports pyarrow.dataset, a tenth of a
-    second of a small sweep's wall time, for nothing a single file needs."""
+    second of a small sweep's wall time, for nothing a single file needs.  A part without one of the schema's
+    columns (written by a version that had no such column) gets it as nulls; an unreadable one is skipped."""
     tables = []
     for part in sorted((out / "parts").glob(PART_GLOB)):
         try:
-            tables.append(pq.ParquetFile(part).read().cast(schema))
-        except (OSError, pa.ArrowException):
-            continue
+            tables.append(_as_schema(pq.ParquetFile(part).read(), schema))
+        except (OSError, ValueError, pa.ArrowException):  # (pyarrow's errors are ValueErrors, some not its own)
+            print(f"note: {part} is unreadable; its samples are left out", file=sys.stderr)
     table = pa.concat_tables(tables) if tables else schema.empty_table()
     table = table.sort_by("sample")
     _, first = np.unique(table.column("sample").to_numpy(), return_index=True)
