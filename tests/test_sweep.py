@@ -530,3 +530,17 @@ def test_a_process_of_the_sweep_that_dies_is_a_clear_error():
     run = subprocess.run([sys.executable, "-c", DYING_PROCESS], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "stopped abruptly" in run.stdout and "run the same command again to resume" in run.stdout, run.stdout
+
+
+@pytest.mark.parametrize("count, batch, parallel, sizes", [
+    (300, 100, 2, [75] * 4),  # not 100, 100, 100: a second round of one batch while the other process idles
+    (300, 100, 1, [100] * 3), (10, 100, 2, [5, 5]), (1, 100, 2, [1]), (250, 100, 1, [84, 84, 82]),
+    (2000, 100, 2, [100] * 20)])
+def test_batches_are_as_many_as_a_multiple_of_the_processes_and_equal(count, batch, parallel, sizes):
+    from types import SimpleNamespace
+
+    spec = sw.parse_spec({"samples": count, "batch": batch, "axes": {"controller": "adaptive"}})
+    samples = [SimpleNamespace(index=k, controller="adaptive", substeps=1, conditions="ideal") for k in range(count)]
+    jobs = sw.batch_jobs(spec, "pkg", samples, parallel)
+    assert [len(job.samples) for job in jobs] == sizes
+    assert [s.index for job in jobs for s in job.samples] == list(range(count))  # in index order, each once

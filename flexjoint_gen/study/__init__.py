@@ -96,7 +96,8 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     # processes than cores), and imports matplotlib for the figures meanwhile
     size = workers if scheduler is None else min(workers, os.cpu_count() or 1)
     with LocalPool(size, import_plotting if figures else None, fork=scheduler is None or figures) as pool:
-        seconds = _simulate(batch_jobs(spec, package, todo), out, schema, scheduler, workers,
+        seconds = _simulate(batch_jobs(spec, package, todo, pool.size if scheduler is None else 1), out, schema,
+                            scheduler, workers,
                             (len(samples), len(samples) - len(todo), not quiet and sys.stderr.isatty()), on_part, pool)
         table = combine_parts(out, schema)
         paths = write_figures(pool, out / "figures", table, package, spec, samples) if figures else ()

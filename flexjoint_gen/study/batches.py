@@ -115,15 +115,22 @@ def table_schema(spec: SweepSpec) -> pa.Schema:
     return pa.schema(columns)
 
 
-def batch_jobs(spec: SweepSpec, package: str, samples: list[SampleInputs]) -> list[BatchJob]:
-    """Group samples by chunk Function, then cut each group into batches of `spec.batch` in index order."""
+def batch_jobs(spec: SweepSpec, package: str, samples: list[SampleInputs], parallel: int = 1) -> list[BatchJob]:
+    """Group samples by chunk Function, then cut each group in index order into batches of at most
+    `spec.batch`, as many as a multiple of `parallel` (the processes that run them at once) and of equal
+    size: 300 samples in batches of 100 on 2 processes are 4 of 75, in two rounds of 75, not 3 of 100 in
+    rounds of 200 and 100."""
     groups: dict[tuple, list[SampleInputs]] = {}
     for s in samples:
         groups.setdefault((s.controller, s.substeps, s.conditions), []).append(s)
-    return [BatchJob(package, spec.seed, controller, substeps, conditions, spec.t_end, spec.Ts, spec.converged_below,
-                     tuple(group[k:k + spec.batch]))
-            for (controller, substeps, conditions), group in groups.items()
-            for k in range(0, len(group), spec.batch)]
+    jobs = []
+    for (controller, substeps, conditions), group in groups.items():
+        count = parallel * -(-len(group) // (spec.batch * parallel))  # batches, a multiple of `parallel`
+        size = -(-len(group) // min(count, len(group)))
+        jobs += [BatchJob(package, spec.seed, controller, substeps, conditions, spec.t_end, spec.Ts,
+                          spec.converged_below, tuple(group[k:k + size]))
+                 for k in range(0, len(group), size)]
+    return jobs
 
 
 def sample_noise_seed(seed: int, sample: SampleInputs) -> list[int]:
