@@ -93,7 +93,7 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
     schema = table_schema(spec)
     package = str(Path(pkg.__file__).parent)
     # forked now, before any thread: it runs the batches (none on a scheduler: then only figures, on no more
-    # processes than cores), and imports matplotlib for the figures meanwhile
+    # processes than cores); with figures, each process imports matplotlib as it starts
     size = workers if scheduler is None else min(workers, os.cpu_count() or 1)
     with LocalPool(size, import_plotting if figures else None, fork=scheduler is None or figures) as pool:
         seconds = _simulate(batch_jobs(spec, package, todo, pool.size if scheduler is None else 1), out, schema,

@@ -4,9 +4,9 @@
 `simulate` as paper-style figures (positions, errors and the controller's own panels).
 matplotlib draws one figure at a time in a process (a tenth of a second of CPU each, the summary
 three to five times that; 16 per sweep: most of a small sweep's wall time), so the figures are drawn on the
-`LocalPool` the sweep forked at its start: its processes import matplotlib (`import_plotting`)
-while the simulations run, then draw one figure each at a time, each sample replayed once
-per process.  Without fork (or next to a dask Client's threads) they are drawn here, one
+`LocalPool` the sweep forked at its start: each of its processes imports matplotlib as it starts
+(`import_plotting`, before its first batch), then, after the batches, draws one figure at a time,
+each sample replayed once per process.  Without fork (or next to a dask Client's threads) they are drawn here, one
 after the other: the same files either way.
 """
 
@@ -60,7 +60,7 @@ def replay_figures(sample: SampleInputs) -> tuple[str, ...]:
 
 def import_plotting() -> None:
     """A sweep process's start when the sweep draws figures (local.py): matplotlib and the plotting modules,
-    while the sweep simulates."""
+    imported once per process, before its first batch (about half a second of CPU)."""
     from ..plotting import figures, sweep_figures  # noqa: F401
 
 
