@@ -158,32 +158,39 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
 
     x0 (B, 4n), c0 (B, nc), refs (B, steps, 5n) (q_d and its 4 derivatives per sample), par (B, npar).
     CasADi matrices are column-major, so a C-ordered (B, CHUNK, rows) array is the mapped
-    Function's (rows, B * CHUNK) argument as is.  A run stops being recorded after the chunk in
-    which its state `leaves_bounds`; `simulate.result_from_logs` finds the first bad sample.
+    Function's (rows, B * CHUNK) argument as is.  One run (B = 1, `simulate`): the chunk writes its
+    samples straight into the run's own arrays and reads its block of refs where it lies, so nothing is
+    copied per chunk.  A run stops being recorded after the chunk in which its state `leaves_bounds`;
+    `simulate.result_from_logs` finds the first bad sample.
     """
     batch = x0.shape[0]
     buffer, evaluate, arg_slots, res_slots = _mapped(fn, batch)
     n_chunks = -(-steps // CHUNK)
-    padded = np.concatenate([refs, np.repeat(refs[:, -1:], n_chunks * CHUNK - steps, axis=1)], axis=1)
-    x, c, par = (np.ascontiguousarray(a, dtype=float) for a in (x0, c0, par))
-    sizes = (x.shape[1], c.shape[1], fn.size1_out("L"))
-    outs = [np.empty((batch, CHUNK, size)) for size in sizes]
-    xs, cs, logs = (np.empty((batch, n_chunks * CHUNK, size)) for size in sizes)
+    refs, par = np.ascontiguousarray(refs, dtype=float), np.ascontiguousarray(par, dtype=float)
+    sizes = (x0.shape[1], c0.shape[1], fn.size1_out("L"))
+    # xs, cs: row i the state at the start of sample i (row 0 the initial one); logs: row i sample i's log
+    xs, cs, logs = (np.empty((batch, n_chunks * CHUNK + shift, size)) for size, shift in zip(sizes, (1, 1, 0)))
+    xs[:, 0], cs[:, 0] = x0, c0
+    scratch = None if batch == 1 else [np.empty((batch, CHUNK, size)) for size in sizes]
+    buffer.set_arg(arg_slots[3], memoryview(par))
     recorded, alive = np.full(batch, n_chunks), np.ones(batch, dtype=bool)
     for k in range(n_chunks):
-        block = np.ascontiguousarray(padded[:, k * CHUNK:(k + 1) * CHUNK])
-        for slot, arg in zip(arg_slots, (x, c, block, par)):
+        first = k * CHUNK
+        block = refs[:, first:first + CHUNK]
+        if block.shape[1] < CHUNK:  # the last chunk: its missing samples repeat the last reference row
+            block = np.concatenate([block, np.repeat(refs[:, -1:], CHUNK - block.shape[1], axis=1)], axis=1)
+        x, c = np.ascontiguousarray(xs[:, first]), np.ascontiguousarray(cs[:, first])
+        for slot, arg in zip(arg_slots[:3], (x, c, np.ascontiguousarray(block))):
             buffer.set_arg(slot, memoryview(arg))
+        windows = (xs[:, first + 1:first + 1 + CHUNK], cs[:, first + 1:first + 1 + CHUNK], logs[:, first:first + CHUNK])
+        outs = windows if scratch is None else scratch
         for slot, res in zip(res_slots, outs):
             buffer.set_res(slot, memoryview(res))
         evaluate()
-        out_x, out_c, out_l = outs
-        first, window = k * CHUNK, slice(k * CHUNK + 1, (k + 1) * CHUNK)
-        xs[:, first], xs[:, window] = x, out_x[:, :-1]
-        cs[:, first], cs[:, window] = c, out_c[:, :-1]
-        logs[:, first:first + CHUNK] = out_l
-        x, c = out_x[:, -1].copy(), out_c[:, -1].copy()
-        bad = leaves_bounds(out_x, axis=(1, 2))
+        if scratch is not None:
+            for window, out in zip(windows, scratch):
+                window[...] = out
+        bad = leaves_bounds(windows[0], axis=(1, 2))
         recorded[alive & bad] = k + 1
         alive &= ~bad
         if progress is not None:

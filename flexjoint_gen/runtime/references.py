@@ -48,15 +48,15 @@ class SumOfSines(Reference):
     phases: np.ndarray
 
     def __call__(self, t: np.ndarray) -> Derivatives:
-        t = np.asarray(t, dtype=float)[:, None, None]
-        angle = self.omegas * t + self.phases
+        t = np.asarray(t, dtype=float)[None, :, None]
+        angle = self.omegas[:, None] * t + self.phases[:, None]  # (K, N, n): wave j's samples contiguous
         cos, sin = np.cos(angle), np.sin(angle)  # d^k/dt^k cos = w^k (cos, -sin, -cos, sin, cos)[k]
-        out = np.empty((5, t.shape[0], self.offset.shape[0]))
+        out = np.empty((5, t.shape[1], self.offset.shape[0]))
         for k, (wave, sign) in enumerate(((cos, 1), (sin, -1), (cos, -1), (sin, 1), (cos, 1))):
             weight = sign * self.amplitudes * self.omegas**k  # (K, n): the K waves summed one by one, in place
-            np.multiply(wave[:, 0], weight[0], out=out[k])
+            np.multiply(wave[0], weight[0], out=out[k])
             for j in range(1, weight.shape[0]):
-                out[k] += wave[:, j] * weight[j]
+                out[k] += wave[j] * weight[j]
         out[0] += self.offset
         return out
 
