@@ -26,7 +26,7 @@ from .controllers import ArmData, ControllerConfig, controller_config, gravity_s
 from .description import Robot, description_digest, load_robot
 from .laws import LawContext, build_functions
 from .resources import templates_dir
-from .toolchain import Report, cache_dir, stage_timer
+from .toolchain import Report, cache_dir, forked, stage_timer
 
 if TYPE_CHECKING:
     from .laws import LawContext
@@ -83,11 +83,16 @@ def generate(path: str | Path, report: Report | None = None, c_export: bool = Fa
         functions = build_functions(context)
         controller = resolve_controller_table(robot, model, functions)
     with stage("codegen"):
-        # C: the sub-Functions that are differentiated expanded (faster), the others called (compiled once)
+        # C: the sub-Functions that are differentiated expanded (faster), the others called (compiled once);
+        # exported in a forked process while this one prints the Python package (toolchain.forked)
         truth = {"P": model.base.values, "K": robot.flexibility("stiffness")}
-        extra = c_export_files(c_functions(context, functions), robot.name,
-                               controller_description(model, controller), truth) if c_export else {}
-        files = render_package(model, functions, controller, extra)
+        if c_export:
+            with forked(lambda: c_export_files(c_functions(context, functions), robot.name,
+                                               controller_description(model, controller), truth),
+                        "the C export") as c_files:
+                files = render_package(model, functions, controller, c_files)
+        else:
+            files = render_package(model, functions, controller)
     return GeneratedPackage(robot, model, files, controller, timings)
 
 

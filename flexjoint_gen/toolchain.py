@@ -12,27 +12,37 @@
   (`$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`);
 * `mujoco_module`, the optional MuJoCo bindings (the MJCF reader, the MuJoCo engine);
 * `stage_timer`, the stage clock of a multi-stage run (`generate`, `identify`): each stage's seconds
-  kept and handed to the caller's `Report` as it ends (the CLI's stage lines).
+  kept and handed to the caller's `Report` as it ends (the CLI's stage lines);
+* `forked` and `map_halves`, a stage's work split over two processes (the generator's codegen: the
+  Python source and the C export side by side).
 """
 
 from __future__ import annotations
 
 import inspect
 import os
+import pickle
 import shlex
 import shutil
+import signal
 import subprocess
+import sys
 import tempfile
+import threading
 import time
-from collections.abc import Callable, Iterator
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TypeVar
 
 from .errors import ConfigError, OutputError
 
 LIBS = ("-lm",)
 Report = Callable[[str, float], None]  # report(stage, seconds) after each stage of a run
+T = TypeVar("T")
+R = TypeVar("R")
 # CasADi's C is long straight-line code: at -Og its calls are as fast as at -O1 and it compiles 3-4 times
 # quicker (bench/bench_c_export.py measures both levels, docs/benchmarks of the README)
 OPTIMISATION = "-Og"
@@ -189,3 +199,95 @@ def stage_timer(timings: dict[str, float], report: Report | None = None) -> Call
             report(name, timings[name])
 
     return stage
+
+
+# ------------------------------------------------------------- two processes for one stage
+
+
+def can_fork() -> bool:
+    """A second process for a stage's other half: a fork exists, this process runs no other thread (a fork
+    copies only the calling thread: another's locks would stay held in the child) and there is a second core."""
+    return hasattr(os, "fork") and threading.active_count() == 1 and (os.cpu_count() or 1) > 1
+
+
+@contextmanager
+def forked(work: Callable[[], T], what: str) -> Iterator[Callable[[], T]]:
+    """`with forked(work, what) as result:` runs `work()` in a forked child while the block runs here;
+    `result()` waits for it and returns its value (pickled back through a pipe), or raises its exception.
+
+    The child inherits this process's memory, so nothing is sent to it, and it ignores Ctrl-C: the
+    block's KeyboardInterrupt (or any exception) leaves the `with`, which ends the child.  Where
+    `can_fork()` is false, `work()` runs here first.  `what` names the work in the error of a child
+    that died.
+    """
+    if not can_fork():
+        value = work()
+        yield lambda: value
+        return
+    sys.stdout.flush()  # (what is buffered now would be printed by both processes)
+    sys.stderr.flush()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: work, its outcome into the pipe, then out without the parent's exit handlers
+        os.close(read)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            with os.fdopen(write, "wb") as out:
+                out.write(_outcome(work))
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(0)
+    os.close(write)
+    child = {"pid": pid}
+
+    def result() -> T:
+        with os.fdopen(read, "rb") as pipe:
+            data = pipe.read()
+        _, status = os.waitpid(child.pop("pid"), 0)
+        if not data:
+            raise RuntimeError(f"{what}: its forked process stopped abruptly (wait status {status})")
+        ok, value = pickle.loads(data)
+        if not ok:
+            raise value
+        return value
+
+    try:
+        yield result
+    finally:
+        if "pid" in child:  # the block failed before it asked for the result: end the child
+            os.kill(child["pid"], signal.SIGKILL)
+            os.waitpid(child.pop("pid"), 0)
+            os.close(read)
+
+
+def _outcome(work: Callable[[], T]) -> bytes:
+    """(True, work()) pickled, or (False, its exception), the child's traceback added as a note."""
+    try:
+        return pickle.dumps((True, work()))
+    except BaseException as exc:  # noqa: BLE001 (every outcome goes back to the parent)
+        exc.add_note("(in the forked process)\n" + "".join(traceback.format_exception(exc)).rstrip())
+        try:
+            return pickle.dumps((False, exc))
+        except Exception:  # noqa: BLE001 (an exception that does not pickle: its text does)
+            return pickle.dumps((False, RuntimeError("".join(traceback.format_exception(exc)))))
+
+
+def map_halves(fn: Callable[[T], R], items: Sequence[T], weight: Callable[[T], float], what: str) -> list[R]:
+    """[fn(item) for item in items], the items dealt into two halves of about equal total `weight`
+    (heaviest first), one half computed in a forked child (`forked`) while this process does the other."""
+    order = sorted(range(len(items)), key=lambda k: -weight(items[k]))
+    halves, loads = ([], []), [0.0, 0.0]
+    for k in order:
+        side = 0 if loads[0] <= loads[1] else 1
+        halves[side].append(k)
+        loads[side] += weight(items[k])
+    out: list = [None] * len(items)
+    if not halves[1]:
+        return [fn(item) for item in items]
+    with forked(lambda: [fn(items[k]) for k in halves[1]], what) as theirs:
+        for k in halves[0]:
+            out[k] = fn(items[k])
+        for k, value in zip(halves[1], theirs()):
+            out[k] = value
+    return out

@@ -12,6 +12,7 @@ import functools
 import hashlib
 import inspect
 import json
+from collections.abc import Callable
 
 import casadi as ca
 import jinja2
@@ -120,10 +121,12 @@ def model_description(model: RegressorModel, sources: list[FunctionSource], cont
 
 
 def render_package(model: RegressorModel, functions: dict[str, ca.Function], controller: ControllerConfig,
-                   extra: dict[str, str] | None = None) -> dict[str, str]:
-    """All files of generated/<name>/ as {relative path: text}; `extra` files (the C export) included."""
+                   extra: Callable[[], dict[str, str]] | None = None) -> dict[str, str]:
+    """All files of generated/<name>/ as {relative path: text}, with the files `extra()` returns (the C
+    export, which `pipeline.generate` runs in a forked process meanwhile: it is asked for last).  Without
+    `extra` the Python sources are printed on two processes instead (`SxSourcePrinter.package`)."""
     robot = model.robot
-    package = SxSourcePrinter().package(functions)
+    package = SxSourcePrinter().package(functions, two_processes=extra is None)
     sources = package.functions
     env = _environment()
     context = {
@@ -161,7 +164,7 @@ def render_package(model: RegressorModel, functions: dict[str, ca.Function], con
         files[template] = env.get_template(template + ".j2").render(template=template + ".j2", **context)
     files["model.json"] = json.dumps(model_description(model, sources, controller), indent=2) + "\n"
     files[f"{robot.name}.xml"] = mjcf_text(robot, controller.Ts)
-    files.update(extra or {})
+    files.update(extra() if extra is not None else {})
     files["MANIFEST.json"] = manifest(robot, files)
     return files
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..symbolic.to_casadi import UnsupportedExpression
+from ..toolchain import map_halves
 from .loops import LOOP_NAMES, Call, Const, Op, Statement, Token, render
 
 # CasADi SX operation -> the helper of the generated module that applies it (OPERATIONS defines them)
@@ -146,17 +147,30 @@ class SxSourcePrinter:
     Each input arrives as the list of its nonzeros (scalar SX); `fns` holds the sub-Functions.
     """
 
-    def package(self, functions: dict[str, ca.Function]) -> PackageSource:
-        """The public `functions` and every sub-Function they call, in build order."""
+    def package(self, functions: dict[str, ca.Function], two_processes: bool = False) -> PackageSource:
+        """The public `functions` and every sub-Function they call, in build order; with `two_processes`
+        the sources are printed on two processes (`toolchain.map_halves`, dealt by instruction count)."""
         self._known: dict[str, ca.Function] = {}
         for f in functions.values():
             self._known[f.name()] = f
             self._known.update((g.name(), g) for g in f.find_functions())
-        self._steps: dict[str, FunctionSource | DerivedSource] = {}
+        self._steps: dict[str, tuple[ca.Function, bool] | DerivedSource] = {}
         callees = {g.name() for f in functions.values() for g in f.find_functions()}
         for f in functions.values():
             self._visit(f, f.name() in callees)
-        return PackageSource(tuple(self._steps.values()), tuple(f.name() for f in functions.values()))
+        printed = [step for step in self._steps.values() if isinstance(step, tuple)]
+        if two_processes:
+            sources = map_halves(self._source_of, printed, lambda step: step[0].n_instructions(),
+                                 "printing the package's Python source")
+        else:
+            sources = [self._source_of(step) for step in printed]
+        by_name = {s.name: s for s in sources}
+        steps = tuple(step if isinstance(step, DerivedSource) else by_name[step[0].name()]
+                      for step in self._steps.values())
+        return PackageSource(steps, tuple(f.name() for f in functions.values()))
+
+    def _source_of(self, step: tuple[ca.Function, bool]) -> FunctionSource:
+        return self.source(*step)
 
     def _visit(self, f: ca.Function, shared: bool) -> None:
         if f.name() in self._steps:
@@ -170,7 +184,7 @@ class SxSourcePrinter:
             return
         for g in f.find_functions(0):
             self._visit(g, True)
-        self._steps[f.name()] = self.source(f, shared)
+        self._steps[f.name()] = (f, shared)  # printed once the order is known (`package`)
 
     def _resolve(self, name: str, called: str) -> ca.Function:
         """The Function `name`: one of the package's, or a derivative of one that no law calls directly."""
