@@ -10,7 +10,10 @@ bundled robots and a 10-joint spatial chain at 1 kHz (bench_dynamics_peers.chain
   both laws the run's own zero-order-hold torques re-integrated open loop by
   `solve_ivp(DOP853, rtol=1e-11, atol=1e-12)`: per sample from the logged state (local) and from
   t = 0 over the first ERROR_HORIZON seconds (global, no feedback);
-* the real-time factor: simulated / wall seconds, best of --repeats, one process.
+* the real-time factor: simulated / wall seconds, best of --repeats, one process; and of that best run's
+  wall time per sample, the share of the compiled chunk calls (the engine's evaluate, timed by a
+  wrapper this bench installs) against the whole `simulate` (reference, bookkeeping, results): the
+  C share bounds the factor from above (1 / (C seconds per simulated second)).
 
     python bench/bench_runtime.py [--robots single_link,panda,chain10] [--t-end 10] [--repeats 5]
 """
@@ -34,6 +37,7 @@ from flexjoint_gen.resources import robots_dir
 from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
 from flexjoint_gen.runtime.cases import case_reference
 from flexjoint_gen.runtime.config import controller_config
+from flexjoint_gen.runtime import engine
 from flexjoint_gen.runtime.engine import chunk_function
 from flexjoint_gen.runtime.step import DEFAULT_INTEGRATOR, TABLEAUS
 from flexjoint_gen.runtime.substeps import default_substeps
@@ -83,14 +87,39 @@ def run(pkg, ref, controller, t_end, ts, substeps=None):
         return exc.result
 
 
-def best_rate(pkg, ref, controller, t_end, ts, repeats) -> float:
-    """Simulated seconds per wall second, best of `repeats`."""
-    rates = []
+class ChunkClock:
+    """Wraps the engine's compiled chunk call (`engine._mapped`'s evaluate) to sum the seconds spent in it."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        mapped = engine._mapped
+
+        def timed_mapped(fn, batch):
+            buffer, evaluate, arg_slots, res_slots = mapped(fn, batch)
+
+            def timed():
+                start = time.perf_counter()
+                evaluate()
+                self.seconds += time.perf_counter() - start
+            return buffer, timed, arg_slots, res_slots
+        engine._mapped = timed_mapped
+
+
+CLOCK = ChunkClock()
+
+
+def best_rate(pkg, ref, controller, t_end, ts, repeats) -> tuple[float, float, float]:
+    """(simulated seconds per wall second, us per sample in the compiled chunk, us per sample in all), best
+    of `repeats`."""
+    best = (0.0, 0.0, 0.0)
     for _ in range(repeats):
+        CLOCK.seconds = 0.0
         start = time.perf_counter()
         res = run(pkg, ref, controller, t_end, ts)
-        rates.append(res.nsamples * ts / (time.perf_counter() - start))
-    return max(rates)
+        wall = time.perf_counter() - start
+        if res.nsamples * ts / wall > best[0]:
+            best = (res.nsamples * ts / wall, CLOCK.seconds / res.nsamples * 1e6, wall / res.nsamples * 1e6)
+    return best
 
 
 def main() -> None:
@@ -105,8 +134,9 @@ def main() -> None:
           f"C flags {os.environ.get('FLEXJOINT_GEN_CFLAGS') or 'default'}\n")
     print(f"| robot | n | Ts [s] | controller | {DEFAULT_INTEGRATOR} substeps (choice s) "
           "| instr./sample plant + controller "
-          "| q error vs 4x substeps | vs DOP853 local / over 1 s | real-time factor | target |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| q error vs 4x substeps | vs DOP853 local / over 1 s | real-time factor "
+          "| us/sample: compiled chunk / all | target |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory(prefix="bench_runtime_") as tmp:
         for name in args.robots.split(","):
             pkg = load_package(cached_package_dir(description(name, Path(tmp))))
@@ -128,11 +158,11 @@ def main() -> None:
                     fine = run(pkg, ref, controller, args.t_end, ts, 4 * m)
                     k = min(fine.nsamples, res.nsamples)
                     vs4 = f"{np.max(np.abs(fine.q[:k] - res.q[:k])):.1e}"
-                rate = best_rate(pkg, ref, controller, args.t_end, ts, args.repeats)
+                rate, chunk_us, all_us = best_rate(pkg, ref, controller, args.t_end, ts, args.repeats)
                 target = TARGETS.get((name, controller))
                 print(f"| {name} | {n} | {ts:g} | {controller}{note} | {m} ({choice:.2f}) | "
                       f"{plant_cost:,} + {ctrl_cost:,} | "
-                      f"{vs4} | {local:.1e} / {drift:.1e} | {rate:,.0f}x | "
+                      f"{vs4} | {local:.1e} / {drift:.1e} | {rate:,.0f}x | {chunk_us:.2f} / {all_us:.2f} | "
                       f"{f'>= {target:g}x' if target else ''} |", flush=True)
                 choice = 0.0
     print(f"\n# load at the end {os.getloadavg()[0]:.2f}")

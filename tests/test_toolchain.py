@@ -1,16 +1,64 @@
-"""toolchain.forked and map_halves: a stage's work on two processes, its errors and its interruptions."""
+"""toolchain.forked and map_halves: a stage's work on two processes, its errors and its interruptions.
+
+The fork paths are exercised in a fresh interpreter: a pytest worker may run other threads by the time
+these tests run, and then `can_fork()` is rightly false (the work runs in-process).
+"""
 
 from __future__ import annotations
 
-import os
-import time
+import subprocess
+import sys
+import textwrap
 
 import pytest
 
-from flexjoint_gen.errors import ConfigError
-from flexjoint_gen.toolchain import can_fork, forked, map_halves
+from flexjoint_gen.toolchain import map_halves
 
-needs_fork = pytest.mark.skipif(not can_fork(), reason="no fork here, or one core: the work runs in-process")
+FRESH_CHECKS = textwrap.dedent("""
+    import os, time
+    from flexjoint_gen.errors import ConfigError
+    from flexjoint_gen.toolchain import can_fork, forked, map_halves
+
+    if not can_fork():
+        print("no fork")
+        raise SystemExit(0)
+    pids = map_halves(lambda _: os.getpid(), [1.0, 1.0, 1.0, 1.0], weight=float, what="pids")
+    assert os.getpid() in pids and len(set(pids)) == 2 and pids.count(os.getpid()) == 2, pids
+    print("halves on two processes")
+
+    def bad():
+        raise ConfigError(["model: bad field"])
+    try:
+        with forked(bad, "the work") as result:
+            result()
+    except ConfigError as exc:
+        assert "model: bad field" in str(exc)
+        assert any("in the forked process" in n and "in bad" in n for n in exc.__notes__)
+        print("child error raised here")
+
+    try:
+        with forked(lambda: os._exit(3), "the C export") as result:
+            result()
+    except RuntimeError as exc:
+        assert "the C export: its forked process stopped abruptly" in str(exc), exc
+        print("dead child reported")
+
+    read, write = os.pipe()
+    def sleeper():
+        os.write(write, str(os.getpid()).encode())
+        time.sleep(60)
+    start = time.perf_counter()
+    try:
+        with forked(sleeper, "the work"):
+            pid = int(os.read(read, 32))
+            raise KeyError("the block's own error")
+    except KeyError:
+        assert time.perf_counter() - start < 30
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            print("child ended with the block")
+""")
 
 
 def test_map_halves_returns_the_items_in_order():
@@ -18,59 +66,34 @@ def test_map_halves_returns_the_items_in_order():
     assert map_halves(lambda k: k * k, items, weight=lambda k: k % 4 + 1, what="squares") == [k * k for k in items]
 
 
-@needs_fork
-def test_map_halves_runs_one_half_in_another_process():
-    pids = map_halves(lambda _: os.getpid(), [1.0, 1.0, 1.0, 1.0], weight=float, what="pids")
-    assert os.getpid() in pids and len(set(pids)) == 2
-    assert pids.count(os.getpid()) == 2  # the halves weigh the same
+def test_the_fork_paths_in_a_fresh_process():
+    out = subprocess.run([sys.executable, "-c", FRESH_CHECKS], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.strip() == "no fork":
+        pytest.skip("no fork on this machine, or one core: the work runs in-process")
+    assert out.stdout.split("\n")[:4] == ["halves on two processes", "child error raised here",
+                                          "dead child reported", "child ended with the block"], out.stdout + out.stderr
 
 
-@needs_fork
-def test_an_error_in_the_child_is_raised_here_with_its_traceback():
-    def work():
-        raise ConfigError(["model: bad field"])
-
-    with pytest.raises(ConfigError, match="model: bad field") as info:
-        with forked(work, "the work") as result:
-            result()
-    assert any("in the forked process" in note and "raise ConfigError" in note for note in info.value.__notes__)
-
-
-@needs_fork
-def test_a_child_that_dies_is_an_error_naming_the_work():
-    with pytest.raises(RuntimeError, match="the C export: its forked process stopped abruptly"):
-        with forked(lambda: os._exit(3), "the C export") as result:
-            result()
-
-
-@needs_fork
-def test_a_failing_block_ends_the_child_at_once(tmp_path):
-    marker = tmp_path / "pid"
-
-    def work():
-        marker.write_text(str(os.getpid()))
-        time.sleep(60)
-
-    start = time.perf_counter()
-    with pytest.raises(KeyError):
-        with forked(work, "the work"):
-            while not marker.exists():
-                time.sleep(0.01)
-            raise KeyError("the block's own error")
-    assert time.perf_counter() - start < 30  # it did not wait for the sleeping child
-    with pytest.raises(ProcessLookupError):
-        os.kill(int(marker.read_text()), 0)  # killed and reaped
-
-
-@needs_fork
-def test_generate_writes_the_same_files_on_one_process(monkeypatch):
-    """The codegen stage on two processes (Python source and C export side by side) changes no byte."""
+SAME_FILES = textwrap.dedent("""
     from flexjoint_gen import toolchain
     from flexjoint_gen.pipeline import generate
     from flexjoint_gen.resources import robots_dir
 
+    assert toolchain.can_fork()
     path = robots_dir() / "planar_2r.toml"
-    two = {c_export: generate(path, c_export=c_export).files for c_export in (False, True)}
-    monkeypatch.setattr(toolchain, "can_fork", lambda: False)
-    one = {c_export: generate(path, c_export=c_export).files for c_export in (False, True)}
-    assert two == one
+    two = {c: generate(path, c_export=c).files for c in (False, True)}
+    toolchain.can_fork = lambda: False
+    one = {c: generate(path, c_export=c).files for c in (False, True)}
+    print("same" if two == one else "differ: " + str(sorted(k for k in two[True] if two[True][k] != one[True].get(k))))
+""")
+
+
+def test_generate_writes_the_same_files_on_one_process():
+    """The codegen stage on two processes (Python source and C export side by side) changes no byte."""
+    probe = subprocess.run([sys.executable, "-c", "from flexjoint_gen.toolchain import can_fork; "
+                            "print(can_fork())"], capture_output=True, text=True, check=True)
+    if probe.stdout.strip() != "True":
+        pytest.skip("no fork on this machine, or one core: generate runs on one process anyway")
+    out = subprocess.run([sys.executable, "-c", SAME_FILES], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip() == "same", out.stdout + out.stderr
