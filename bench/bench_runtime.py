@@ -34,10 +34,9 @@ from scipy.integrate import solve_ivp
 
 from flexjoint_gen.pipeline import cached_package_dir
 from flexjoint_gen.resources import robots_dir
-from flexjoint_gen.runtime import SimulationDiverged, load_package, simulate
+from flexjoint_gen.runtime import SimulationDiverged, engine, load_package, simulate
 from flexjoint_gen.runtime.cases import case_reference
 from flexjoint_gen.runtime.config import controller_config
-from flexjoint_gen.runtime import engine
 from flexjoint_gen.runtime.engine import chunk_function
 from flexjoint_gen.runtime.step import DEFAULT_INTEGRATOR, TABLEAUS
 from flexjoint_gen.runtime.substeps import default_substeps
