@@ -58,7 +58,10 @@ def finished_samples(out: Path) -> set[int]:
 
 
 def _as_schema(table: pa.Table, schema: pa.Schema) -> pa.Table:
-    """`table`'s columns in `schema`'s order and types, nulls for those it lacks."""
+    """`table`'s columns in `schema`'s order and types, nulls for those it lacks (as it is when it has the
+    schema already: a cast imports pyarrow.compute)."""
+    if table.schema.equals(schema):
+        return table
     columns = [table.column(f.name).cast(f.type) if f.name in table.column_names else pa.nulls(table.num_rows, f.type)
                for f in schema]
     return pa.Table.from_arrays(columns, schema=schema)
@@ -75,8 +78,10 @@ def combine_parts(out: Path, schema: pa.Schema) -> pa.Table:
     """Every part's rows, one per sample, sorted by sample index; written to results.parquet.
 
     Parts are read by `pq.ParquetFile`, not `pq.read_table`: the latter imports pyarrow.dataset, a tenth of a
-    second of a small sweep's wall time, for nothing a single file needs.  A part without one of the schema's
-    columns (written by a version that had no such column) gets it as nulls; an unreadable one is skipped."""
+    second of a small sweep's wall time, for nothing a single file needs; and parts that come in sample order
+    (the usual sweep: one batch of consecutive samples each) are not sorted again (pyarrow.compute, another
+    0.04 s).  A part without one of the schema's columns (written by a version that had no such column) gets
+    it as nulls; an unreadable one is skipped."""
     tables = []
     for part in sorted((out / "parts").glob(PART_GLOB)):
         try:
@@ -84,8 +89,10 @@ def combine_parts(out: Path, schema: pa.Schema) -> pa.Table:
         except (OSError, ValueError, pa.ArrowException):  # (pyarrow's errors are ValueErrors, some not its own)
             print(f"note: {part} is unreadable; its samples are left out", file=sys.stderr)
     table = pa.concat_tables(tables) if tables else schema.empty_table()
-    table = table.sort_by("sample")
-    _, first = np.unique(table.column("sample").to_numpy(), return_index=True)
-    table = table.take(pa.array(first))
+    samples = table.column("sample").to_numpy()
+    if np.any(np.diff(samples) <= 0):  # out of order, or a sample twice (a resumed sweep's overlapping parts)
+        table = table.sort_by("sample")
+        _, first = np.unique(table.column("sample").to_numpy(), return_index=True)
+        table = table.take(pa.array(first))
     write_atomically(out / "results.parquet", lambda tmp: pq.write_table(table, tmp))
     return table
