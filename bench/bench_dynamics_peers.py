@@ -1,13 +1,18 @@
-"""D(q), the bias h = C(q, q') q' + G(q) and G(q) here and in the CasADi peers, on the Panda and a 15-joint chain.
+"""D(q), the bias h = C(q, q') q' + G(q), G(q) and the forward dynamics q'' here and in the CasADi peers, on the Panda
+and a 15-joint chain.
 
 Peers, each from the package index (`pip install -e '.[bench]'`; `make bench` makes the venv
 .venv-bench for them, since their Pinocchio pin clashes with the test extra's):
 
-* casadi_kin_dyn (Pinocchio templated on casadi::SX; `crba()`, `rnea()`);
+* casadi_kin_dyn (Pinocchio templated on casadi::SX; `crba()`, `rnea()`, `aba()`);
 * adam-robotics (`adam.casadi.KinDynComputations`: floating base, evaluated at the identity base
-  pose and zero base velocity, joint block);
+  pose and zero base velocity, joint block; no forward-dynamics row: its ABA is of the floating base);
 * urdf2casadi (`URDFparser`: `get_inertia_matrix_crba`, `get_inverse_dynamics_rnea`,
-  `get_gravity_rnea`).
+  `get_gravity_rnea`, `get_forward_dynamics_aba`).
+
+The forward dynamics q''(q, q', tau) is the plant's articulated-body algorithm (symbolic/articulated.py,
+what the simulation evaluates seven times a sample), compared with the link friction of P set to zero
+(the peers have none): in the "P fixed" row those terms fold away.
 
 Every tool reads the same URDF: our description exported by `flexjoint_gen.description.export.to_urdf`
 (the Panda's fingers merged into the hand, as robots/panda.toml does), with the description's
@@ -40,9 +45,11 @@ import casadi as ca
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-QUANTITIES = ("inertia", "bias", "gravity")
-SYMBOL = {"inertia": "M", "bias": "h = C q' + G", "gravity": "G", "coriolis": "C (n x n)"}
-ORDER = (*QUANTITIES, "coriolis")
+QUANTITIES = ("inertia", "bias", "gravity", "forward")
+SYMBOL = {"inertia": "M", "bias": "h = C q' + G", "gravity": "G", "coriolis": "C (n x n)",
+          "forward": "q'' (ABA)"}
+ORDER = (*QUANTITIES[:3], "coriolis", "forward")
+ARGUMENTS = {"inertia": 1, "gravity": 1, "bias": 2, "forward": 3}  # (q), (q, dq) or (q, dq, tau)
 
 
 def chain_toml(n: int) -> str:
@@ -62,18 +69,23 @@ def chain_toml(n: int) -> str:
 # ------------------------------------------------------------- the tools, each as {quantity: SX Function}
 
 
-def traced(n: int, m, h, g) -> dict[str, ca.Function]:
-    """SX Functions of (q) and (q, dq) from callables on SX: m(q), h(q, dq), g(q)."""
-    q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
-    return {"inertia": ca.Function("M", [q], [ca.cse(m(q))]),
-            "bias": ca.Function("h", [q, dq], [ca.cse(h(q, dq))]),
-            "gravity": ca.Function("G", [q], [ca.cse(g(q))])}
+def traced(n: int, m, h, g, a=None) -> dict[str, ca.Function]:
+    """SX Functions of (q), (q, dq) and (q, dq, tau) from callables on SX: m(q), h(q, dq), g(q), a(q, dq, tau)."""
+    q, dq, tau = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("tau", n)
+    out = {"inertia": ca.Function("M", [q], [ca.cse(m(q))]),
+           "bias": ca.Function("h", [q, dq], [ca.cse(h(q, dq))]),
+           "gravity": ca.Function("G", [q], [ca.cse(g(q))])}
+    if a is not None:
+        out["forward"] = ca.Function("a", [q, dq, tau], [ca.cse(a(q, dq, tau))])
+    return out
 
 
 def ours(toml: Path) -> tuple[dict[str, ca.Function], np.ndarray, object]:
     from flexjoint_gen.description import load_robot
+    from flexjoint_gen.description.friction import COULOMB_PARAMETER as COULOMB
+    from flexjoint_gen.symbolic.articulated import forward_dynamics_function
     from flexjoint_gen.symbolic.kinematics import Intermediates, JointSymbols, motion_recursion
-    from flexjoint_gen.symbolic.newton_euler import joint_torque_columns
+    from flexjoint_gen.symbolic.newton_euler import FRICTION_PARAMETER, joint_torque_columns
     from flexjoint_gen.symbolic.recursive import rigid_body_functions
     from flexjoint_gen.symbolic.regressor import regressor_model
 
@@ -84,14 +96,18 @@ def ours(toml: Path) -> tuple[dict[str, ca.Function], np.ndarray, object]:
     start = time.perf_counter()
     functions = rigid_body_functions(robot, model.raw_names, model.base)
     build = time.perf_counter() - start
-    return functions, model.base.values, (robot, build)
+    functions["forward"] = forward_dynamics_function(robot, model.raw_names, model.base)
+    friction = [k for k, name in enumerate(model.base.names) if name.startswith((FRICTION_PARAMETER, COULOMB))]
+    rigid = np.array(model.base.values, dtype=float)
+    rigid[friction] = 0.0  # link friction off: the rigid chain the peers model
+    return functions, rigid, (robot, build)
 
 
 CKD_CHILD = """
 import json, sys
 import casadi_kin_dyn.casadi_kin_dyn as ckd
 kd = ckd.CasadiKinDyn(sys.stdin.read())
-print(json.dumps({"crba": kd.crba().serialize(), "rnea": kd.rnea().serialize()}))
+print(json.dumps({"crba": kd.crba().serialize(), "rnea": kd.rnea().serialize(), "aba": kd.aba().serialize()}))
 """
 
 
@@ -110,7 +126,7 @@ def casadi_kin_dyn(urdf: str, n: int) -> dict[str, ca.Function]:
     functions = {k: ca.Function.deserialize(v) for k, v in json.loads(out.stdout).items()}
     zero = ca.SX.zeros(n)
     return traced(n, lambda q: functions["crba"](q), lambda q, dq: functions["rnea"](q, dq, zero),
-                  lambda q: functions["rnea"](q, zero, zero))
+                  lambda q: functions["rnea"](q, zero, zero), lambda q, dq, tau: functions["aba"](q, dq, tau))
 
 
 def adam(urdf: str, n: int, joints: list[str], gravity) -> dict[str, ca.Function]:
@@ -131,8 +147,10 @@ def urdf2casadi(urdf: str, n: int, root: str, tip: str, gravity) -> dict[str, ca
     mass = _sx(parser.get_inertia_matrix_crba(root, tip))
     rnea = _sx(parser.get_inverse_dynamics_rnea(root, tip, list(gravity)))
     grav = _sx(parser.get_gravity_rnea(root, tip, list(gravity)))
+    aba = _sx(parser.get_forward_dynamics_aba(root, tip, list(gravity)))
     zero = ca.SX.zeros(n)
-    return traced(n, lambda q: mass(q), lambda q, dq: rnea(q, dq, zero), lambda q: grav(q))
+    return traced(n, lambda q: mass(q), lambda q, dq: rnea(q, dq, zero), lambda q: grav(q),
+                  lambda q, dq, tau: aba(q, dq, tau))
 
 
 def _sx(f: ca.Function) -> ca.Function:
@@ -160,12 +178,12 @@ def gcc_s(f: ca.Function, name: str) -> float:
 
 def measure(label: str, functions: dict[str, ca.Function], extra: list, reference: dict, states, gcc: bool) -> list:
     rows = []
-    for quantity in QUANTITIES:
+    for quantity in (k for k in QUANTITIES if k in functions):
         f = functions[quantity]
-        args = (lambda q, dq: [q] + ([dq] if quantity == "bias" else []) + extra)
-        values = [np.array(f(*args(q, dq))).reshape(-1) for q, dq in states]
+        args = (lambda state: [*state[:ARGUMENTS[quantity]], *extra])
+        values = [np.array(f(*args(state))).reshape(-1) for state in states]
         diff = max(np.abs(v - r).max() / max(1.0, np.abs(r).max()) for v, r in zip(values, reference[quantity]))
-        rows.append((quantity, label, f.n_instructions(), call_us(f, args(*states[0])),
+        rows.append((quantity, label, f.n_instructions(), call_us(f, args(states[0])),
                      gcc_s(f, f"{label.split()[0]}_{quantity}") if gcc else None, diff))
     return rows
 
@@ -175,7 +193,7 @@ def coriolis_row(bias: ca.Function, n: int, p: np.ndarray, states, gcc: bool) ->
     q, dq, sym_p = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("P", len(p))
     c = ca.Function("C", [q, dq, sym_p], [ca.cse(0.5 * ca.jacobian(bias(q, dq, sym_p), dq))])
     diff = max(np.abs(np.array(c(x, v, p)) @ v - (np.array(bias(x, v, p)) - np.array(bias(x, 0 * v, p))).ravel()).max()
-               for x, v in states)
+               for x, v, _ in states)
     return ("coriolis", "flexjoint_gen (P input)", c.n_instructions(), call_us(c, [states[0][0], states[0][1], p]),
             gcc_s(c, "ours_coriolis") if gcc else None, diff)
 
@@ -186,13 +204,12 @@ def robot_rows(toml: Path, gcc: bool) -> tuple[str, list, str]:
     mine, p, (robot, build) = ours(toml)
     n, urdf = robot.n_joints, to_urdf(robot)
     rng = np.random.default_rng(3)
-    states = [(rng.uniform(-2.5, 2.5, n), rng.normal(size=n)) for _ in range(5)]
-    reference = {k: [np.array(mine[k](*([q] + ([dq] if k == "bias" else []) + [p]))).reshape(-1)
-                     for q, dq in states] for k in QUANTITIES}
+    states = [(rng.uniform(-2.5, 2.5, n), rng.normal(size=n), rng.normal(size=n)) for _ in range(5)]
+    reference = {k: [np.array(mine[k](*state[:ARGUMENTS[k]], p)).reshape(-1) for state in states] for k in QUANTITIES}
     rows = measure("flexjoint_gen (P input)", mine, [p], reference, states, gcc)
     rows.append(coriolis_row(mine["bias"], n, p, states, gcc))
     fixed = traced(n, lambda q: mine["inertia"](q, p), lambda q, dq: mine["bias"](q, dq, p),
-                   lambda q: mine["gravity"](q, p))
+                   lambda q: mine["gravity"](q, p), lambda q, dq, tau: mine["forward"](q, dq, tau, p))
     rows += measure("flexjoint_gen (P fixed)", fixed, [], reference, states, gcc)
     joints = [j.name for j in robot.joints]
     root, tip = _root_tip(urdf)
