@@ -206,8 +206,10 @@ def stage_timer(timings: dict[str, float], report: Report | None = None) -> Call
 
 def can_fork() -> bool:
     """A second process for a stage's other half: a fork exists, this process runs no other thread (a fork
-    copies only the calling thread: another's locks would stay held in the child) and there is a second core."""
-    return hasattr(os, "fork") and threading.active_count() == 1 and (os.cpu_count() or 1) > 1
+    copies only the calling thread: another's locks would stay held in the child) and it may use a second
+    core (its CPU affinity, where the system has one)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return hasattr(os, "fork") and threading.active_count() == 1 and cores > 1
 
 
 @contextmanager
@@ -215,10 +217,12 @@ def forked(work: Callable[[], T], what: str) -> Iterator[Callable[[], T]]:
     """`with forked(work, what) as result:` runs `work()` in a forked child while the block runs here;
     `result()` waits for it and returns its value (pickled back through a pipe), or raises its exception.
 
-    The child inherits this process's memory, so nothing is sent to it, and it ignores Ctrl-C: the
-    block's KeyboardInterrupt (or any exception) leaves the `with`, which ends the child.  Where
-    `can_fork()` is false, `work()` runs here first.  `what` names the work in the error of a child
-    that died.
+    The child inherits this process's memory, so nothing is sent to it, and it ignores Ctrl-C: SIGINT
+    is blocked from before the fork until the child ignores it and the parent is inside the `try` that
+    ends the child, so neither process can be interrupted between the two; the block's KeyboardInterrupt
+    (or any exception, also one raised while `result()` waits) leaves the `with`, which ends the child.
+    Where `can_fork()` is false, `work()` runs here first.  `what` names the work in the error of a
+    child that died.
     """
     if not can_fork():
         value = work()
@@ -227,48 +231,61 @@ def forked(work: Callable[[], T], what: str) -> Iterator[Callable[[], T]]:
     sys.stdout.flush()  # (what is buffered now would be printed by both processes)
     sys.stderr.flush()
     read, write = os.pipe()
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     pid = os.fork()
     if pid == 0:  # the child: work, its outcome into the pipe, then out without the parent's exit handlers
-        os.close(read)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            os.close(read)
             with os.fdopen(write, "wb") as out:
                 out.write(_outcome(work))
             sys.stdout.flush()
             sys.stderr.flush()
         finally:
             os._exit(0)
-    os.close(write)
     child = {"pid": pid}
-
-    def result() -> T:
-        with os.fdopen(read, "rb") as pipe:
-            data = pipe.read()
-        _, status = os.waitpid(child.pop("pid"), 0)
-        if not data:
-            raise RuntimeError(f"{what}: its forked process stopped abruptly (wait status {status})")
-        ok, value = pickle.loads(data)
-        if not ok:
-            raise value
-        return value
-
+    pipe = None
     try:
+        os.close(write)
+        pipe = os.fdopen(read, "rb")
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+        def result() -> T:
+            if "status" not in child:
+                child["data"] = pipe.read()
+                _, child["status"] = os.waitpid(child.pop("pid"), 0)
+            data, status = child["data"], child["status"]
+            if not (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0) or not data:
+                raise RuntimeError(f"{what}: its forked process stopped abruptly (wait status {status})")
+            ok, value = pickle.loads(data)
+            if not ok:
+                raise value
+            return value
+
         yield result
     finally:
-        if "pid" in child:  # the block failed before it asked for the result: end the child
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        if "pid" in child:  # the block failed before the result came: end the child
             os.kill(child["pid"], signal.SIGKILL)
             os.waitpid(child.pop("pid"), 0)
+        if pipe is not None:
+            pipe.close()
+        else:
             os.close(read)
 
 
 def _outcome(work: Callable[[], T]) -> bytes:
-    """(True, work()) pickled, or (False, its exception), the child's traceback added as a note."""
+    """(True, work()) pickled, or (False, its exception), the child's traceback added as a note; an exception
+    that does not come back whole from pickle comes back as a RuntimeError with its text."""
     try:
         return pickle.dumps((True, work()))
     except BaseException as exc:  # noqa: BLE001 (every outcome goes back to the parent)
         exc.add_note("(in the forked process)\n" + "".join(traceback.format_exception(exc)).rstrip())
         try:
-            return pickle.dumps((False, exc))
+            data = pickle.dumps((False, exc))
+            pickle.loads(data)
+            return data
         except Exception:  # noqa: BLE001 (an exception that does not pickle: its text does)
             return pickle.dumps((False, RuntimeError("".join(traceback.format_exception(exc)))))
 

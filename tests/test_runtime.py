@@ -349,3 +349,28 @@ def test_sum_of_sines_derivatives_match_the_shifted_cosines():
                                            * np.cos(omegas[i] * t[:, None] + phases[i] + k * np.pi / 2)
                                            for i in range(3))
         assert np.allclose(out[k], expected, rtol=1e-12, atol=1e-12 * 3 ** k * 10), f"seed 11, derivative {k}"
+
+
+def test_runs_in_two_threads_each_get_their_own_result(single):
+    """Each thread has its own compiled-chunk buffer (engine._mapped): two runs with different gains at once, with
+    a thread switch as often as the interpreter allows, give exactly their results run one after the other."""
+    import sys
+    import threading
+
+    gains = [STABLE, {**STABLE, "kd1": 4.0, "kv1": 2.0}]
+    kwargs = dict(controller="adaptive", t_end=5.0, progress=False)
+    serial = [simulate(single, cosine(1), gains=g, **kwargs).q for g in gains]
+    results: dict[int, np.ndarray] = {}
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=lambda k=k: results.__setitem__(
+            k, simulate(single, cosine(1), gains=gains[k], **kwargs).q)) for k in range(2)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    finally:
+        sys.setswitchinterval(interval)
+    for k in range(2):
+        assert np.array_equal(results[k], serial[k]), f"run {k} (gains {gains[k]}) differs from its serial result"

@@ -58,6 +58,25 @@ FRESH_CHECKS = textwrap.dedent("""
             os.kill(pid, 0)
         except ProcessLookupError:
             print("child ended with the block")
+
+    import signal
+    def interrupt(*_):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGALRM, interrupt)
+    try:
+        with forked(sleeper, "the work") as result:
+            pid = int(os.read(read, 32))
+            signal.setitimer(signal.ITIMER_REAL, 0.2)  # Ctrl-C while result() waits
+            result()
+    except KeyboardInterrupt:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            print("Ctrl-C while waiting ends the child")
+
+    with forked(lambda: [1, 2], "the work") as result:
+        assert result() == result() == [1, 2]
+        print("result twice")
 """)
 
 
@@ -71,8 +90,9 @@ def test_the_fork_paths_in_a_fresh_process():
     assert out.returncode == 0, out.stderr
     if out.stdout.strip() == "no fork":
         pytest.skip("no fork on this machine, or one core: the work runs in-process")
-    assert out.stdout.split("\n")[:4] == ["halves on two processes", "child error raised here",
-                                          "dead child reported", "child ended with the block"], out.stdout + out.stderr
+    expected = ["halves on two processes", "child error raised here", "dead child reported",
+                "child ended with the block", "Ctrl-C while waiting ends the child", "result twice"]
+    assert out.stdout.split("\n")[:6] == expected, out.stdout + out.stderr
 
 
 SAME_FILES = textwrap.dedent("""

@@ -16,6 +16,7 @@ import math
 import os
 import sys
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -135,17 +136,18 @@ def _compile(fn: ca.Function, target: Path) -> None:
 # ------------------------------------------------------------- running
 
 
-_MAPPED: dict[tuple[int, int], tuple] = {}
+_MAPPED: dict[tuple[int, int, int], tuple] = {}
 
 
 def _mapped(fn: ca.Function, batch: int) -> tuple:
     """`fn.map(batch)` with a zero-copy buffer evaluator and the slots of its inputs (x0, c0, refs, par) and
-    outputs (X, C, L), built once per process, Function and batch size.
+    outputs (X, C, L), built once per thread, Function and batch size (a buffer holds one run's pointers:
+    runs in two threads, e.g. a dask worker's, each need their own).
 
     Keyed by the Function object (chunk_function keeps one per controller, rule and substeps);
     the entry holds `fn`, so its id is not reused.
     """
-    key = (id(fn), batch)
+    key = (id(fn), batch, threading.get_ident())
     if key not in _MAPPED:
         slots = ([fn.index_in(k) for k in ("x0", "c0", "refs", "par")], [fn.index_out(k) for k in ("X", "C", "L")])
         _MAPPED[key] = (fn, *fn.map(batch).buffer(), *slots)
@@ -164,6 +166,8 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
     `simulate.result_from_logs` finds the first bad sample.
     """
     batch = x0.shape[0]
+    if refs.shape[1] < steps:
+        raise ValueError(f"run_chunks: refs has {refs.shape[1]} samples, {steps} steps need as many")
     buffer, evaluate, arg_slots, res_slots = _mapped(fn, batch)
     n_chunks = -(-steps // CHUNK)
     refs, par = np.ascontiguousarray(refs, dtype=float), np.ascontiguousarray(par, dtype=float)
@@ -179,8 +183,9 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
         block = refs[:, first:first + CHUNK]
         if block.shape[1] < CHUNK:  # the last chunk: its missing samples repeat the last reference row
             block = np.concatenate([block, np.repeat(refs[:, -1:], CHUNK - block.shape[1], axis=1)], axis=1)
-        x, c = np.ascontiguousarray(xs[:, first]), np.ascontiguousarray(cs[:, first])
-        for slot, arg in zip(arg_slots[:3], (x, c, np.ascontiguousarray(block))):
+        # (named: each must live until evaluate() has run; for one run none of them is a copy)
+        x, c, block = (np.ascontiguousarray(a) for a in (xs[:, first], cs[:, first], block))
+        for slot, arg in zip(arg_slots[:3], (x, c, block)):
             buffer.set_arg(slot, memoryview(arg))
         windows = (xs[:, first + 1:first + 1 + CHUNK], cs[:, first + 1:first + 1 + CHUNK], logs[:, first:first + CHUNK])
         outs = windows if scratch is None else scratch
