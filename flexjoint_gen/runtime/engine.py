@@ -23,7 +23,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..toolchain import CCompilerNotFound, c_compiler, c_flags, cache_dir, run_compiler, write_atomically
+from ..toolchain import CCompilerNotFound, c_compiler, c_flags, cache_dir, flags_key, run_compiler, write_atomically
 from . import sensors as sensors_module
 from . import step as step_module
 from .sensors import SensorModel
@@ -107,7 +107,7 @@ def _cache_key(pkg, controller: str, substeps: int, sensors: SensorModel | None,
     h = hashlib.sha256()
     h.update((Path(pkg.__file__).parent / "functions.py").read_bytes())
     h.update(inspect.getsource(step_module).encode())
-    h.update(f"{controller}|{integrator}|{substeps}|{CHUNK}|{ca.__version__}|{' '.join(c_flags())}".encode())
+    h.update(f"{controller}|{integrator}|{substeps}|{CHUNK}|{ca.__version__}|{flags_key()}".encode())
     if sensors is not None:
         h.update(inspect.getsource(sensors_module).encode() + repr(sensors).encode())
     return h.hexdigest()[:20]
@@ -162,7 +162,7 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
     CasADi matrices are column-major, so a C-ordered (B, CHUNK, rows) array is the mapped
     Function's (rows, B * CHUNK) argument as is.  One run (B = 1, `simulate`): the chunk writes its
     samples straight into the run's own arrays and reads its block of refs where it lies, so nothing is
-    copied per chunk.  A run stops being recorded after the chunk in which its state `leaves_bounds`;
+    copied per chunk.  A run stops being recorded after the chunk that ends with a state that `leaves_bounds`;
     `simulate.result_from_logs` finds the first bad sample.
     """
     batch = x0.shape[0]
@@ -195,12 +195,15 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
         if scratch is not None:
             for window, out in zip(windows, scratch):
                 window[...] = out
-        bad = leaves_bounds(windows[0], axis=(1, 2))
-        recorded[alive & bad] = k + 1
-        alive &= ~bad
+        # the chunk's last state: a state that left the bounds within the chunk is non-finite or beyond them by
+        # then (result_from_logs finds the first bad sample of what is recorded either way)
+        bad = leaves_bounds(xs[:, first + CHUNK], axis=1)
+        if bad.any():
+            recorded[alive & bad] = k + 1
+            alive &= ~bad
         if progress is not None:
             progress(k + 1, n_chunks)
-        if not alive.any():
+        if bad.any() and not alive.any():
             break
     keep = np.minimum(recorded * CHUNK, steps)
     return [(xs[b, :keep[b]], cs[b, :keep[b]], logs[b, :keep[b]]) for b in range(batch)]
