@@ -19,9 +19,11 @@
 
 from __future__ import annotations
 
+import hashlib
 import inspect
 import os
 import pickle
+import platform
 import shlex
 import shutil
 import signal
@@ -73,6 +75,21 @@ def c_compiler(needed_by: str = "flexjoint_gen") -> list[str]:
 def c_flags() -> tuple[str, ...]:
     """The compile flags of every C build: `$FLEXJOINT_GEN_CFLAGS` (default OPTIMISATION) and -fPIC."""
     return (*shlex.split(os.environ.get(CFLAGS_ENV) or OPTIMISATION), "-fPIC")
+
+
+def flags_key() -> str:
+    """What a cached library depends on beyond its C: the flags, and with a `native` one (`-march=native`: code
+    for this processor only) the processor, so that a cache shared by several machines (a network home)
+    never serves one machine's library to another that lacks its instructions."""
+    flags = " ".join(c_flags())
+    if "native" not in flags:
+        return flags
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:  # (Linux) the model and its instruction sets
+            cpu = "".join(sorted({line for line in fh if line.startswith(("model name", "flags", "Features"))}))
+    except OSError:
+        cpu = platform.processor()
+    return f"{flags}|{platform.machine()}|{hashlib.sha256(cpu.encode()).hexdigest()[:16]}"
 
 
 
@@ -182,9 +199,9 @@ def mujoco_module(feature: str):
 
 
 # what a generated package shares with flexjoint_gen but cannot import (templates/compiled.py.j2 renders it)
+_RENDERED = (CCompilerNotFound, c_compiler, c_flags, flags_key, cache_dir)  # into every package's compiled.py
 PACKAGE_TOOLCHAIN = "\n".join([f"OPTIMISATION = {OPTIMISATION!r}", f"CFLAGS_ENV = {CFLAGS_ENV!r}", "", "",
-                               *(inspect.getsource(item) + "\n" for item in (CCompilerNotFound, c_compiler, c_flags,
-                                                                                cache_dir))]).rstrip("\n") + "\n"
+                               *(inspect.getsource(item) + "\n" for item in _RENDERED)]).rstrip("\n") + "\n"
 
 
 def stage_timer(timings: dict[str, float], report: Report | None = None) -> Callable[[str], object]:

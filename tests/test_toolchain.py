@@ -117,3 +117,13 @@ def test_generate_writes_the_same_files_on_one_process():
         pytest.skip("no fork on this machine, or one core: generate runs on one process anyway")
     out = subprocess.run([sys.executable, "-c", SAME_FILES], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and out.stdout.strip() == "same", out.stdout + out.stderr
+
+
+def test_a_native_flag_puts_the_processor_in_the_cache_key(monkeypatch):
+    from flexjoint_gen.toolchain import CFLAGS_ENV, flags_key
+
+    monkeypatch.setenv(CFLAGS_ENV, "-O1")
+    assert flags_key() == "-O1 -fPIC"  # portable code: the flags alone
+    monkeypatch.setenv(CFLAGS_ENV, "-O1 -march=native -ffp-contract=off")
+    key = flags_key()
+    assert key.startswith("-O1 -march=native -ffp-contract=off -fPIC|") and len(key.split("|")[-1]) == 16

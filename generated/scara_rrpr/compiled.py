@@ -24,6 +24,7 @@ import collections
 import ctypes
 import hashlib
 import os
+import platform
 import shlex
 import shutil
 import subprocess
@@ -114,6 +115,21 @@ def c_flags() -> tuple[str, ...]:
     return (*shlex.split(os.environ.get(CFLAGS_ENV) or OPTIMISATION), "-fPIC")
 
 
+def flags_key() -> str:
+    """What a cached library depends on beyond its C: the flags, and with a `native` one (`-march=native`: code
+    for this processor only) the processor, so that a cache shared by several machines (a network home)
+    never serves one machine's library to another that lacks its instructions."""
+    flags = " ".join(c_flags())
+    if "native" not in flags:
+        return flags
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:  # (Linux) the model and its instruction sets
+            cpu = "".join(sorted({line for line in fh if line.startswith(("model name", "flags", "Features"))}))
+    except OSError:
+        cpu = platform.processor()
+    return f"{flags}|{platform.machine()}|{hashlib.sha256(cpu.encode()).hexdigest()[:16]}"
+
+
 def cache_dir() -> Path:
     """Compiled chunks and cached packages: `$FLEXJOINT_GEN_CACHE`, else `$XDG_CACHE_HOME/flexjoint_gen`
     (an empty XDG_CACHE_HOME counts as unset), ~/.cache/flexjoint_gen by default."""
@@ -124,12 +140,13 @@ def cache_dir() -> Path:
 
 def library_path(quantities):
     """The cached library of `quantities`: its name hashes MANIFEST.json, the casadi version and the flags
-    (not the compiler: any C compiler's library of the same C is as good, and a cached one needs none)."""
+    (`flags_key`: with a native flag also the processor; not the compiler: any C compiler's library of the
+    same C is as good, and a cached one needs none)."""
     import casadi
 
     manifest = (Path(__file__).parent / "MANIFEST.json").read_bytes()
     key = hashlib.sha256(b"\0".join([
-        manifest, casadi.__version__.encode(), " ".join(c_flags()).encode(), ",".join(quantities).encode(),
+        manifest, casadi.__version__.encode(), flags_key().encode(), ",".join(quantities).encode(),
         _WRAPPER_VERSION.encode()])).hexdigest()[:20]
     return compiled_dir() / f"lib{NAME}-{key}.so"
 
