@@ -188,6 +188,13 @@ def combination(name: str, row: tuple, size: int) -> ca.Function:
     return _COMBINATIONS[key]
 
 
+# A sample step this small once expanded (the single link: 436-735 instructions, a 4-joint arm at 1 kHz: 2,840-4,589)
+# runs as one SX Function in the compiled chunk: 12-29 % less time a sample than its sixteen calls (a plant per stage,
+# a combination per stage, the controller), for the same gcc time within 0.3 s.  A larger one keeps its calls: the
+# Panda's PD sample expanded (15,933) is 3 % faster but takes gcc 3.5 s instead of 0.6 s.
+FLAT_LIMIT = 5000
+
+
 def sample_step(pkg, controller: str, substeps: int, functions: dict | None = None,
                 sensors: SensorModel | None = None, integrator: str = DEFAULT_INTEGRATOR) -> ca.Function:
     """The whole sample (module docstring) for one controller; the switching rule is a setting in theta.
@@ -195,6 +202,8 @@ def sample_step(pkg, controller: str, substeps: int, functions: dict | None = No
     Built from the package's Functions with every sub-Function call expanded (`functions(inline=True)`,
     the default `functions`): slower to build than the default form, faster in the compiled C the
     engine makes of it.  The call-node form (`pkg.functions()`) is quicker to build for a short VM run.
+    A sample of at most FLAT_LIMIT instructions once expanded is returned as one SX Function, without the
+    calls of its controller, plant and stage combinations (bit for bit the same results).
 
     With a non-ideal `sensors` model (sensors.py, made for the run's Ts) the controller sees the
     measurement y instead of x, c is [z; w] (w the sensor state) and ref carries the sample's position
@@ -222,5 +231,7 @@ def sample_step(pkg, controller: str, substeps: int, functions: dict | None = No
         applied, c_next = out["tau"], out["z_next"]
     x_next = runge_kutta(fns[f"{name}_plant"], x, applied, par, par["Ts"] / substeps, substeps, integrator)
     log = ca.vertcat(*(out[k] for k in LOG_FIELDS))
-    return ca.Function(f"{name}_{controller}_sample", [x, c, ref, par_vec], [x_next, c_next, log],
+    step = ca.Function(f"{name}_{controller}_sample", [x, c, ref, par_vec], [x_next, c_next, log],
                        ["x", "c", "ref", "par"], ["x_next", "c_next", "log"])
+    flat = step.expand()  # the same operations in one SX graph, same names
+    return flat if flat.n_instructions() <= FLAT_LIMIT else step
