@@ -283,6 +283,25 @@ def test_small_sweep_table_and_figures(reference_run, spec_path):
     assert "summary.png" in figures and sum(name.startswith("worst") for name in figures) >= 5, figures
 
 
+@pytest.mark.slow
+def test_worst_cases_sets_how_many_samples_are_replayed(robot, tmp_path):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SMALL.replace("samples = 40", "samples = 6").replace("t_end = 5.0", "t_end = 2.0"))
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(robot), "--spec", str(spec), "-o", str(out), "--worst-cases", "1", "--quiet"]) == 0
+    names = sorted(p.name for p in (out / "figures").iterdir())
+    assert names[0] == "summary.png" and len(names) > 1, names
+    assert all(name.startswith("worst1-") for name in names[1:]), names
+
+
+def test_negative_worst_cases_is_refused(robot, spec_path, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(robot), "--spec", str(spec_path), "-o", str(out), "--worst-cases", "-1",
+                 "--quiet"]) == 2
+    assert "worst_cases: must be an integer >= 0, got -1" in capsys.readouterr().err
+    assert not out.exists()
+
+
 FORKED_FIGURES = """
 import sys
 from pathlib import Path

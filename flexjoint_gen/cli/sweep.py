@@ -21,6 +21,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--workers", type=int, default=2, help="processes that run the batches and draw the figures "
                                                           "(default 2; with --scheduler: its workers run the batches)")
     p.add_argument("--no-figures", action="store_true", help="write the table only")
+    p.add_argument("--worst-cases", type=int, default=None, metavar="N",
+                   help="worst samples replayed as paper-style figures beside the summary (default: the 5 worst; "
+                        "0: the summary alone)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=cmd_sweep)
 
@@ -34,7 +37,7 @@ def cmd_sweep(args) -> int:
 
     try:
         result = sweep(args.robot, args.spec, args.output, scheduler=args.scheduler, workers=args.workers,
-                       quiet=args.quiet, figures=not args.no_figures)
+                       quiet=args.quiet, figures=not args.no_figures, worst_cases=args.worst_cases)
     except PoolProcessDied as exc:  # not an input to fix (exit 2): a run that did not finish
         print(f"error: {exc}", file=sys.stderr)
         return 1

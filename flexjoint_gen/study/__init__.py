@@ -66,16 +66,21 @@ class SweepResult:
 
 def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | Path = "out/sweep", *,
           scheduler=None, workers: int = 2, quiet: bool = False, figures: bool = True,
-          on_part: Callable[[int, int], None] | None = None) -> SweepResult:
+          worst_cases: int | None = None, on_part: Callable[[int, int], None] | None = None) -> SweepResult:
     """Run (or resume) a sweep of a robot description; see the module docstring.
 
     `scheduler`: None for `workers` processes of the sweep's own (forked, local.py; a LocalCluster where
     there is no fork: cluster.py), a scheduler address ("tcp://host:port"), or a connected
-    `distributed.Client`.  `on_part(done, total)` is called after each part file is written (done/total
-    samples).  A process of its own that dies raises `PoolProcessDied` (the parts so far are kept).
+    `distributed.Client`.  With `figures`, the summary and the `worst_cases` worst samples replayed as
+    paper-style figures (None: WORST_CASES; 0: the summary alone).  `on_part(done, total)` is called after
+    each part file is written (done/total samples).  A process of its own that dies raises
+    `PoolProcessDied` (the parts so far are kept).
     """
     if not isinstance(workers, int) or workers < 1:
         raise SpecError([f"workers: must be an integer >= 1, got {workers!r}"])
+    worst_cases = WORST_CASES if worst_cases is None else worst_cases
+    if isinstance(worst_cases, bool) or not isinstance(worst_cases, int) or worst_cases < 0:
+        raise SpecError([f"worst_cases: must be an integer >= 0, got {worst_cases!r}"])
     # the generator (sympy) and matplotlib are imported here, not at module level: the workers import this
     # package to run batches (batches.py) and need neither
     from ..pipeline import cached_package_dir
@@ -100,7 +105,7 @@ def sweep(robot: str | Path, spec: str | Path | SweepSpec | dict, output: str | 
                             scheduler, workers,
                             (len(samples), len(samples) - len(todo), not quiet and sys.stderr.isatty()), on_part, pool)
         table = combine_parts(out, schema)
-        paths = write_figures(pool, out / "figures", table, package, spec, samples) if figures else ()
+        paths = write_figures(pool, out / "figures", table, package, spec, samples, worst_cases) if figures else ()
     return SweepResult(table, out, len(todo), len(samples) - len(todo), seconds, paths)
 
 

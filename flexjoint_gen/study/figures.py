@@ -65,13 +65,14 @@ def import_plotting() -> None:
 
 
 def write_figures(pool: LocalPool, folder: Path, table: pa.Table, package: str, spec: SweepSpec,
-                  samples: list[SampleInputs]) -> tuple[Path, ...]:
-    """summary.png (sweep_plots) and the worst cases replayed as paper-style figures; the paths written."""
+                  samples: list[SampleInputs], worst_cases: int = WORST_CASES) -> tuple[Path, ...]:
+    """summary.png (sweep_plots) and the `worst_cases` worst samples replayed as paper-style figures; the paths
+    written."""
     folder.mkdir(parents=True, exist_ok=True)
     _REPLAYS.clear()  # (drawn here without a pool: another sweep's replays)
     pkg = load_package(package)
     futures = [pool.run(_summary_figure, table, folder / "summary.png", spec.converged_below, pkg.NAME)]
-    for rank, index in enumerate(worst_samples(table), start=1):
+    for rank, index in enumerate(worst_samples(table, worst_cases), start=1):
         sample = samples[index]
         for kind in replay_figures(sample):
             path = folder / f"worst{rank}-sample{index:07d}-{kind}.png"
