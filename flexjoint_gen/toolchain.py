@@ -92,7 +92,6 @@ def flags_key() -> str:
     return f"{flags}|{platform.machine()}|{hashlib.sha256(cpu.encode()).hexdigest()[:16]}"
 
 
-
 def run_compiler(command: list[str], cwd: Path) -> None:
     """Run one compiler command in `cwd`; a failure is a CCompileError with the compiler's stderr."""
     result = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
@@ -221,12 +220,18 @@ def stage_timer(timings: dict[str, float], report: Report | None = None) -> Call
 # ------------------------------------------------------------- two processes for one stage
 
 
+def fork_is_safe() -> bool:
+    """A fork exists and this process runs no other thread (a fork copies only the calling thread: another's
+    locks would stay held in the child).  `forked` here and the sweep's LocalPool (study/local.py) fork only
+    then."""
+    return hasattr(os, "fork") and threading.active_count() == 1
+
+
 def can_fork() -> bool:
-    """A second process for a stage's other half: a fork exists, this process runs no other thread (a fork
-    copies only the calling thread: another's locks would stay held in the child) and it may use a second
-    core (its CPU affinity, where the system has one)."""
+    """A second process for a stage's other half: `fork_is_safe()` and this process may use a second core (its
+    CPU affinity, where the system has one)."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return hasattr(os, "fork") and threading.active_count() == 1 and cores > 1
+    return fork_is_safe() and cores > 1
 
 
 @contextmanager
@@ -310,15 +315,15 @@ def _outcome(work: Callable[[], T]) -> bytes:
 def map_halves(fn: Callable[[T], R], items: Sequence[T], weight: Callable[[T], float], what: str) -> list[R]:
     """[fn(item) for item in items], the items dealt into two halves of about equal total `weight`
     (heaviest first), one half computed in a forked child (`forked`) while this process does the other."""
-    order = sorted(range(len(items)), key=lambda k: -weight(items[k]))
+    weights = [weight(item) for item in items]
     halves, loads = ([], []), [0.0, 0.0]
-    for k in order:
+    for k in sorted(range(len(items)), key=lambda k: -weights[k]):
         side = 0 if loads[0] <= loads[1] else 1
         halves[side].append(k)
-        loads[side] += weight(items[k])
-    out: list = [None] * len(items)
+        loads[side] += weights[k]
     if not halves[1]:
         return [fn(item) for item in items]
+    out: list = [None] * len(items)
     with forked(lambda: [fn(items[k]) for k in halves[1]], what) as theirs:
         for k in halves[0]:
             out[k] = fn(items[k])

@@ -12,6 +12,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 from pathlib import Path
@@ -336,7 +337,7 @@ def test_figures_drawn_on_forked_processes_equal_those_drawn_here(reference_run,
     run = subprocess.run([sys.executable, "-c", FORKED_FIGURES, str(out), package, str(spec_path),
                           str(tmp_path / "forked")], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
-    monkeypatch.setattr(local.threading, "active_count", lambda: 2)  # as if a Client ran: no fork
+    monkeypatch.setattr(threading, "active_count", lambda: 2)  # as if a Client ran: no fork
     with local.LocalPool(2) as pool:
         assert pool.executor is None
         here = study_figures.write_figures(pool, tmp_path / "here", table, package, spec, sw.sample_inputs(spec, pkg))
@@ -366,12 +367,11 @@ def test_batches_on_forked_processes_give_the_table_of_one_process(reference_run
                                                                     monkeypatch):
     """The sweep's batches on its 2 forked processes (a fresh process, no thread: it forks) give the table of
     the batches run one after the other in this process (threads, e.g. a dask Client's: no fork)."""
-    from flexjoint_gen.study import local
 
     run = subprocess.run([sys.executable, "-c", FORKED_BATCHES, str(robot), str(spec_path), str(tmp_path / "forked")],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
-    monkeypatch.setattr(local.threading, "active_count", lambda: 2)
+    monkeypatch.setattr(threading, "active_count", lambda: 2)
     here = sw.sweep(robot, spec_path, tmp_path / "here", workers=2, quiet=True, figures=False)
     assert pq.read_table(tmp_path / "forked" / "results.parquet").equals(here.table)
 

@@ -198,12 +198,13 @@ def run_chunks(fn: ca.Function, x0: np.ndarray, c0: np.ndarray, refs: np.ndarray
         # the chunk's last state: a state that left the bounds within the chunk is non-finite or beyond them by
         # then (result_from_logs finds the first bad sample of what is recorded either way)
         bad = leaves_bounds(xs[:, first + CHUNK], axis=1)
-        if bad.any():
+        stopped = bad.any()  # (the bookkeeping only then: most chunks of most runs stay within the bounds)
+        if stopped:
             recorded[alive & bad] = k + 1
             alive &= ~bad
         if progress is not None:
             progress(k + 1, n_chunks)
-        if bad.any() and not alive.any():
+        if stopped and not alive.any():
             break
     keep = np.minimum(recorded * CHUNK, steps)
     return [(xs[b, :keep[b]], cs[b, :keep[b]], logs[b, :keep[b]]) for b in range(batch)]

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
-import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+
+from ..toolchain import fork_is_safe
 
 
 class PoolProcessDied(RuntimeError):
@@ -30,7 +31,7 @@ class LocalPool:
 
     def __init__(self, workers: int, initializer: Callable[[], None] | None = None, fork: bool = True):
         self.executor = None
-        if fork and threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
+        if fork and fork_is_safe():
             self.executor = ProcessPoolExecutor(workers, multiprocessing.get_context("fork"),
                                                 initializer=_Start(initializer))
             self.executor.submit(int)  # forks every process now, before the sweep starts any thread
